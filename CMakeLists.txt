@@ -1,0 +1,32 @@
+cmake_minimum_required(VERSION 3.25)
+project(funnelfc VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(FUNNELFC_BUILD_HOST "Build the host side: SITL runner, tests, benchmarks" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# Flags of firmware code, also in its host build (STYLE habits 5 and 6).
+add_library(funnelfc_firmware_flags INTERFACE)
+target_compile_options(funnelfc_firmware_flags INTERFACE
+  -Wall -Wextra -Werror -Wdouble-promotion -Wfloat-equal -Wshadow -Wconversion -Wsign-conversion
+  -fno-exceptions -fno-rtti -fno-threadsafe-statics)
+# Fixed-size Eigen only: any heap use inside Eigen aborts.
+target_compile_definitions(funnelfc_firmware_flags INTERFACE EIGEN_NO_MALLOC)
+
+# Flags of host code.
+add_library(funnelfc_host_flags INTERFACE)
+target_compile_options(funnelfc_host_flags INTERFACE -Wall -Wextra -Werror -Wshadow)
+
+add_subdirectory(hal)
+add_subdirectory(firmware)
+
+if(FUNNELFC_BUILD_HOST)
+  enable_testing()
+  add_subdirectory(sim_host)
+  add_subdirectory(tests)
+endif()

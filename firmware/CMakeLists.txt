@@ -1,0 +1,18 @@
+# Portable firmware: control math and the control task. No OS, no heap, no exceptions.
+add_library(funnelfc_control STATIC
+  control/src/attitude_reference.cpp
+  control/src/channel_law.cpp
+  control/src/command_filter.cpp
+  control/src/control_chain.cpp
+  control/src/error_transform.cpp
+  control/src/funnel.cpp
+  control/src/mixer.cpp
+  control/src/switching.cpp
+  control/src/terminal.cpp
+  control/src/trajectory.cpp)
+target_include_directories(funnelfc_control PUBLIC control/include)
+target_link_libraries(funnelfc_control PUBLIC Eigen3::Eigen PRIVATE funnelfc_firmware_flags)
+
+add_library(funnelfc_task STATIC task/src/task_config.cpp)
+target_include_directories(funnelfc_task PUBLIC task/include)
+target_link_libraries(funnelfc_task PUBLIC funnelfc_control funnelfc_hal PRIVATE funnelfc_firmware_flags)

@@ -1,0 +1,83 @@
+#pragma once
+/// @file
+/// One channel of the PPC-NFTSMC law: paper eqs. (11)–(16) in physical units (SPEC §3).
+
+#include <cstdint>
+
+#include "funnelfc/control/error_transform.hpp"
+#include "funnelfc/control/funnel.hpp"
+#include "funnelfc/control/switching.hpp"
+#include "funnelfc/control/terminal.hpp"
+
+namespace funnelfc::control {
+
+/// Gains of one channel.
+struct ChannelGains {
+  FunnelParams funnel{};
+  float alpha = 1.0F;     ///< α > 0, linear surface gain [1/s]
+  float beta = 0.3F;      ///< β > 0, terminal surface gain [1/s]
+  float gamma = 0.7F;     ///< γ ∈ (0, 1), terminal exponent
+  float k_s = 2.0F;       ///< k_s > 0, reaching-law feedback gain [1/s]
+  float k_robust = 0.5F;  ///< K > 0, robust bound in physical units [channel unit/s²]
+  float boundary = 0.05F; ///< φ > 0, boundary layer of Sat/Tanh on S_phys [channel unit/s]
+};
+
+/// Settings shared by all channels.
+struct ChannelSettings {
+  Switching switching = Switching::Sat;
+  float epsilon = 0.02F;        ///< blend radius ε of the terminal function
+  float funnel_guard = 0.99F;   ///< |z| clamp; reaching it is a funnel event
+  float recovery_ratio = 0.6F;  ///< after an event the funnel is re-widened so that |z| = this ratio
+  bool widen_initial_funnel = false;  ///< start: δ0 = max(δ0, 1.2·|e(0)|) instead of refusing
+};
+
+/// The channel's dynamics seen by the law: ë = f + g·U + D − v̈_d.
+struct ChannelPlant {
+  float drift = 0.0F;       ///< f, the known drift [channel unit/s²]
+  float input_gain = 1.0F;  ///< g > 0, control effectiveness [channel unit/s² per unit U]
+};
+
+/// What one update computed, for telemetry.
+struct ChannelStatus {
+  float error = 0.0F;       ///< e = v − v_d
+  float delta = 0.0F;       ///< δ(t)
+  float ratio = 0.0F;       ///< z = e/δ after the guard
+  float xi = 0.0F;          ///< ξ
+  float xi_dot = 0.0F;      ///< ξ̇
+  float surface = 0.0F;     ///< S, eq. (13)
+  float surface_phys = 0.0F;///< S_phys = δ(1 − z²)·S [channel unit/s]
+  float command = 0.0F;     ///< U
+  bool funnel_event = false;        ///< the guard was reached on this update
+  std::uint32_t funnel_events = 0;  ///< events since start
+};
+
+/// Why a channel could not start.
+enum class StartResult : std::uint8_t {
+  Ok,
+  InitialErrorOutsideFunnel,  ///< δ0 ≤ |e(0)| and widening is off
+  NonFiniteError,             ///< e(0) is NaN or infinite
+};
+
+/// One PPC-NFTSMC channel. Call start() once, then update() every period.
+class ChannelLaw {
+ public:
+  void configure(const ChannelGains& gains, const ChannelSettings& settings);
+
+  /// Starts the funnel at @p t_s with the initial error @p e0; refuses δ0 ≤ |e0| unless widening is on.
+  [[nodiscard]] StartResult start(float t_s, float e0);
+
+  /// Computes U for error @p e, rate @p e_dot and reference acceleration @p ref_accel at @p t_s.
+  /// On a funnel event the funnel is re-widened from the current error (counted in the status).
+  float update(float t_s, float e, float e_dot, float ref_accel, const ChannelPlant& plant, ChannelStatus& status);
+
+  [[nodiscard]] const ChannelGains& gains() const { return gains_; }
+
+ private:
+  ChannelGains gains_{};
+  ChannelSettings settings_{};
+  TerminalFunction terminal_{};
+  Funnel funnel_{};
+  std::uint32_t events_ = 0;
+};
+
+}  // namespace funnelfc::control

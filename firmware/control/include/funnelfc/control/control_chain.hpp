@@ -1,0 +1,113 @@
+#pragma once
+/// @file
+/// The whole control chain: position loop → thrust and attitude reference → command filter → attitude loop
+/// → mixer. Pure math: values in, values and a caller-owned status out.
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+
+#include "funnelfc/control/attitude_reference.hpp"
+#include "funnelfc/control/channel_law.hpp"
+#include "funnelfc/control/command_filter.hpp"
+#include "funnelfc/control/mixer.hpp"
+#include "funnelfc/control/trajectory.hpp"
+
+namespace funnelfc::control {
+
+/// Channel indices, in the order used by every per-channel array.
+enum Channel : std::uint8_t { kX = 0, kY, kZ, kRoll, kPitch, kYaw, kChannelCount };
+
+/// The controller's model of the vehicle (paper Table 1 plus the project's drag defaults, SPEC §2).
+struct VehicleModel {
+  float mass_kg = 0.8F;
+  float gravity = 9.81F;                                   ///< [m/s²]
+  Eigen::Vector3f inertia{0.082F, 0.082F, 0.149F};         ///< Ixx, Iyy, Izz [kg·m²]
+  Eigen::Vector3f linear_drag{0.01F, 0.01F, 0.01F};        ///< c_x, c_y, c_z [N·s/m]
+  Eigen::Vector3f angular_drag{0.01F, 0.01F, 0.01F};       ///< c_φ, c_θ, c_ψ [N·m·s/rad]
+};
+
+/// Output limits.
+struct ControlLimits {
+  Eigen::Vector3f accel_max{3.0F, 3.0F, 3.0F};   ///< |U1x|, |U1y|, |U1z| [m/s²]
+  Eigen::Vector3f torque_max{1.2F, 1.2F, 0.5F};  ///< |U2|, |U3|, |U4| [N·m]
+  float tilt_max_rad = 0.5F;                     ///< thrust-vector tilt from vertical [rad]
+  float min_vertical_accel = 1.0F;               ///< floor of U1z + g [m/s²]
+};
+
+/// Everything the chain needs; loaded from a board configuration.
+struct ControllerConfig {
+  VehicleModel vehicle{};
+  MixerConfig mixer{};
+  ControlLimits limits{};
+  std::array<ChannelGains, kChannelCount> gains{};
+  ChannelSettings settings{};
+  float filter_natural_frequency = 40.0F;  ///< ω_n of the roll/pitch command filter [rad/s]
+  float filter_damping = 0.9F;             ///< ζ
+};
+
+/// Measured vehicle state (SPEC §2 frame: x, y horizontal, z up; Euler angles and their rates).
+struct VehicleState {
+  Eigen::Vector3f position{0.0F, 0.0F, 0.0F};       ///< [m]
+  Eigen::Vector3f velocity{0.0F, 0.0F, 0.0F};       ///< [m/s]
+  Eigen::Vector3f attitude{0.0F, 0.0F, 0.0F};       ///< φ, θ, ψ [rad]
+  Eigen::Vector3f attitude_rate{0.0F, 0.0F, 0.0F};  ///< φ̇, θ̇, ψ̇ [rad/s]
+};
+
+/// The chain's outputs on one period.
+struct ChainOutput {
+  Eigen::Vector3f accel_cmd{0.0F, 0.0F, 0.0F};  ///< U1x, U1y, U1z after limits [m/s²]
+  Eigen::Vector4f wrench{0.0F, 0.0F, 0.0F, 0.0F};  ///< U1 [N], U2, U3, U4 [N·m] requested of the mixer
+  MixerOutput mixer{};
+};
+
+/// Caller-owned status of one period, for telemetry.
+struct ChainStatus {
+  std::array<ChannelStatus, kChannelCount> channels{};
+  std::array<float, kChannelCount> reference{};  ///< x_d, y_d, z_d [m], φ_d, θ_d (filtered), ψ_d [rad]
+  std::uint32_t funnel_events = 0;               ///< sum over channels since start
+  bool tilt_limited = false;
+  bool output_limited = false;  ///< a virtual acceleration or torque hit its limit
+};
+
+/// Why the chain could not start.
+struct ChainStartResult {
+  StartResult result = StartResult::Ok;
+  Channel channel = kX;  ///< the first channel that refused
+  float error = 0.0F;    ///< its initial error
+};
+
+/// PPC-NFTSMC position and attitude loops with the mixer.
+class ControlChain {
+ public:
+  void configure(const ControllerConfig& config);
+
+  /// Starts all funnels at @p t_s from @p state and @p trajectory; checks δ0 > |e(0)| on all six channels.
+  [[nodiscard]] ChainStartResult start(float t_s, const VehicleState& state, const Trajectory& trajectory);
+
+  /// One period of @p dt_s at time @p t_s.
+  void update(float t_s, float dt_s, const VehicleState& state, const Trajectory& trajectory, ChainOutput& out,
+              ChainStatus& status);
+
+  [[nodiscard]] const ControllerConfig& config() const { return config_; }
+
+ private:
+  struct PositionResult {
+    Eigen::Vector3f accel_cmd;
+    bool limited;
+  };
+  PositionResult positionLoop(float t_s, const VehicleState& state, const Trajectory& trajectory,
+                              ChainStatus& status);
+  Eigen::Vector3f attitudeLoop(float t_s, const VehicleState& state, const std::array<AxisReference, 3>& ref,
+                               ChainStatus& status, bool& limited);
+
+  ControllerConfig config_{};
+  std::array<ChannelLaw, kChannelCount> laws_{};
+  std::array<CommandFilter, 2> filters_{};  // roll, pitch
+  Mixer mixer_{};
+};
+
+/// Wraps an angle to (−π, π] [rad].
+[[nodiscard]] float wrapAngle(float angle_rad);
+
+}  // namespace funnelfc::control

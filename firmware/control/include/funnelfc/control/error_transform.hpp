@@ -1,0 +1,24 @@
+#pragma once
+/// @file
+/// The guarded error transformation, paper eq. (12), and its time derivative.
+
+#include "funnelfc/control/funnel.hpp"
+
+namespace funnelfc::control {
+
+/// The normalized error z = e/δ, the transformed error ξ = atanh z and their time derivatives.
+struct TransformedError {
+  float z = 0.0F;             ///< e/δ, |z| < 1
+  float xi = 0.0F;            ///< ξ = atanh z
+  float z_dot = 0.0F;         ///< ż = (ė − z·δ̇)/δ [1/s]
+  float xi_dot = 0.0F;        ///< ξ̇ = ż/(1 − z²) [1/s]
+  float one_minus_z2 = 1.0F;  ///< 1 − z² = (1 − z)(1 + z), > 0
+  bool at_guard = false;      ///< |z| reached the guard: a funnel event
+};
+
+/// Transforms the error @p e and its rate @p e_dot through the funnel @p funnel.
+/// |z| is clamped to @p guard (< 1) so that atanh stays finite; reaching it sets at_guard.
+/// ξ is computed as ½·log1p(2z/(1−z)), which keeps its precision for small z.
+[[nodiscard]] TransformedError transformError(float e, float e_dot, const FunnelSample& funnel, float guard);
+
+}  // namespace funnelfc::control

@@ -1,0 +1,75 @@
+#include "funnelfc/control/channel_law.hpp"
+
+#include <cmath>
+
+namespace funnelfc::control {
+
+void ChannelLaw::configure(const ChannelGains& gains, const ChannelSettings& settings) {
+  gains_ = gains;
+  settings_ = settings;
+  terminal_.configure(gains.gamma, settings.epsilon);
+  funnel_.reset(gains.funnel, 0.0F);
+  events_ = 0;
+}
+
+StartResult ChannelLaw::start(float t_s, float e0) {
+  events_ = 0;
+  if (!std::isfinite(e0)) {
+    return StartResult::NonFiniteError;
+  }
+  FunnelParams params = gains_.funnel;
+  const float magnitude = std::fabs(e0);
+  if (params.delta0 <= magnitude) {
+    if (!settings_.widen_initial_funnel) {
+      return StartResult::InitialErrorOutsideFunnel;
+    }
+    params.delta0 = 1.2F * magnitude;  // SPEC §3: the documented remedy δ0 = max(δ0, 1.2·|e(0)|)
+  }
+  funnel_.reset(params, t_s);
+  return StartResult::Ok;
+}
+
+float ChannelLaw::update(float t_s, float e, float e_dot, float ref_accel, const ChannelPlant& plant,
+                         ChannelStatus& status) {
+  FunnelSample funnel = funnel_.evaluate(t_s);
+  TransformedError tr = transformError(e, e_dot, funnel, settings_.funnel_guard);
+  status.funnel_event = tr.at_guard;
+  if (tr.at_guard && std::isfinite(e)) {
+    // Recovery: restart the funnel from the current error so that |z| = recovery_ratio; δ then shrinks
+    // again towards δ∞ at the configured rate.
+    ++events_;
+    const float widened = std::fabs(e) / settings_.recovery_ratio;
+    funnel_.rewiden(widened > funnel.delta ? widened : funnel.delta, t_s);
+    funnel = funnel_.evaluate(t_s);
+    tr = transformError(e, e_dot, funnel, settings_.funnel_guard);
+  }
+
+  const float sig = terminal_.value(tr.xi);
+  const float sig_slope = terminal_.slope(tr.xi);
+  const float surface = tr.xi_dot + gains_.alpha * tr.xi + gains_.beta * sig;         // eq. (13)
+  const float scale = funnel.delta * tr.one_minus_z2;                                   // δ(1 − z²)
+  const float surface_phys = scale * surface;
+  const float sw = switchingFunction(settings_.switching, surface_phys, gains_.boundary);
+
+  // Eqs. (15)–(16) multiplied through by δ(1 − z²) (SPEC §3): the first four terms are the funnel's own
+  // motion, the bracket the surface dynamics and reaching law, K·sw the robust term with D̄ + η = K·r.
+  const float funnel_terms = 2.0F * tr.z_dot * funnel.delta_dot + tr.z * funnel.delta_ddot -
+                             2.0F * funnel.delta * tr.z * tr.z_dot * tr.z_dot / tr.one_minus_z2;
+  const float surface_terms =
+      scale * (gains_.alpha * tr.xi_dot + gains_.beta * sig_slope * tr.xi_dot + gains_.k_s * surface);
+  const float u =
+      (-plant.drift + ref_accel + funnel_terms - surface_terms - gains_.k_robust * sw) / plant.input_gain;
+
+  status.error = e;
+  status.delta = funnel.delta;
+  status.ratio = tr.z;
+  status.xi = tr.xi;
+  status.xi_dot = tr.xi_dot;
+  status.surface = surface;
+  status.surface_phys = surface_phys;
+  status.command = u;
+  status.funnel_events = events_;
+  return u;
+}
+
+}  // namespace funnelfc::control

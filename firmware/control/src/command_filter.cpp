@@ -1,0 +1,19 @@
+#include "funnelfc/control/command_filter.hpp"
+
+namespace funnelfc::control {
+
+void CommandFilter::configure(float natural_frequency, float damping) {
+  omega2_ = natural_frequency * natural_frequency;
+  two_zeta_omega_ = 2.0F * damping * natural_frequency;
+}
+
+void CommandFilter::reset(float value) { state_ = {value, 0.0F, 0.0F}; }
+
+FilteredCommand CommandFilter::update(float input, float dt_s) {
+  state_.accel = omega2_ * (input - state_.value) - two_zeta_omega_ * state_.rate;
+  state_.rate += state_.accel * dt_s;
+  state_.value += state_.rate * dt_s;
+  return state_;
+}
+
+}  // namespace funnelfc::control

@@ -1,0 +1,155 @@
+#include "funnelfc/control/control_chain.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace funnelfc::control {
+namespace {
+
+constexpr int kYawAxis = 3;  // trajectory axis index of ψ
+
+float clampAbs(float value, float limit, bool& limited) {
+  if (value > limit) {
+    limited = true;
+    return limit;
+  }
+  if (value < -limit) {
+    limited = true;
+    return -limit;
+  }
+  return value;
+}
+
+}  // namespace
+
+float wrapAngle(float angle_rad) {
+  constexpr float kPi = std::numbers::pi_v<float>;
+  constexpr float kTwoPi = 2.0F * kPi;
+  float wrapped = std::fmod(angle_rad + kPi, kTwoPi);
+  if (wrapped < 0.0F) {
+    wrapped += kTwoPi;
+  }
+  wrapped -= kPi;
+  return wrapped <= -kPi ? kPi : wrapped;  // (−π, π]
+}
+
+void ControlChain::configure(const ControllerConfig& config) {
+  config_ = config;
+  for (int c = 0; c < kChannelCount; ++c) {
+    laws_[static_cast<unsigned>(c)].configure(config.gains[static_cast<unsigned>(c)], config.settings);
+  }
+  for (CommandFilter& filter : filters_) {
+    filter.configure(config.filter_natural_frequency, config.filter_damping);
+  }
+  mixer_.configure(config.mixer);
+}
+
+ChainStartResult ControlChain::start(float t_s, const VehicleState& state, const Trajectory& trajectory) {
+  ChainStartResult result{};
+  auto startChannel = [&](Channel channel, float e0) -> bool {
+    result = {laws_[channel].start(t_s, e0), channel, e0};
+    return result.result == StartResult::Ok;
+  };
+
+  for (int axis = 0; axis < 3; ++axis) {
+    const auto channel = static_cast<Channel>(axis);
+    const float e0 = state.position(axis) - trajectory.evaluate(axis, t_s).value;
+    if (!startChannel(channel, e0)) {
+      return result;
+    }
+  }
+  // Roll/pitch references at t0 come from the position loop's first command.
+  ChainStatus scratch{};
+  const PositionResult position = positionLoop(t_s, state, trajectory, scratch);
+  const float yaw_ref = trajectory.evaluate(kYawAxis, t_s).value;
+  const ThrustAttitude ta = thrustAttitude(position.accel_cmd, yaw_ref, config_.vehicle.mass_kg,
+                                           config_.vehicle.gravity, config_.limits.tilt_max_rad,
+                                           config_.limits.min_vertical_accel);
+  filters_[0].reset(ta.roll_rad);
+  filters_[1].reset(ta.pitch_rad);
+  const std::array<float, 3> e0 = {state.attitude.x() - ta.roll_rad, state.attitude.y() - ta.pitch_rad,
+                                   wrapAngle(state.attitude.z() - yaw_ref)};
+  for (int axis = 0; axis < 3; ++axis) {
+    const auto channel = static_cast<Channel>(kRoll + axis);
+    if (!startChannel(channel, e0[static_cast<unsigned>(axis)])) {
+      return result;
+    }
+  }
+  return result;
+}
+
+ControlChain::PositionResult ControlChain::positionLoop(float t_s, const VehicleState& state,
+                                                        const Trajectory& trajectory, ChainStatus& status) {
+  PositionResult result{Eigen::Vector3f::Zero(), false};
+  const VehicleModel& v = config_.vehicle;
+  for (int axis = 0; axis < 3; ++axis) {
+    const auto u = static_cast<unsigned>(axis);
+    const AxisReference ref = trajectory.evaluate(axis, t_s);
+    // Position channel: f = −(c/m)·v̇, g = 1; the output is a virtual acceleration.
+    const ChannelPlant plant{-v.linear_drag(axis) / v.mass_kg * state.velocity(axis), 1.0F};
+    const float u_raw = laws_[u].update(t_s, state.position(axis) - ref.value, state.velocity(axis) - ref.rate,
+                                        ref.accel, plant, status.channels[u]);
+    result.accel_cmd(axis) = clampAbs(u_raw, config_.limits.accel_max(axis), result.limited);
+    status.reference[u] = ref.value;
+  }
+  return result;
+}
+
+Eigen::Vector3f ControlChain::attitudeLoop(float t_s, const VehicleState& state,
+                                           const std::array<AxisReference, 3>& ref, ChainStatus& status,
+                                           bool& limited) {
+  const VehicleModel& v = config_.vehicle;
+  const Eigen::Vector3f& rate = state.attitude_rate;
+  const Eigen::Vector3f& inertia = v.inertia;
+  // Eqs. (4)–(6) without the control term: gyroscopic coupling and rotational drag.
+  const std::array<float, 3> drift = {
+      rate.y() * rate.z() * (inertia.y() - inertia.z()) / inertia.x() - v.angular_drag.x() / inertia.x() * rate.x(),
+      rate.x() * rate.z() * (inertia.z() - inertia.x()) / inertia.y() - v.angular_drag.y() / inertia.y() * rate.y(),
+      rate.x() * rate.y() * (inertia.x() - inertia.y()) / inertia.z() - v.angular_drag.z() / inertia.z() * rate.z(),
+  };
+  Eigen::Vector3f torque;
+  for (int axis = 0; axis < 3; ++axis) {
+    const auto u = static_cast<unsigned>(axis);
+    const auto channel = static_cast<unsigned>(kRoll + axis);
+    float e = state.attitude(axis) - ref[u].value;
+    if (axis == 2) {
+      e = wrapAngle(e);  // yaw error on the shortest way round
+    }
+    const ChannelPlant plant{drift[u], 1.0F / inertia(axis)};
+    const float u_raw = laws_[channel].update(t_s, e, rate(axis) - ref[u].rate, ref[u].accel, plant,
+                                              status.channels[channel]);
+    torque(axis) = clampAbs(u_raw, config_.limits.torque_max(axis), limited);
+    status.reference[channel] = ref[u].value;
+  }
+  return torque;
+}
+
+void ControlChain::update(float t_s, float dt_s, const VehicleState& state, const Trajectory& trajectory,
+                          ChainOutput& out, ChainStatus& status) {
+  const PositionResult position = positionLoop(t_s, state, trajectory, status);
+  const AxisReference yaw = trajectory.evaluate(kYawAxis, t_s);
+  const ThrustAttitude ta = thrustAttitude(position.accel_cmd, yaw.value, config_.vehicle.mass_kg,
+                                           config_.vehicle.gravity, config_.limits.tilt_max_rad,
+                                           config_.limits.min_vertical_accel);
+  const FilteredCommand roll = filters_[0].update(ta.roll_rad, dt_s);
+  const FilteredCommand pitch = filters_[1].update(ta.pitch_rad, dt_s);
+  const std::array<AxisReference, 3> attitude_ref = {AxisReference{roll.value, roll.rate, roll.accel},
+                                                     AxisReference{pitch.value, pitch.rate, pitch.accel}, yaw};
+  bool limited = position.limited;
+  const Eigen::Vector3f torque = attitudeLoop(t_s, state, attitude_ref, status, limited);
+
+  out.accel_cmd = ta.accel;
+  out.wrench = Eigen::Vector4f(ta.thrust_n, torque.x(), torque.y(), torque.z());
+  out.mixer = mixer_.mix(out.wrench);
+
+  std::uint32_t events = 0;
+  for (const ChannelStatus& channel : status.channels) {
+    events += channel.funnel_events;
+  }
+  status.funnel_events = events;
+  status.tilt_limited = ta.tilt_limited;
+  status.output_limited = limited;
+}
+
+}  // namespace funnelfc::control

@@ -1,0 +1,98 @@
+#include "funnelfc/control/mixer.hpp"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+
+namespace funnelfc::control {
+
+void Mixer::configure(const MixerConfig& config) {
+  config_ = config;
+  const float d = config.arm_m;
+  const float kappa = config.drag_torque_coeff / config.thrust_coeff;
+  // SPEC §2: U1 = ΣT, U2 = d(T4 − T2), U3 = d(T3 − T1), U4 = (k/b)(−T1 + T2 − T3 + T4).
+  effectiveness_ << 1.0F, 1.0F, 1.0F, 1.0F,  //
+      0.0F, -d, 0.0F, d,                     //
+      -d, 0.0F, d, 0.0F,                     //
+      -kappa, kappa, -kappa, kappa;
+  allocation_ = effectiveness_.inverse();
+  for (int i = 0; i < kRotorCount; ++i) {
+    const float gain = config.efficiency[static_cast<unsigned>(i)] * config.thrust_coeff;
+    thrust_min_(i) = gain * config.omega_min * config.omega_min;
+    thrust_max_(i) = gain * config.omega_max * config.omega_max;
+  }
+}
+
+MixerOutput Mixer::mix(const Eigen::Vector4f& wrench) const {
+  MixerOutput out{};
+  Eigen::Vector4f thrust = thrust_min_;
+  if (!wrench.allFinite()) {
+    out.invalid_input = true;
+    out.saturated = true;
+  } else {
+    const Eigen::Vector4f collective = allocation_.col(0) * wrench(0);
+    Eigen::Vector4f roll_pitch = allocation_.col(1) * wrench(1) + allocation_.col(2) * wrench(2);
+    const Eigen::Vector4f yaw = allocation_.col(3) * wrench(3);
+    const float c = collective(0);  // the collective column is uniform: ΣT/4 per rotor
+
+    // 1. Largest share s of roll/pitch for which some collective level fits every rotor:
+    //    max_i(lo_i − s·rp_i) ≤ min_j(hi_j − s·rp_j)  ⇔  s·(rp_j − rp_i) ≤ hi_j − lo_i for all i, j.
+    float rp_scale = 1.0F;
+    for (int i = 0; i < kRotorCount; ++i) {
+      for (int j = 0; j < kRotorCount; ++j) {
+        const float spread = roll_pitch(j) - roll_pitch(i);
+        if (spread > 0.0F) {
+          rp_scale = std::min(rp_scale, (thrust_max_(j) - thrust_min_(i)) / spread);
+        }
+      }
+    }
+    rp_scale = std::max(rp_scale, 0.0F);
+    roll_pitch *= rp_scale;
+
+    // 2. Collective thrust clipped into the band roll/pitch leaves.
+    const float level_lo = (thrust_min_ - roll_pitch).maxCoeff();
+    const float level_hi = (thrust_max_ - roll_pitch).minCoeff();
+    const float level = std::clamp(c, level_lo, level_hi);
+    out.thrust_clipped = level < c || level > c;
+    thrust = roll_pitch.array() + level;
+
+    // 3. Yaw: the largest share that keeps every rotor inside its range.
+    float yaw_scale = 1.0F;
+    for (int i = 0; i < kRotorCount; ++i) {
+      if (yaw(i) > 0.0F) {
+        yaw_scale = std::min(yaw_scale, (thrust_max_(i) - thrust(i)) / yaw(i));
+      } else if (yaw(i) < 0.0F) {
+        yaw_scale = std::min(yaw_scale, (thrust_min_(i) - thrust(i)) / yaw(i));
+      }
+    }
+    yaw_scale = std::max(yaw_scale, 0.0F);
+    thrust += yaw * yaw_scale;
+    thrust = thrust.cwiseMax(thrust_min_).cwiseMin(thrust_max_);  // rounding only
+
+    out.roll_pitch_scale = rp_scale;
+    out.yaw_scale = yaw_scale;
+    out.saturated = rp_scale < 1.0F || yaw_scale < 1.0F || out.thrust_clipped;
+  }
+
+  const float span = config_.omega_max - config_.omega_min;
+  for (int i = 0; i < kRotorCount; ++i) {
+    const auto u = static_cast<unsigned>(i);
+    const float speed = std::sqrt(thrust(i) / (config_.efficiency[u] * config_.thrust_coeff));
+    out.rotor_speed_rad_s[u] = std::clamp(speed, config_.omega_min, config_.omega_max);
+    out.command[u] = span > 0.0F ? (out.rotor_speed_rad_s[u] - config_.omega_min) / span : 0.0F;
+  }
+  out.achieved = effectiveness_ * thrust;
+  return out;
+}
+
+Eigen::Vector4f Mixer::wrenchFromSpeeds(const std::array<float, kRotorCount>& speeds,
+                                        const std::array<float, kRotorCount>& efficiency) const {
+  Eigen::Vector4f thrust;
+  for (int i = 0; i < kRotorCount; ++i) {
+    const auto u = static_cast<unsigned>(i);
+    thrust(i) = efficiency[u] * config_.thrust_coeff * speeds[u] * speeds[u];
+  }
+  return effectiveness_ * thrust;
+}
+
+}  // namespace funnelfc::control

@@ -1,0 +1,31 @@
+#include "funnelfc/control/terminal.hpp"
+
+#include <cmath>
+
+namespace funnelfc::control {
+
+void TerminalFunction::configure(float gamma, float epsilon) {
+  gamma_ = gamma;
+  epsilon_ = epsilon;
+  l1_ = (2.0F - gamma) * std::pow(epsilon, gamma - 1.0F);
+  l2_ = (gamma - 1.0F) * std::pow(epsilon, gamma - 2.0F);
+}
+
+float TerminalFunction::value(float xi) const {
+  const float magnitude = std::fabs(xi);
+  if (magnitude >= epsilon_) {
+    return std::copysign(std::pow(magnitude, gamma_), xi);
+  }
+  return l1_ * xi + l2_ * xi * magnitude;
+}
+
+float TerminalFunction::slope(float xi) const {
+  const float magnitude = std::fabs(xi);
+  if (magnitude >= epsilon_) {
+    // |ξ|^(γ−1) = |ξ|^γ / |ξ|; one pow instead of two, and |ξ| ≥ ε > 0 here.
+    return gamma_ * std::pow(magnitude, gamma_) / magnitude;
+  }
+  return l1_ + 2.0F * l2_ * magnitude;
+}
+
+}  // namespace funnelfc::control

@@ -1,0 +1,75 @@
+#include "funnelfc/task/task_config.hpp"
+
+#include <cmath>
+
+namespace funnelfc::task {
+namespace {
+
+template <std::size_t N>
+bool allFinite(const std::array<float, N>& values) {
+  for (const float v : values) {
+    if (!std::isfinite(v)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+Eigen::Vector3f toVector(const std::array<float, 3>& v) { return {v[0], v[1], v[2]}; }
+
+void toArray(const Eigen::Vector3f& v, std::array<float, 3>& out) {
+  out[0] = v.x();
+  out[1] = v.y();
+  out[2] = v.z();
+}
+
+}  // namespace
+
+std::uint32_t periodUs(std::uint32_t rate_hz) {
+  if (rate_hz < kMinRateHz || rate_hz > kMaxRateHz || 1'000'000U % rate_hz != 0U) {
+    return 0;
+  }
+  return 1'000'000U / rate_hz;
+}
+
+bool isFinite(const hal::SensorSnapshot& s) {
+  return allFinite(s.position_m) && allFinite(s.velocity_m_s) && allFinite(s.attitude_rad) &&
+         allFinite(s.attitude_rate_rad_s);
+}
+
+control::VehicleState toVehicleState(const hal::SensorSnapshot& s) {
+  return {toVector(s.position_m), toVector(s.velocity_m_s), toVector(s.attitude_rad),
+          toVector(s.attitude_rate_rad_s)};
+}
+
+void fillSnapshot(const hal::SensorSnapshot& sample, const control::ChainOutput& out,
+                  const control::ChainStatus& status, hal::TelemetrySnapshot& snap) {
+  snap.position_m = sample.position_m;
+  snap.velocity_m_s = sample.velocity_m_s;
+  snap.attitude_rad = sample.attitude_rad;
+  std::uint8_t events = 0;
+  for (std::size_t c = 0; c < hal::kChannelCount; ++c) {
+    const control::ChannelStatus& ch = status.channels[c];
+    snap.reference[c] = status.reference[c];
+    snap.error[c] = ch.error;
+    snap.delta[c] = ch.delta;
+    snap.xi[c] = ch.xi;
+    snap.surface[c] = ch.surface;
+    if (ch.funnel_event) {
+      events = static_cast<std::uint8_t>(events | (1U << c));
+    }
+  }
+  toArray(out.accel_cmd, snap.accel_cmd_m_s2);
+  snap.thrust_n = out.wrench(0);
+  snap.torque_nm = {out.wrench(1), out.wrench(2), out.wrench(3)};
+  snap.motors.rotor_speed_rad_s = out.mixer.rotor_speed_rad_s;
+  snap.motors.normalized = out.mixer.command;
+  snap.funnel_events = status.funnel_events;
+  snap.funnel_event_mask = events;
+  snap.saturated = out.mixer.saturated ? 1U : 0U;
+  snap.tilt_limited = status.tilt_limited ? 1U : 0U;
+}
+
+hal::MotorCommand safeMotorCommand() { return {}; }
+
+}  // namespace funnelfc::task

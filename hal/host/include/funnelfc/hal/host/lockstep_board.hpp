@@ -1,0 +1,85 @@
+#pragma once
+/// @file
+/// Host backend in lockstep (simulated) time: the SITL runner owns the time line, the plant writes the sensor
+/// sample before each period and reads the motor command after it.
+
+#include <cstdint>
+
+#include "funnelfc/hal/concepts.hpp"
+#include "funnelfc/hal/types.hpp"
+
+namespace funnelfc::hal::host {
+
+/// Simulated clock: time moves only when the runner advances it.
+class LockstepClock {
+ public:
+  [[nodiscard]] std::uint64_t nowUs() const { return now_us_; }
+  void advance(std::uint64_t delta_us) { now_us_ += delta_us; }
+  void set(std::uint64_t now_us) { now_us_ = now_us; }
+
+ private:
+  std::uint64_t now_us_ = 0;
+};
+
+/// Sensor port that the plant side fills; a read returns the latest sample, if any.
+class SampleSensors {
+ public:
+  void set(const SensorSnapshot& sample) {
+    sample_ = sample;
+    available_ = true;
+  }
+  void clear() { available_ = false; }
+  bool read(SensorSnapshot& out) {
+    if (!available_) {
+      return false;
+    }
+    out = sample_;
+    return true;
+  }
+
+ private:
+  SensorSnapshot sample_{};
+  bool available_ = false;
+};
+
+/// Motor port that latches the last command for the plant side.
+class LatchedMotors {
+ public:
+  void write(const MotorCommand& command) {
+    latest_ = command;
+    ++writes_;
+  }
+  [[nodiscard]] const MotorCommand& latest() const { return latest_; }
+  [[nodiscard]] std::uint64_t writes() const { return writes_; }
+
+ private:
+  MotorCommand latest_{};
+  std::uint64_t writes_ = 0;
+};
+
+/// Sink that takes every snapshot and keeps nothing (telemetry off).
+class NullTelemetry {
+ public:
+  bool publish(const TelemetrySnapshot& /*snapshot*/) { return true; }
+};
+
+/// The lockstep host board, generic over the telemetry sink.
+template <TelemetrySink Sink>
+class LockstepBoard {
+ public:
+  explicit LockstepBoard(Sink& sink) : sink_(sink) {}
+  LockstepClock& clock() { return clock_; }
+  SampleSensors& sensors() { return sensors_; }
+  LatchedMotors& motors() { return motors_; }
+  Sink& telemetry() { return sink_; }
+
+ private:
+  LockstepClock clock_{};
+  SampleSensors sensors_{};
+  LatchedMotors motors_{};
+  Sink& sink_;
+};
+
+static_assert(Board<LockstepBoard<NullTelemetry>>);
+
+}  // namespace funnelfc::hal::host

@@ -1,0 +1,100 @@
+#pragma once
+/// @file
+/// Strict reader of TOML tables: typed fields with ranges, unknown keys refused, one clear line per error.
+
+#include <array>
+#include <cstdint>
+#include <initializer_list>
+#include <optional>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <toml++/toml.h>
+
+namespace funnelfc::sim {
+
+/// A configuration that cannot be used; what() is the one line shown to the user.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Allowed interval of a number; always finite.
+struct Range {
+  double lo;
+  double hi;
+  bool lo_open;
+  bool hi_open;
+  const char* text;  ///< how the interval is shown to the user
+  [[nodiscard]] bool contains(double v) const;
+};
+
+inline constexpr Range kFinite{-1e300, 1e300, false, false, "a finite number"};
+inline constexpr Range kPositive{0.0, 1e300, true, false, "a finite number > 0"};
+inline constexpr Range kNonNegative{0.0, 1e300, false, false, "a finite number >= 0"};
+inline constexpr Range kOpenUnit{0.0, 1.0, true, true, "a number in (0, 1)"};
+inline constexpr Range kHalfOpenUnit{0.0, 1.0, true, false, "a number in (0, 1]"};
+inline constexpr Range kClosedUnit{0.0, 1.0, false, false, "a number in [0, 1]"};
+
+/// Reads one table; every key asked for becomes known, finish() refuses the others.
+class TableReader {
+ public:
+  TableReader(const toml::table& table, std::string path, std::string file);
+
+  /// A number in @p range; absent → @p fallback, or an error when there is none.
+  double number(std::string_view key, const Range& range, std::optional<double> fallback = std::nullopt);
+  /// An array of exactly N numbers, each in @p range.
+  template <std::size_t N>
+  std::array<double, N> numbers(std::string_view key, const Range& range,
+                                std::optional<std::array<double, N>> fallback = std::nullopt) {
+    std::optional<std::vector<double>> list;
+    if (fallback) {
+      list.emplace(fallback->begin(), fallback->end());
+    }
+    const std::vector<double> v = numberList(key, range, N, std::move(list));
+    std::array<double, N> out{};
+    for (std::size_t i = 0; i < N; ++i) {
+      out[i] = v[i];
+    }
+    return out;
+  }
+  std::int64_t integer(std::string_view key, std::int64_t lo, std::int64_t hi,
+                       std::optional<std::int64_t> fallback = std::nullopt);
+  bool flag(std::string_view key, std::optional<bool> fallback = std::nullopt);
+  std::string text(std::string_view key, std::optional<std::string> fallback = std::nullopt);
+  /// A string that must be one of @p allowed.
+  std::string choice(std::string_view key, std::initializer_list<std::string_view> allowed,
+                     std::optional<std::string> fallback = std::nullopt);
+  /// A sub-table, if present.
+  std::optional<TableReader> table(std::string_view key);
+  /// An array of tables ([[key]]); empty when absent.
+  std::vector<TableReader> tables(std::string_view key);
+  /// An array of strings, each one of @p allowed.
+  std::vector<std::string> choices(std::string_view key, std::initializer_list<std::string_view> allowed);
+
+  /// Refuses any key that was never asked for.
+  void finish() const;
+
+  /// Throws the one-line error for @p key with @p what.
+  [[noreturn]] void fail(std::string_view key, const std::string& what) const;
+  [[nodiscard]] std::string field(std::string_view key) const;
+  [[nodiscard]] const std::string& file() const { return file_; }
+
+ private:
+  std::vector<double> numberList(std::string_view key, const Range& range, std::size_t count,
+                                 std::optional<std::vector<double>> fallback);
+  const toml::node* lookup(std::string_view key);
+
+  const toml::table& table_;
+  std::string path_;
+  std::string file_;
+  std::set<std::string, std::less<>> known_;
+};
+
+/// Parses @p file; syntax errors become one ConfigError line with the position.
+toml::table parseTomlFile(const std::string& file);
+
+}  // namespace funnelfc::sim

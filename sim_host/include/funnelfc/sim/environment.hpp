@@ -1,0 +1,48 @@
+#pragma once
+/// @file
+/// Disturbance profiles and the true rotor-efficiency schedule of a scenario.
+
+#include <array>
+#include <vector>
+
+#include "funnelfc/sim/plant.hpp"
+
+namespace funnelfc::sim {
+
+/// One disturbance term on a set of channels, active on [start_s, end_s):
+/// d(τ) = offset + exp_amplitude·e^(−τ/exp_time_constant_s) + sine_amplitude·sin(sine_omega·τ + sine_phase),
+/// τ = t − start_s. The paper's attitude disturbance is offset = 1, exp_amplitude = 1, exp_time_constant_s = 2,
+/// sine_amplitude = 1, sine_omega = 1.
+struct DisturbanceTerm {
+  std::array<bool, 6> channels{};  ///< x, y, z, roll, pitch, yaw
+  double start_s = 0.0;
+  double end_s = 1e300;
+  double offset = 0.0;               ///< [m/s² or rad/s²]
+  double exp_amplitude = 0.0;        ///< [m/s² or rad/s²]
+  double exp_time_constant_s = 1.0;  ///< > 0
+  double sine_amplitude = 0.0;       ///< [m/s² or rad/s²]
+  double sine_omega = 0.0;           ///< [rad/s]
+  double sine_phase = 0.0;           ///< [rad]
+
+  [[nodiscard]] double value(double t_s) const;
+};
+
+/// Sum of disturbance terms.
+struct DisturbanceProfile {
+  std::vector<DisturbanceTerm> terms;
+  [[nodiscard]] DisturbanceVector evaluate(double t_s) const;
+};
+
+/// A step of the true efficiencies at time_s.
+struct EfficiencyStep {
+  double time_s = 0.0;
+  RotorArray efficiency{1.0, 1.0, 1.0, 1.0};
+};
+
+/// Piecewise-constant ρ(t): all 1 before the first step; steps sorted by time.
+struct EfficiencySchedule {
+  std::vector<EfficiencyStep> steps;
+  [[nodiscard]] RotorArray evaluate(double t_s) const;
+};
+
+}  // namespace funnelfc::sim

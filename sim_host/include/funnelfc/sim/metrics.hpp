@@ -1,0 +1,98 @@
+#pragma once
+/// @file
+/// Run metrics of SPEC §5, accumulated one control step at a time.
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "funnelfc/hal/types.hpp"
+
+namespace funnelfc::sim {
+
+struct ChannelMetrics {
+  double max_funnel_ratio = 0.0;  ///< max |e/δ|
+  std::uint32_t funnel_events = 0;
+  double rms_error = 0.0;
+};
+
+/// Names of the control outputs whose chattering index is reported.
+inline constexpr std::array<const char*, 7> kOutputNames = {"u1x", "u1y", "u1z", "thrust", "torque_roll",
+                                                            "torque_pitch", "torque_yaw"};
+
+struct RunMetrics {
+  static constexpr double kNone = std::numeric_limits<double>::quiet_NaN();  ///< "not defined" (JSON null)
+
+  std::string scenario;
+  std::string switching;
+  double duration_s = 0.0;
+  std::uint32_t control_rate_hz = 0;
+  std::uint64_t steps = 0;
+  double fault_onset_s = kNone;
+  std::array<ChannelMetrics, 6> channels{};
+  double position_rms_nominal_10_40 = kNone;
+  double position_rms_post_fault_45_80 = kNone;
+  double position_max_error_after_fault = kNone;  ///< after the onset (40 s when the run has none)
+  double recovery_time_s = kNone;                 ///< kNone when the error never settles below δ∞
+  std::array<double, 7> chattering_iadu{};
+  std::uint64_t saturated_steps = 0;
+  std::uint64_t tilt_limited_steps = 0;
+  std::uint64_t failsafe_steps = 0;
+  std::uint32_t funnel_events = 0;
+  std::uint64_t non_finite_steps = 0;  ///< steps with a NaN or inf anywhere in the telemetry
+  double motor_command_min = 0.0;
+  double motor_command_max = 0.0;
+  std::uint64_t telemetry_drops = 0;
+  double wall_time_s = 0.0;
+  double realtime_factor = 0.0;
+
+  [[nodiscard]] nlohmann::json toJson() const;
+  /// SPEC §4 criteria; returns the failed ones, each as one line (empty = all met).
+  [[nodiscard]] std::vector<std::string> spec4Failures() const;
+};
+
+/// Accumulates RunMetrics from telemetry snapshots.
+class MetricsAccumulator {
+ public:
+  /// @param onset_s fault/disturbance onset [s] (negative: none); @param position_delta_inf recovery threshold [m].
+  MetricsAccumulator(double onset_s, double position_delta_inf, double period_s);
+  void add(const hal::TelemetrySnapshot& snapshot);
+  /// Closes the run; fills every field of @p out except identity and timing ones.
+  void finish(RunMetrics& out) const;
+
+ private:
+  struct Window {
+    double lo, hi, sum_sq = 0.0;
+    std::uint64_t count = 0;
+  };
+  double onset_s_;
+  double after_s_;
+  double threshold_;
+  double period_s_;
+  std::array<double, 6> sum_sq_{};
+  std::array<double, 6> max_ratio_{};
+  std::array<std::uint32_t, 6> events_{};
+  Window nominal_{10.0, 40.0};
+  Window post_{45.0, 80.0};
+  double max_after_ = RunMetrics::kNone;
+  double last_exceed_ = -1.0;
+  bool seen_after_ = false;
+  std::array<double, 7> previous_{};
+  std::array<double, 7> iadu_{};
+  std::uint64_t steps_ = 0;
+  std::uint64_t saturated_ = 0;
+  std::uint64_t tilt_limited_ = 0;
+  std::uint64_t failsafe_ = 0;
+  std::uint64_t non_finite_ = 0;
+  std::uint32_t funnel_events_ = 0;
+  std::uint64_t drops_ = 0;
+  double cmd_min_ = 1e300;
+  double cmd_max_ = -1e300;
+  double last_time_ = 0.0;
+};
+
+}  // namespace funnelfc::sim

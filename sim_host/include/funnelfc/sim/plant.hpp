@@ -1,0 +1,80 @@
+#pragma once
+/// @file
+/// The quadrotor plant of SPEC §2: paper eqs. (1)–(6) in double precision, fixed-step RK4.
+
+#include <Eigen/Core>
+#include <array>
+#include <functional>
+
+namespace funnelfc::sim {
+
+inline constexpr int kRotors = 4;
+using RotorArray = std::array<double, kRotors>;
+/// Disturbance accelerations d_x, d_y, d_z [m/s²], d_φ, d_θ, d_ψ [rad/s²].
+using DisturbanceVector = Eigen::Matrix<double, 6, 1>;
+
+/// True physical parameters of the simulated vehicle.
+struct PlantParams {
+  double mass_kg = 0.8;
+  double gravity = 9.81;                                  ///< [m/s²]
+  Eigen::Vector3d inertia{0.082, 0.082, 0.149};           ///< Ixx, Iyy, Izz [kg·m²]
+  double arm_m = 0.45;                                    ///< d [m]
+  double thrust_coeff = 2e-6;                             ///< b [N/(rad/s)²]
+  double drag_torque_coeff = 2.1e-7;                      ///< k [N·m/(rad/s)²]
+  Eigen::Vector3d linear_drag{0.01, 0.01, 0.01};          ///< c_x, c_y, c_z [N·s/m]
+  Eigen::Vector3d angular_drag{0.01, 0.01, 0.01};         ///< c_φ, c_θ, c_ψ [N·m·s/rad]
+  double omega_min = 0.0;                                 ///< rotor speed range [rad/s]
+  double omega_max = 1400.0;
+  double motor_time_constant_s = 0.0;                     ///< first-order rotor lag; 0 = none
+};
+
+/// Plant state: position, velocity, Euler angles, Euler-angle rates, rotor speeds.
+struct PlantState {
+  Eigen::Vector3d position{0.0, 0.0, 0.0};       ///< [m], z up
+  Eigen::Vector3d velocity{0.0, 0.0, 0.0};       ///< [m/s]
+  Eigen::Vector3d attitude{0.0, 0.0, 0.0};       ///< φ, θ, ψ [rad]
+  Eigen::Vector3d attitude_rate{0.0, 0.0, 0.0};  ///< [rad/s]
+  RotorArray rotor_speed{};                      ///< actual Ω_i [rad/s]
+};
+
+/// Rotor thrusts and the body wrench they produce.
+struct RotorWrench {
+  RotorArray thrust_n{};      ///< T_i = ρ_i·b·Ω_i² [N]
+  Eigen::Vector4d wrench{0.0, 0.0, 0.0, 0.0};  ///< U1 [N], U2, U3, U4 [N·m]
+};
+
+/// Time-varying inputs of the plant, sampled at every RK4 stage.
+struct PlantEnvironment {
+  std::function<DisturbanceVector(double)> disturbance;  ///< d(t); empty = none
+  std::function<RotorArray(double)> efficiency;          ///< ρ(t); empty = all 1
+};
+
+class Plant {
+ public:
+  explicit Plant(const PlantParams& params, const PlantState& initial = {});
+
+  /// Advances by @p dt_s [s] in @p substeps RK4 steps with rotor commands @p omega_cmd [rad/s] held.
+  void step(const RotorArray& omega_cmd, double t_s, double dt_s, int substeps, const PlantEnvironment& env);
+
+  /// U1..U4 of rotor speeds @p omega with efficiencies @p efficiency (SPEC §2 '+' layout).
+  [[nodiscard]] RotorWrench rotorWrench(const RotorArray& omega, const RotorArray& efficiency) const;
+
+  [[nodiscard]] const PlantState& state() const { return state_; }
+  [[nodiscard]] const PlantParams& params() const { return params_; }
+  /// ẍ, ÿ, z̈, φ̈, θ̈, ψ̈ of @p state under rotor commands @p omega_cmd at @p t_s.
+  [[nodiscard]] Eigen::Matrix<double, 6, 1> accelerations(const PlantState& state, const RotorArray& omega_cmd,
+                                                          double t_s, const PlantEnvironment& env) const;
+
+ private:
+  using Vector = Eigen::Matrix<double, 16, 1>;
+  [[nodiscard]] Vector derivative(const Vector& x, const RotorArray& omega_cmd, double t_s,
+                                  const PlantEnvironment& env) const;
+  [[nodiscard]] RotorArray clampSpeeds(const RotorArray& omega) const;
+  static Vector pack(const PlantState& s);
+  static PlantState unpack(const Vector& x);
+
+  PlantParams params_;
+  PlantState state_;
+};
+
+}  // namespace funnelfc::sim

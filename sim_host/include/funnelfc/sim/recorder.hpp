@@ -1,0 +1,67 @@
+#pragma once
+/// @file
+/// Host telemetry sink that records every snapshot to telemetry.csv on its own thread.
+
+#include <array>
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <thread>
+
+#include "funnelfc/hal/host/spsc_queue.hpp"
+#include "funnelfc/hal/types.hpp"
+
+namespace funnelfc::sim {
+
+/// One CSV row: the task's snapshot and the plant's true rotor efficiencies.
+struct RecordRow {
+  hal::TelemetrySnapshot snapshot;
+  std::array<float, 4> efficiency;
+};
+
+/// The CSV header, one name per column, in row order.
+[[nodiscard]] std::string csvHeader();
+/// Formats @p row as one CSV line (with '\n') into @p out; returns the characters written.
+std::size_t formatCsvRow(const RecordRow& row, char* out, std::size_t capacity);
+inline constexpr std::size_t kMaxCsvRowChars = 2048;
+
+/// Telemetry sink: publish() never blocks; a writer thread drains the queue into the CSV file.
+/// The file is written as telemetry.csv.partial and renamed to telemetry.csv by close().
+class CsvRecorder {
+ public:
+  static constexpr std::size_t kQueueCapacity = 8192;
+
+  /// Opens @p path (final name); throws std::runtime_error with one line when it cannot.
+  explicit CsvRecorder(std::filesystem::path path);
+  ~CsvRecorder();
+  CsvRecorder(const CsvRecorder&) = delete;
+  CsvRecorder& operator=(const CsvRecorder&) = delete;
+
+  /// The plant truth that accompanies the next published snapshot.
+  void annotate(const std::array<float, 4>& efficiency) { efficiency_ = efficiency; }
+  /// HAL TelemetrySink: enqueue; false (and counted) when the queue is full.
+  bool publish(const hal::TelemetrySnapshot& snapshot);
+  /// Lockstep runs: waits until the queue has room, so that no row is dropped. Never called by the task.
+  void waitForRoom() const;
+  /// Drains the queue, closes the file and gives it its final name; false on an I/O error.
+  bool close();
+  [[nodiscard]] std::uint64_t drops() const { return drops_; }
+  [[nodiscard]] std::uint64_t rows() const { return rows_.load(); }
+
+ private:
+  void writerLoop();
+
+  std::filesystem::path path_;
+  std::filesystem::path partial_;
+  std::FILE* file_ = nullptr;
+  std::array<float, 4> efficiency_{1.0F, 1.0F, 1.0F, 1.0F};
+  hal::host::SpscQueue<RecordRow, kQueueCapacity> queue_;
+  std::atomic<bool> stop_{false};
+  std::atomic<bool> io_error_{false};
+  std::atomic<std::uint64_t> rows_{0};
+  std::uint64_t drops_ = 0;
+  std::thread writer_;
+};
+
+}  // namespace funnelfc::sim

@@ -1,0 +1,42 @@
+#pragma once
+/// @file
+/// The SITL runner: plant → host HAL → control task → host HAL → plant, in lockstep time.
+
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <stdexcept>
+
+#include "funnelfc/control/switching.hpp"
+#include "funnelfc/sim/metrics.hpp"
+#include "funnelfc/sim/scenario.hpp"
+
+namespace funnelfc::sim {
+
+/// The run could not start or finish; what() is one line for the user.
+class RunError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct RunOptions {
+  bool faults = true;                              ///< apply the scenario's rotor faults
+  bool disturbances = true;                        ///< apply the scenario's disturbances
+  std::optional<control::Switching> switching;     ///< override the configured switching function
+  std::filesystem::path out_dir;                   ///< where telemetry.csv and metrics.json go; empty: nowhere
+  bool write_csv = true;                           ///< record telemetry.csv (needs out_dir)
+  std::function<void(double sim_s, double total_s)> progress;  ///< called about once a second of wall time
+};
+
+struct RunResult {
+  RunMetrics metrics;
+  std::uint64_t csv_rows = 0;
+};
+
+/// Runs @p scenario with @p options; writes the run folder when out_dir is set.
+[[nodiscard]] RunResult runScenario(const Scenario& scenario, const RunOptions& options);
+
+/// The float sensor sample the host backend gives the task for plant state @p state at @p timestamp_us.
+[[nodiscard]] hal::SensorSnapshot sampleFromPlant(const PlantState& state, std::uint64_t timestamp_us);
+
+}  // namespace funnelfc::sim

@@ -1,0 +1,53 @@
+#pragma once
+/// @file
+/// Boards and scenarios as TOML files, validated on load.
+
+#include <filesystem>
+#include <string>
+
+#include "funnelfc/sim/environment.hpp"
+#include "funnelfc/sim/plant.hpp"
+#include "funnelfc/task/task_config.hpp"
+
+namespace funnelfc::sim {
+
+/// A board configuration: the vehicle as the controller models it, its limits and gains, and the rate.
+struct BoardConfig {
+  std::string name;
+  std::filesystem::path source;
+  task::TaskConfig task{};  ///< trajectory left at its default; scenarios set it
+  PlantParams vehicle{};    ///< the same vehicle in double, the plant's default
+};
+
+/// One simulation run: board, true plant, initial state, reference, faults and disturbances.
+struct Scenario {
+  std::string name;
+  std::string description;
+  std::filesystem::path source;
+  BoardConfig board;
+  double duration_s = 10.0;
+  int plant_substeps = 4;
+  task::TaskConfig task{};   ///< the board's configuration with the scenario's overrides and trajectory
+  PlantParams plant{};       ///< the true plant
+  PlantState initial{};
+  EfficiencySchedule faults; ///< true rotor efficiency over time
+  DisturbanceProfile disturbances;
+  /// First time a fault or disturbance starts [s]; negative when there is none.
+  [[nodiscard]] double onsetS() const;
+};
+
+/// Loads a board file; throws ConfigError with one line naming the field, the value and what is allowed.
+[[nodiscard]] BoardConfig loadBoard(const std::filesystem::path& file);
+
+/// Loads a scenario file and the board it names (a path relative to the scenario file).
+[[nodiscard]] Scenario loadScenario(const std::filesystem::path& file);
+
+/// Name of a switching function as used in files and on the command line ("sign", "sat", "tanh").
+[[nodiscard]] const char* switchingName(control::Switching s);
+/// Parses a switching name; throws ConfigError naming @p what when unknown.
+[[nodiscard]] control::Switching parseSwitching(const std::string& name, const std::string& what);
+
+/// Channel names in telemetry order.
+inline constexpr std::array<const char*, 6> kChannelNames = {"x", "y", "z", "roll", "pitch", "yaw"};
+
+}  // namespace funnelfc::sim

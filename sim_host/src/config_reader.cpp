@@ -1,0 +1,279 @@
+#include "funnelfc/sim/config_reader.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace funnelfc::sim {
+namespace {
+
+std::string show(double v) {
+  std::ostringstream s;
+  s.precision(17);
+  s << v;
+  return s.str();
+}
+
+std::string describe(const toml::node& node) {
+  std::ostringstream s;
+  if (node.is_string()) {
+    s << '"' << node.as_string()->get() << '"';
+  } else if (node.is_table()) {
+    s << "a table";
+  } else if (node.is_array()) {
+    s << "an array";
+  } else if (const auto* i = node.as_integer()) {
+    s << i->get();
+  } else if (const auto* f = node.as_floating_point()) {
+    s << f->get();
+  } else if (const auto* b = node.as_boolean()) {
+    s << (b->get() ? "true" : "false");
+  } else {
+    s << "a date or time";
+  }
+  return s.str();
+}
+
+std::string joined(std::initializer_list<std::string_view> allowed) {
+  std::string out;
+  for (std::string_view a : allowed) {
+    out += out.empty() ? "" : ", ";
+    out += '"';
+    out += a;
+    out += '"';
+  }
+  return out;
+}
+
+}  // namespace
+
+bool Range::contains(double v) const {
+  if (!std::isfinite(v)) {
+    return false;
+  }
+  const bool above = lo_open ? v > lo : v >= lo;
+  const bool below = hi_open ? v < hi : v <= hi;
+  return above && below;
+}
+
+TableReader::TableReader(const toml::table& table, std::string path, std::string file)
+    : table_(table), path_(std::move(path)), file_(std::move(file)) {}
+
+std::string TableReader::field(std::string_view key) const {
+  return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
+}
+
+void TableReader::fail(std::string_view key, const std::string& what) const {
+  throw ConfigError(file_ + ": field '" + field(key) + "': " + what);
+}
+
+const toml::node* TableReader::lookup(std::string_view key) {
+  known_.emplace(key);
+  return table_.get(key);
+}
+
+double TableReader::number(std::string_view key, const Range& range, std::optional<double> fallback) {
+  const toml::node* node = lookup(key);
+  if (node == nullptr) {
+    if (!fallback) {
+      fail(key, std::string("missing (expected ") + range.text + ")");
+    }
+    return *fallback;
+  }
+  double v = 0.0;
+  if (const auto* f = node->as_floating_point()) {
+    v = f->get();
+  } else if (const auto* i = node->as_integer()) {
+    v = static_cast<double>(i->get());
+  } else {
+    fail(key, "value " + describe(*node) + " has the wrong type (expected " + range.text + ")");
+  }
+  if (!range.contains(v)) {
+    fail(key, "value " + show(v) + " is not allowed (expected " + range.text + ")");
+  }
+  return v;
+}
+
+std::vector<double> TableReader::numberList(std::string_view key, const Range& range, std::size_t count,
+                                            std::optional<std::vector<double>> fallback) {
+  const toml::node* node = lookup(key);
+  const std::string expected = "an array of " + std::to_string(count) + " numbers, each " + range.text;
+  if (node == nullptr) {
+    if (!fallback) {
+      fail(key, "missing (expected " + expected + ")");
+    }
+    return *fallback;
+  }
+  const toml::array* array = node->as_array();
+  if (array == nullptr || array->size() != count) {
+    fail(key, "value " + describe(*node) + " is not allowed (expected " + expected + ")");
+  }
+  std::vector<double> out;
+  for (std::size_t i = 0; i < count; ++i) {
+    const toml::node& item = *array->get(i);
+    double v = 0.0;
+    if (const auto* f = item.as_floating_point()) {
+      v = f->get();
+    } else if (const auto* n = item.as_integer()) {
+      v = static_cast<double>(n->get());
+    } else {
+      fail(key, "element " + std::to_string(i) + " " + describe(item) + " has the wrong type (expected " +
+                    range.text + ")");
+    }
+    if (!range.contains(v)) {
+      fail(key, "element " + std::to_string(i) + " value " + show(v) + " is not allowed (expected " + range.text +
+                    ")");
+    }
+    out.push_back(v);
+  }
+  return out;
+}
+
+std::int64_t TableReader::integer(std::string_view key, std::int64_t lo, std::int64_t hi,
+                                  std::optional<std::int64_t> fallback) {
+  const toml::node* node = lookup(key);
+  const std::string expected = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+  if (node == nullptr) {
+    if (!fallback) {
+      fail(key, "missing (expected " + expected + ")");
+    }
+    return *fallback;
+  }
+  const auto* i = node->as_integer();
+  if (i == nullptr) {
+    fail(key, "value " + describe(*node) + " has the wrong type (expected " + expected + ")");
+  }
+  if (i->get() < lo || i->get() > hi) {
+    fail(key, "value " + std::to_string(i->get()) + " is not allowed (expected " + expected + ")");
+  }
+  return i->get();
+}
+
+bool TableReader::flag(std::string_view key, std::optional<bool> fallback) {
+  const toml::node* node = lookup(key);
+  if (node == nullptr) {
+    if (!fallback) {
+      fail(key, "missing (expected true or false)");
+    }
+    return *fallback;
+  }
+  const auto* b = node->as_boolean();
+  if (b == nullptr) {
+    fail(key, "value " + describe(*node) + " has the wrong type (expected true or false)");
+  }
+  return b->get();
+}
+
+std::string TableReader::text(std::string_view key, std::optional<std::string> fallback) {
+  const toml::node* node = lookup(key);
+  if (node == nullptr) {
+    if (!fallback) {
+      fail(key, "missing (expected a string)");
+    }
+    return *fallback;
+  }
+  const auto* s = node->as_string();
+  if (s == nullptr) {
+    fail(key, "value " + describe(*node) + " has the wrong type (expected a string)");
+  }
+  return s->get();
+}
+
+std::string TableReader::choice(std::string_view key, std::initializer_list<std::string_view> allowed,
+                                std::optional<std::string> fallback) {
+  const std::string expected = "one of " + joined(allowed);
+  const toml::node* node = table_.get(key);
+  if (node != nullptr && !node->is_string()) {
+    known_.emplace(key);
+    fail(key, "value " + describe(*node) + " has the wrong type (expected " + expected + ")");
+  }
+  const std::string v = text(key, std::move(fallback));
+  for (std::string_view a : allowed) {
+    if (v == a) {
+      return v;
+    }
+  }
+  fail(key, "value \"" + v + "\" is not allowed (expected " + expected + ")");
+}
+
+std::vector<std::string> TableReader::choices(std::string_view key, std::initializer_list<std::string_view> allowed) {
+  const toml::node* node = lookup(key);
+  const std::string expected = "an array of strings, each one of " + joined(allowed);
+  if (node == nullptr) {
+    fail(key, "missing (expected " + expected + ")");
+  }
+  const toml::array* array = node->as_array();
+  if (array == nullptr || array->empty()) {
+    fail(key, "value " + describe(*node) + " is not allowed (expected " + expected + ")");
+  }
+  std::vector<std::string> out;
+  for (const toml::node& item : *array) {
+    const auto* s = item.as_string();
+    bool ok = false;
+    if (s != nullptr) {
+      for (std::string_view a : allowed) {
+        ok = ok || s->get() == a;
+      }
+    }
+    if (!ok) {
+      fail(key, "element " + describe(item) + " is not allowed (expected " + expected + ")");
+    }
+    out.push_back(s->get());
+  }
+  return out;
+}
+
+std::optional<TableReader> TableReader::table(std::string_view key) {
+  const toml::node* node = lookup(key);
+  if (node == nullptr) {
+    return std::nullopt;
+  }
+  const toml::table* t = node->as_table();
+  if (t == nullptr) {
+    fail(key, "value " + describe(*node) + " has the wrong type (expected a table)");
+  }
+  return TableReader(*t, field(key), file_);
+}
+
+std::vector<TableReader> TableReader::tables(std::string_view key) {
+  std::vector<TableReader> out;
+  const toml::node* node = lookup(key);
+  if (node == nullptr) {
+    return out;
+  }
+  const toml::array* array = node->as_array();
+  if (array == nullptr || !array->is_array_of_tables()) {
+    fail(key, "value " + describe(*node) + " has the wrong type (expected an array of tables, [[" +
+                  std::string(key) + "]])");
+  }
+  for (std::size_t i = 0; i < array->size(); ++i) {
+    out.emplace_back(*array->get(i)->as_table(), field(key) + "[" + std::to_string(i) + "]", file_);
+  }
+  return out;
+}
+
+void TableReader::finish() const {
+  for (const auto& [key, node] : table_) {
+    if (known_.find(key.str()) == known_.end()) {
+      std::string allowed;
+      for (const std::string& k : known_) {
+        allowed += allowed.empty() ? k : ", " + k;
+      }
+      throw ConfigError(file_ + ": field '" + field(key.str()) + "': unknown key (allowed here: " + allowed + ")");
+    }
+  }
+}
+
+toml::table parseTomlFile(const std::string& file) {
+  try {
+    return toml::parse_file(file);
+  } catch (const toml::parse_error& e) {
+    const auto& where = e.source().begin;
+    if (where.line == 0) {
+      throw ConfigError(file + ": cannot read the file (" + std::string(e.description()) + ")");
+    }
+    throw ConfigError(file + ":" + std::to_string(where.line) + ":" + std::to_string(where.column) +
+                      ": not valid TOML (" + std::string(e.description()) + ")");
+  }
+}
+
+}  // namespace funnelfc::sim

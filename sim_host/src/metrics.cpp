@@ -1,0 +1,193 @@
+#include "funnelfc/sim/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "funnelfc/sim/scenario.hpp"
+
+namespace funnelfc::sim {
+namespace {
+
+nlohmann::json numberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+template <std::size_t N>
+bool allFinite(const std::array<float, N>& a) {
+  return std::all_of(a.begin(), a.end(), [](float v) { return std::isfinite(v); });
+}
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(4);
+  s << v;
+  return s.str();
+}
+
+}  // namespace
+
+MetricsAccumulator::MetricsAccumulator(double onset_s, double position_delta_inf, double period_s)
+    : onset_s_(onset_s), after_s_(onset_s >= 0.0 ? onset_s : 40.0), threshold_(position_delta_inf),
+      period_s_(period_s) {}
+
+void MetricsAccumulator::add(const hal::TelemetrySnapshot& s) {
+  const double t = static_cast<double>(s.timestamp_us) * 1e-6;
+  last_time_ = t;
+  if (s.mode == hal::TaskMode::Failsafe) {
+    ++failsafe_;
+  }
+  const bool finite = allFinite(s.position_m) && allFinite(s.attitude_rad) && allFinite(s.error) &&
+                      allFinite(s.delta) && allFinite(s.xi) && allFinite(s.surface) && allFinite(s.accel_cmd_m_s2) &&
+                      std::isfinite(s.thrust_n) && allFinite(s.torque_nm) && allFinite(s.motors.normalized) &&
+                      allFinite(s.motors.rotor_speed_rad_s);
+  if (!finite) {
+    ++non_finite_;
+  }
+  for (std::size_t c = 0; c < 6; ++c) {
+    const double e = s.error[c];
+    sum_sq_[c] += e * e;
+    if (s.delta[c] > 0.0F) {
+      max_ratio_[c] = std::max(max_ratio_[c], std::fabs(e) / static_cast<double>(s.delta[c]));
+    }
+    if ((s.funnel_event_mask >> c) & 1U) {
+      ++events_[c];
+    }
+  }
+  const double ex = s.error[0];
+  const double ey = s.error[1];
+  const double ez = s.error[2];
+  const double e2 = ex * ex + ey * ey + ez * ez;
+  for (Window* w : {&nominal_, &post_}) {
+    if (t >= w->lo && t < w->hi) {
+      w->sum_sq += e2;
+      ++w->count;
+    }
+  }
+  const double e3 = std::sqrt(e2);
+  if (t >= after_s_) {
+    max_after_ = seen_after_ ? std::max(max_after_, e3) : e3;
+    seen_after_ = true;
+    if (!(e3 < threshold_)) {
+      last_exceed_ = t;
+    }
+  }
+  const std::array<double, 7> outputs = {s.accel_cmd_m_s2[0], s.accel_cmd_m_s2[1], s.accel_cmd_m_s2[2], s.thrust_n,
+                                         s.torque_nm[0],      s.torque_nm[1],      s.torque_nm[2]};
+  if (steps_ > 0) {
+    for (std::size_t i = 0; i < outputs.size(); ++i) {
+      iadu_[i] += std::fabs(outputs[i] - previous_[i]);
+    }
+  }
+  previous_ = outputs;
+  for (const float cmd : s.motors.normalized) {
+    cmd_min_ = std::min(cmd_min_, static_cast<double>(cmd));
+    cmd_max_ = std::max(cmd_max_, static_cast<double>(cmd));
+  }
+  saturated_ += s.saturated;
+  tilt_limited_ += s.tilt_limited;
+  funnel_events_ = s.funnel_events;
+  drops_ = s.telemetry_drops;
+  ++steps_;
+}
+
+void MetricsAccumulator::finish(RunMetrics& m) const {
+  m.steps = steps_;
+  m.fault_onset_s = onset_s_ >= 0.0 ? onset_s_ : RunMetrics::kNone;
+  for (std::size_t c = 0; c < 6; ++c) {
+    m.channels[c].max_funnel_ratio = max_ratio_[c];
+    m.channels[c].funnel_events = events_[c];
+    m.channels[c].rms_error = steps_ > 0 ? std::sqrt(sum_sq_[c] / static_cast<double>(steps_)) : RunMetrics::kNone;
+  }
+  auto rms = [](const Window& w) {
+    return w.count > 0 ? std::sqrt(w.sum_sq / static_cast<double>(w.count)) : RunMetrics::kNone;
+  };
+  m.position_rms_nominal_10_40 = rms(nominal_);
+  m.position_rms_post_fault_45_80 = rms(post_);
+  m.position_max_error_after_fault = seen_after_ ? max_after_ : RunMetrics::kNone;
+  if (!seen_after_) {
+    m.recovery_time_s = RunMetrics::kNone;
+  } else if (last_exceed_ < 0.0) {
+    m.recovery_time_s = 0.0;
+  } else if (last_exceed_ + period_s_ > last_time_) {
+    m.recovery_time_s = RunMetrics::kNone;  // still outside at the end of the run
+  } else {
+    m.recovery_time_s = last_exceed_ + period_s_ - after_s_;
+  }
+  m.chattering_iadu = iadu_;
+  m.saturated_steps = saturated_;
+  m.tilt_limited_steps = tilt_limited_;
+  m.failsafe_steps = failsafe_;
+  m.funnel_events = funnel_events_;
+  m.non_finite_steps = non_finite_;
+  m.motor_command_min = steps_ > 0 ? cmd_min_ : 0.0;
+  m.motor_command_max = steps_ > 0 ? cmd_max_ : 0.0;
+  m.telemetry_drops = drops_;
+}
+
+nlohmann::json RunMetrics::toJson() const {
+  nlohmann::json j;
+  j["scenario"] = scenario;
+  j["switching"] = switching;
+  j["duration_s"] = duration_s;
+  j["control_rate_hz"] = control_rate_hz;
+  j["steps"] = steps;
+  j["fault_onset_s"] = numberOrNull(fault_onset_s);
+  for (std::size_t c = 0; c < 6; ++c) {
+    j["channels"][kChannelNames[c]] = {{"max_funnel_ratio", channels[c].max_funnel_ratio},
+                                       {"funnel_events", channels[c].funnel_events},
+                                       {"rms_error", numberOrNull(channels[c].rms_error)}};
+  }
+  j["position_rms_m"] = {{"nominal_10_40", numberOrNull(position_rms_nominal_10_40)},
+                         {"post_fault_45_80", numberOrNull(position_rms_post_fault_45_80)}};
+  j["position_max_error_after_fault_m"] = numberOrNull(position_max_error_after_fault);
+  j["recovery_time_s"] = numberOrNull(recovery_time_s);
+  for (std::size_t i = 0; i < kOutputNames.size(); ++i) {
+    j["chattering_iadu"][kOutputNames[i]] = chattering_iadu[i];
+  }
+  j["saturated_steps"] = saturated_steps;
+  j["tilt_limited_steps"] = tilt_limited_steps;
+  j["failsafe_steps"] = failsafe_steps;
+  j["funnel_events"] = funnel_events;
+  j["non_finite_steps"] = non_finite_steps;
+  j["motor_command_range"] = {motor_command_min, motor_command_max};
+  j["telemetry_drops"] = telemetry_drops;
+  j["wall_time_s"] = wall_time_s;
+  j["realtime_factor"] = realtime_factor;
+  j["spec4_failures"] = spec4Failures();
+  return j;
+}
+
+std::vector<std::string> RunMetrics::spec4Failures() const {
+  std::vector<std::string> failed;
+  for (std::size_t c = 0; c < 6; ++c) {
+    if (!(channels[c].max_funnel_ratio < 0.9)) {
+      failed.push_back(std::string(kChannelNames[c]) + ": max |e/delta| = " + fmt(channels[c].max_funnel_ratio) +
+                       " (need < 0.9)");
+    }
+    if (channels[c].funnel_events != 0) {
+      failed.push_back(std::string(kChannelNames[c]) + ": " + std::to_string(channels[c].funnel_events) +
+                       " funnel events (need 0)");
+    }
+  }
+  if (!(position_rms_nominal_10_40 <= 0.005)) {
+    failed.push_back("position RMS [10, 40) s = " + fmt(position_rms_nominal_10_40) + " m (need <= 0.005)");
+  }
+  if (!(position_rms_post_fault_45_80 <= 0.025)) {
+    failed.push_back("position RMS [45, 80) s = " + fmt(position_rms_post_fault_45_80) + " m (need <= 0.025)");
+  }
+  if (!(position_max_error_after_fault <= 0.05)) {
+    failed.push_back("max 3D error after the fault = " + fmt(position_max_error_after_fault) + " m (need <= 0.05)");
+  }
+  if (non_finite_steps != 0) {
+    failed.push_back(std::to_string(non_finite_steps) + " steps with NaN or inf (need 0)");
+  }
+  if (motor_command_min < 0.0 || motor_command_max > 1.0) {
+    failed.push_back("motor commands in [" + fmt(motor_command_min) + ", " + fmt(motor_command_max) +
+                     "] (need inside [0, 1])");
+  }
+  if (failsafe_steps != 0) {
+    failed.push_back(std::to_string(failsafe_steps) + " failsafe steps (need 0)");
+  }
+  return failed;
+}
+
+}  // namespace funnelfc::sim

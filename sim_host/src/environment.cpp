@@ -1,5 +1,6 @@
 #include "funnelfc/sim/environment.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace funnelfc::sim {
@@ -17,6 +18,58 @@ double DisturbanceTerm::value(double t_s) const {
     v += sine_amplitude * std::sin(sine_omega * tau + sine_phase);
   }
   return v;
+}
+
+void DisturbanceTerm::accumulateGrid(double t0, double step, int count, double* out) const {
+  int first = 0;
+  while (first < count && t0 + first * step < start_s) {
+    ++first;
+  }
+  if (first == count) {
+    return;
+  }
+  // Exponential and sine move along the grid by constant factors: e^(−step/T) and a rotation by ω·step.
+  const double tau0 = t0 + first * step - start_s;
+  double decay = exp_amplitude != 0.0 ? exp_amplitude * std::exp(-tau0 / exp_time_constant_s) : 0.0;
+  const double decay_factor = exp_amplitude != 0.0 ? std::exp(-step / exp_time_constant_s) : 0.0;
+  double sine = 0.0;
+  double cosine = 0.0;
+  double rot_sin = 0.0;
+  double rot_cos = 1.0;
+  if (sine_amplitude != 0.0) {
+    sine = sine_amplitude * std::sin(sine_omega * tau0 + sine_phase);
+    cosine = sine_amplitude * std::cos(sine_omega * tau0 + sine_phase);
+    rot_sin = std::sin(sine_omega * step);
+    rot_cos = std::cos(sine_omega * step);
+  }
+  for (int j = first; j < count; ++j) {
+    if (t0 + j * step >= end_s) {
+      break;
+    }
+    out[j] += offset + decay + sine;
+    decay *= decay_factor;
+    const double next_sine = sine * rot_cos + cosine * rot_sin;
+    cosine = cosine * rot_cos - sine * rot_sin;
+    sine = next_sine;
+  }
+}
+
+void DisturbanceProfile::sampleGrid(double t0, double step, int count, DisturbanceVector* out) const {
+  for (int j = 0; j < count; ++j) {
+    out[j].setZero();
+  }
+  double values[kMaxGridPoints];
+  for (const DisturbanceTerm& term : terms) {
+    std::fill(values, values + count, 0.0);
+    term.accumulateGrid(t0, step, count, values);
+    for (int j = 0; j < count; ++j) {
+      for (int c = 0; c < 6; ++c) {
+        if (term.channels[c]) {
+          out[j](c) += values[j];
+        }
+      }
+    }
+  }
 }
 
 DisturbanceVector DisturbanceProfile::evaluate(double t_s) const {

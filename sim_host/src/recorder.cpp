@@ -1,7 +1,11 @@
 #include "funnelfc/sim/recorder.hpp"
 
+#include <algorithm>
+#include <bit>
 #include <charconv>
 #include <chrono>
+#include <cmath>
+#include <cstring>
 #include <stdexcept>
 #include <vector>
 
@@ -10,16 +14,110 @@
 namespace funnelfc::sim {
 namespace {
 
+constexpr int kDigits = 8;  // significant digits
+
+/// 10^k for k in [−60, 60], exact where double can hold it.
+struct PowersOfTen {
+  std::array<double, 121> values{};
+  PowersOfTen() {
+    for (int k = -60; k <= 60; ++k) {
+      values[static_cast<std::size_t>(k + 60)] = std::pow(10.0, k);
+    }
+  }
+  [[nodiscard]] double operator()(int k) const { return values[static_cast<std::size_t>(k + 60)]; }
+};
+const PowersOfTen kPow10;
+
+/// "00".."99", for writing two digits at a time.
+struct DigitPairs {
+  std::array<char, 200> chars{};
+  DigitPairs() {
+    for (int i = 0; i < 100; ++i) {
+      chars[static_cast<std::size_t>(2 * i)] = static_cast<char>('0' + i / 10);
+      chars[static_cast<std::size_t>(2 * i + 1)] = static_cast<char>('0' + i % 10);
+    }
+  }
+  void write(char* out, std::uint32_t two_digits) const { std::memcpy(out, &chars[2U * two_digits], 2); }
+};
+const DigitPairs kPairs;
+
+}  // namespace
+
+char* formatFloat(char* p, float value) {
+  const auto bits = std::bit_cast<std::uint32_t>(value);
+  const int biased = static_cast<int>((bits >> 23U) & 0xFFU);
+  if (biased == 0xFF || biased == 0) [[unlikely]] {  // nan, inf, zero, subnormals
+    if (std::isnan(value)) {
+      std::memcpy(p, "nan", 3);
+      return p + 3;
+    }
+    return std::to_chars(p, p + 16, value).ptr;
+  }
+  // Signs and exponents of telemetry change from row to row: no branch on them. Copies have fixed sizes
+  // (inlined stores, no library call); what they write past the returned end is scratch.
+  *p = '-';
+  p += bits >> 31U;
+  const double v = std::fabs(static_cast<double>(value));
+  int e10 = ((biased - 127) * 1233) >> 12;  // ⌊e2·log10 2⌋: the decimal exponent or one below it
+  e10 += static_cast<int>(v >= kPow10(e10 + 1));
+  auto n = static_cast<std::uint32_t>(v * kPow10(kDigits - 1 - e10) + 0.5);
+  if (n >= 100'000'000U) [[unlikely]] {  // rounding carried into a ninth digit
+    n = (n + 5U) / 10U;
+    ++e10;
+  }
+  char digits[16] = {};
+  const std::uint32_t hi = n / 10000U;
+  const std::uint32_t lo = n % 10000U;
+  kPairs.write(digits, hi / 100U);
+  kPairs.write(digits + 2, hi % 100U);
+  kPairs.write(digits + 4, lo / 100U);
+  kPairs.write(digits + 6, lo % 100U);
+  int last = kDigits - 1;
+  while (last > 0 && digits[last] == '0') {
+    --last;
+  }
+  if (e10 >= 0 && e10 < kDigits) {  // ddd.ddd
+    const int whole = e10 + 1;
+    std::memcpy(p, digits, 8);
+    std::memcpy(p + whole + 1, digits + whole, 8);
+    p[whole] = '.';
+    return p + (last >= whole ? last + 2 : whole);
+  }
+  if (e10 < 0 && e10 >= -5) {  // 0.000ddd
+    std::memcpy(p, "0.00000", 8);
+    std::memcpy(p + 1 - e10, digits, 8);
+    return p + 1 - e10 + last + 1;
+  }
+  p[0] = digits[0];  // d.ddde±x
+  p[1] = '.';
+  std::memcpy(p + 2, digits + 1, 8);
+  p += last > 0 ? last + 2 : 1;
+  p[0] = 'e';
+  p[1] = '-';
+  p += 1 + static_cast<int>(e10 < 0);
+  const auto e = static_cast<std::uint32_t>(e10 < 0 ? -e10 : e10);
+  if (e >= 10U) {
+    kPairs.write(p, e);
+    return p + 2;
+  }
+  *p = static_cast<char>('0' + e);
+  return p + 1;
+}
+
+namespace {
+
+/// Collects a row's cells, each formatted into its own slot (formatFloat may write up to 20 bytes), then joins them: the cells do not depend on
+/// one another, so their digit arithmetic overlaps instead of waiting on the previous cell's length.
 class RowWriter {
  public:
-  RowWriter(char* out, std::size_t capacity) : p_(out), end_(out + capacity) {}
   void value(float v) {
-    p_ = std::to_chars(p_, end_, v).ptr;
-    *p_++ = ',';
+    lengths_[count_] = static_cast<std::uint8_t>(formatFloat(cells_[count_], v) - cells_[count_]);
+    ++count_;
   }
   void value(std::uint64_t v) {
-    p_ = std::to_chars(p_, end_, v).ptr;
-    *p_++ = ',';
+    lengths_[count_] = static_cast<std::uint8_t>(std::to_chars(cells_[count_], cells_[count_] + kCell, v).ptr -
+                                                 cells_[count_]);
+    ++count_;
   }
   template <std::size_t N>
   void values(const std::array<float, N>& a) {
@@ -27,14 +125,25 @@ class RowWriter {
       value(v);
     }
   }
-  char* end() {
-    p_[-1] = '\n';  // the last separator becomes the line end
-    return p_;
+  /// Joins the cells with ',' and ends the line; @p out holds at least kMaxCsvRowChars.
+  std::size_t join(char* out) const {
+    char* p = out;
+    for (std::size_t i = 0; i < count_; ++i) {
+      std::memcpy(p, cells_[i], kCell);  // whole slot; the tail is overwritten by what follows
+      p += lengths_[i];
+      *p++ = ',';
+    }
+    p[-1] = '\n';
+    return static_cast<std::size_t>(p - out);
   }
 
  private:
-  char* p_;
-  char* end_;
+  static constexpr std::size_t kCell = 24;
+  static constexpr std::size_t kMaxCells = 64;
+  static_assert(kMaxCells * (kCell + 1) <= kMaxCsvRowChars);
+  char cells_[kMaxCells][kCell];
+  std::uint8_t lengths_[kMaxCells];
+  std::size_t count_ = 0;
 };
 
 }  // namespace
@@ -54,7 +163,7 @@ std::string csvHeader() {
 
 std::size_t formatCsvRow(const RecordRow& row, char* out, std::size_t capacity) {
   const hal::TelemetrySnapshot& s = row.snapshot;
-  RowWriter w(out, capacity);
+  RowWriter w;
   w.value(s.time_s);
   w.value(static_cast<std::uint64_t>(s.mode));
   w.values(s.position_m);
@@ -73,7 +182,7 @@ std::size_t formatCsvRow(const RecordRow& row, char* out, std::size_t capacity) 
   w.value(static_cast<std::uint64_t>(s.funnel_events));
   w.value(static_cast<std::uint64_t>(s.funnel_event_mask));
   w.value(static_cast<std::uint64_t>(s.saturated));
-  return static_cast<std::size_t>(w.end() - out);
+  return capacity >= kMaxCsvRowChars ? w.join(out) : 0;
 }
 
 CsvRecorder::CsvRecorder(std::filesystem::path path) : path_(std::move(path)) {
@@ -106,14 +215,16 @@ bool CsvRecorder::publish(const hal::TelemetrySnapshot& snapshot) {
   return true;
 }
 
-void CsvRecorder::waitForRoom() const {
-  while (queue_.size() >= kQueueCapacity) {
+void CsvRecorder::waitForRoom() {
+  while (!queue_.hasRoom()) {
     std::this_thread::sleep_for(std::chrono::microseconds(50));
   }
 }
 
 void CsvRecorder::writerLoop() {
   constexpr std::size_t kFlushAt = 1U << 20;
+  std::error_code ignored;
+  std::filesystem::remove(path_, ignored);  // a previous run's file: freeing its pages is this thread's work
   std::vector<char> buffer(kFlushAt + kMaxCsvRowChars);
   std::size_t used = 0;
   RecordRow row{};

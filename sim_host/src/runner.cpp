@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <memory>
 #include <optional>
 #include <sstream>
 
@@ -71,11 +72,11 @@ RunMetrics runLoop(const Scenario& sc, const RunOptions& opt, const task::TaskCo
   PlantEnvironment env;
   double onset = -1.0;
   if (opt.faults && !sc.faults.steps.empty()) {
-    env.efficiency = [&sc](double t) { return sc.faults.evaluate(t); };
+    env.efficiency = &sc.faults;
     onset = sc.faults.steps.front().time_s;
   }
   if (opt.disturbances && !sc.disturbances.terms.empty()) {
-    env.disturbance = [&sc](double t) { return sc.disturbances.evaluate(t); };
+    env.disturbance = &sc.disturbances;
     for (const DisturbanceTerm& d : sc.disturbances.terms) {
       onset = onset < 0.0 ? d.start_s : std::min(onset, d.start_s);
     }
@@ -113,7 +114,7 @@ RunMetrics runLoop(const Scenario& sc, const RunOptions& opt, const task::TaskCo
     board.clock().set(now_us);
     board.sensors().set(sampleFromPlant(plant.state(), now_us));
     if (recorder != nullptr) {
-      const RotorArray rho = env.efficiency ? env.efficiency(t) : RotorArray{1.0, 1.0, 1.0, 1.0};
+      const RotorArray rho = env.efficiency != nullptr ? env.efficiency->evaluate(t) : RotorArray{1.0, 1.0, 1.0, 1.0};
       recorder->annotate({static_cast<float>(rho[0]), static_cast<float>(rho[1]), static_cast<float>(rho[2]),
                           static_cast<float>(rho[3])});
       recorder->waitForRoom();
@@ -155,7 +156,7 @@ RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
   }
   const auto t0 = Clock::now();
   RunResult result;
-  std::optional<CsvRecorder> recorder;
+  std::unique_ptr<CsvRecorder> recorder;  // on the heap: its queue is megabytes
   if (!opt.out_dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(opt.out_dir, ec);
@@ -164,14 +165,14 @@ RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
     }
     if (opt.write_csv) {
       try {
-        recorder.emplace(opt.out_dir / "telemetry.csv");
+        recorder = std::make_unique<CsvRecorder>(opt.out_dir / "telemetry.csv");
       } catch (const std::runtime_error& e) {
         throw RunError(e.what());
       }
     }
   }
   if (recorder) {
-    result.metrics = runLoop(sc, opt, cfg, *recorder, &*recorder);
+    result.metrics = runLoop(sc, opt, cfg, *recorder, recorder.get());
     if (!recorder->close()) {
       throw RunError((opt.out_dir / "telemetry.csv").string() + ": write failed");
     }

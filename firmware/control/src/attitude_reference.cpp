@@ -6,14 +6,14 @@
 namespace funnelfc::control {
 
 ThrustAttitude thrustAttitude(const Eigen::Vector3f& accel_cmd, float yaw_rad, float mass_kg, float gravity,
-                              float tilt_max_rad, float min_vertical_accel) {
+                              float tan_tilt_max, float min_vertical_accel) {
   ThrustAttitude out{};
   // The thrust must point up: keep U1z + g positive, so that (9) never flips the vehicle.
   const float vertical = std::max(accel_cmd.z() + gravity, min_vertical_accel);
   float ax = accel_cmd.x();
   float ay = accel_cmd.y();
   const float horizontal = std::sqrt(ax * ax + ay * ay);
-  const float horizontal_max = vertical * std::tan(tilt_max_rad);
+  const float horizontal_max = vertical * tan_tilt_max;
   if (horizontal > horizontal_max) {
     const float scale = horizontal_max / horizontal;
     ax *= scale;

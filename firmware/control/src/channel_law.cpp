@@ -44,8 +44,9 @@ float ChannelLaw::update(float t_s, float e, float e_dot, float ref_accel, const
     tr = transformError(e, e_dot, funnel, settings_.funnel_guard);
   }
 
-  const float sig = terminal_.value(tr.xi);
-  const float sig_slope = terminal_.slope(tr.xi);
+  const TerminalFunction::Sample terminal = terminal_.evaluate(tr.xi);
+  const float sig = terminal.value;
+  const float sig_slope = terminal.slope;
   const float surface = tr.xi_dot + gains_.alpha * tr.xi + gains_.beta * sig;         // eq. (13)
   const float scale = funnel.delta * tr.one_minus_z2;                                   // δ(1 − z²)
   const float surface_phys = scale * surface;
@@ -54,11 +55,11 @@ float ChannelLaw::update(float t_s, float e, float e_dot, float ref_accel, const
   // Eqs. (15)–(16) multiplied through by δ(1 − z²) (SPEC §3): the first four terms are the funnel's own
   // motion, the bracket the surface dynamics and reaching law, K·sw the robust term with D̄ + η = K·r.
   const float funnel_terms = 2.0F * tr.z_dot * funnel.delta_dot + tr.z * funnel.delta_ddot -
-                             2.0F * funnel.delta * tr.z * tr.z_dot * tr.z_dot / tr.one_minus_z2;
+                             2.0F * funnel.delta * tr.z * tr.z_dot * tr.xi_dot;  // ż/(1 − z²) = ξ̇
   const float surface_terms =
       scale * (gains_.alpha * tr.xi_dot + gains_.beta * sig_slope * tr.xi_dot + gains_.k_s * surface);
   const float u =
-      (-plant.drift + ref_accel + funnel_terms - surface_terms - gains_.k_robust * sw) / plant.input_gain;
+      (-plant.drift + ref_accel + funnel_terms - surface_terms - gains_.k_robust * sw) * plant.inverse_gain;
 
   status.error = e;
   status.delta = funnel.delta;

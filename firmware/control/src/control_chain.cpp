@@ -43,6 +43,12 @@ void ControlChain::configure(const ControllerConfig& config) {
     filter.configure(config.filter_natural_frequency, config.filter_damping);
   }
   mixer_.configure(config.mixer);
+  tan_tilt_max_ = std::tan(config.limits.tilt_max_rad);
+  const VehicleModel& v = config.vehicle;
+  const Eigen::Vector3f& in = v.inertia;
+  drag_per_mass_ = v.linear_drag / v.mass_kg;
+  gyro_coupling_ = {(in.y() - in.z()) / in.x(), (in.z() - in.x()) / in.y(), (in.x() - in.y()) / in.z()};
+  angular_drag_per_inertia_ = v.angular_drag.cwiseQuotient(in);
 }
 
 ChainStartResult ControlChain::start(float t_s, const VehicleState& state, const Trajectory& trajectory) {
@@ -64,7 +70,7 @@ ChainStartResult ControlChain::start(float t_s, const VehicleState& state, const
   const PositionResult position = positionLoop(t_s, state, trajectory, scratch);
   const float yaw_ref = trajectory.evaluate(kYawAxis, t_s).value;
   const ThrustAttitude ta = thrustAttitude(position.accel_cmd, yaw_ref, config_.vehicle.mass_kg,
-                                           config_.vehicle.gravity, config_.limits.tilt_max_rad,
+                                           config_.vehicle.gravity, tan_tilt_max_,
                                            config_.limits.min_vertical_accel);
   filters_[0].reset(ta.roll_rad);
   filters_[1].reset(ta.pitch_rad);
@@ -82,12 +88,11 @@ ChainStartResult ControlChain::start(float t_s, const VehicleState& state, const
 ControlChain::PositionResult ControlChain::positionLoop(float t_s, const VehicleState& state,
                                                         const Trajectory& trajectory, ChainStatus& status) {
   PositionResult result{Eigen::Vector3f::Zero(), false};
-  const VehicleModel& v = config_.vehicle;
   for (int axis = 0; axis < 3; ++axis) {
     const auto u = static_cast<unsigned>(axis);
     const AxisReference ref = trajectory.evaluate(axis, t_s);
     // Position channel: f = −(c/m)·v̇, g = 1; the output is a virtual acceleration.
-    const ChannelPlant plant{-v.linear_drag(axis) / v.mass_kg * state.velocity(axis), 1.0F};
+    const ChannelPlant plant{-drag_per_mass_(axis) * state.velocity(axis), 1.0F};
     const float u_raw = laws_[u].update(t_s, state.position(axis) - ref.value, state.velocity(axis) - ref.rate,
                                         ref.accel, plant, status.channels[u]);
     result.accel_cmd(axis) = clampAbs(u_raw, config_.limits.accel_max(axis), result.limited);
@@ -102,11 +107,13 @@ Eigen::Vector3f ControlChain::attitudeLoop(float t_s, const VehicleState& state,
   const VehicleModel& v = config_.vehicle;
   const Eigen::Vector3f& rate = state.attitude_rate;
   const Eigen::Vector3f& inertia = v.inertia;
+  const Eigen::Vector3f& gyro = gyro_coupling_;
+  const Eigen::Vector3f& drag = angular_drag_per_inertia_;
   // Eqs. (4)–(6) without the control term: gyroscopic coupling and rotational drag.
   const std::array<float, 3> drift = {
-      rate.y() * rate.z() * (inertia.y() - inertia.z()) / inertia.x() - v.angular_drag.x() / inertia.x() * rate.x(),
-      rate.x() * rate.z() * (inertia.z() - inertia.x()) / inertia.y() - v.angular_drag.y() / inertia.y() * rate.y(),
-      rate.x() * rate.y() * (inertia.x() - inertia.y()) / inertia.z() - v.angular_drag.z() / inertia.z() * rate.z(),
+      rate.y() * rate.z() * gyro.x() - drag.x() * rate.x(),
+      rate.x() * rate.z() * gyro.y() - drag.y() * rate.y(),
+      rate.x() * rate.y() * gyro.z() - drag.z() * rate.z(),
   };
   Eigen::Vector3f torque;
   for (int axis = 0; axis < 3; ++axis) {
@@ -116,7 +123,7 @@ Eigen::Vector3f ControlChain::attitudeLoop(float t_s, const VehicleState& state,
     if (axis == 2) {
       e = wrapAngle(e);  // yaw error on the shortest way round
     }
-    const ChannelPlant plant{drift[u], 1.0F / inertia(axis)};
+    const ChannelPlant plant{drift[u], inertia(axis)};
     const float u_raw = laws_[channel].update(t_s, e, rate(axis) - ref[u].rate, ref[u].accel, plant,
                                               status.channels[channel]);
     torque(axis) = clampAbs(u_raw, config_.limits.torque_max(axis), limited);
@@ -130,7 +137,7 @@ void ControlChain::update(float t_s, float dt_s, const VehicleState& state, cons
   const PositionResult position = positionLoop(t_s, state, trajectory, status);
   const AxisReference yaw = trajectory.evaluate(kYawAxis, t_s);
   const ThrustAttitude ta = thrustAttitude(position.accel_cmd, yaw.value, config_.vehicle.mass_kg,
-                                           config_.vehicle.gravity, config_.limits.tilt_max_rad,
+                                           config_.vehicle.gravity, tan_tilt_max_,
                                            config_.limits.min_vertical_accel);
   const FilteredCommand roll = filters_[0].update(ta.roll_rad, dt_s);
   const FilteredCommand pitch = filters_[1].update(ta.pitch_rad, dt_s);

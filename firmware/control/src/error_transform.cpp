@@ -6,7 +6,8 @@ namespace funnelfc::control {
 
 TransformedError transformError(float e, float e_dot, const FunnelSample& funnel, float guard) {
   TransformedError out{};
-  float z = e / funnel.delta;
+  const float inv_delta = 1.0F / funnel.delta;
+  float z = e * inv_delta;
   // atanh diverges at |z| = 1: clamp below it and report the event (a NaN error also lands here).
   if (!(std::fabs(z) < guard)) {
     z = std::copysign(guard, z);
@@ -15,7 +16,7 @@ TransformedError transformError(float e, float e_dot, const FunnelSample& funnel
   out.z = z;
   out.one_minus_z2 = (1.0F - z) * (1.0F + z);
   out.xi = 0.5F * std::log1p(2.0F * z / (1.0F - z));
-  out.z_dot = (e_dot - z * funnel.delta_dot) / funnel.delta;
+  out.z_dot = (e_dot - z * funnel.delta_dot) * inv_delta;
   out.xi_dot = out.z_dot / out.one_minus_z2;
   return out;
 }

@@ -11,21 +11,14 @@ void TerminalFunction::configure(float gamma, float epsilon) {
   l2_ = (gamma - 1.0F) * std::pow(epsilon, gamma - 2.0F);
 }
 
-float TerminalFunction::value(float xi) const {
+TerminalFunction::Sample TerminalFunction::evaluate(float xi) const {
   const float magnitude = std::fabs(xi);
   if (magnitude >= epsilon_) {
-    return std::copysign(std::pow(magnitude, gamma_), xi);
+    // |ξ|^(γ−1) = |ξ|^γ / |ξ|: one pow for both, and |ξ| ≥ ε > 0 here.
+    const float power = std::pow(magnitude, gamma_);
+    return {std::copysign(power, xi), gamma_ * power / magnitude};
   }
-  return l1_ * xi + l2_ * xi * magnitude;
-}
-
-float TerminalFunction::slope(float xi) const {
-  const float magnitude = std::fabs(xi);
-  if (magnitude >= epsilon_) {
-    // |ξ|^(γ−1) = |ξ|^γ / |ξ|; one pow instead of two, and |ξ| ≥ ε > 0 here.
-    return gamma_ * std::pow(magnitude, gamma_) / magnitude;
-  }
-  return l1_ + 2.0F * l2_ * magnitude;
+  return {l1_ * xi + l2_ * xi * magnitude, l1_ + 2.0F * l2_ * magnitude};
 }
 
 }  // namespace funnelfc::control

@@ -25,12 +25,17 @@ struct DisturbanceTerm {
   double sine_phase = 0.0;           ///< [rad]
 
   [[nodiscard]] double value(double t_s) const;
+  /// Adds value(t0 + j·step) for j = 0..count−1 to out[j]; equal to value() up to rounding, with one exp and
+  /// one sin/cos for the whole grid instead of one per point (the plant samples every RK4 stage time).
+  void accumulateGrid(double t0, double step, int count, double* out) const;
 };
 
 /// Sum of disturbance terms.
 struct DisturbanceProfile {
   std::vector<DisturbanceTerm> terms;
   [[nodiscard]] DisturbanceVector evaluate(double t_s) const;
+  /// evaluate(t0 + j·step) into out[j] for j = 0..count−1.
+  void sampleGrid(double t0, double step, int count, DisturbanceVector* out) const;
 };
 
 /// A step of the true efficiencies at time_s.

@@ -4,11 +4,12 @@
 
 #include <Eigen/Core>
 #include <array>
-#include <functional>
 
 namespace funnelfc::sim {
 
 inline constexpr int kRotors = 4;
+inline constexpr int kMaxSubsteps = 64;
+inline constexpr int kMaxGridPoints = 2 * kMaxSubsteps + 1;  ///< RK4 stage times of one period
 using RotorArray = std::array<double, kRotors>;
 /// Disturbance accelerations d_x, d_y, d_z [m/s²], d_φ, d_θ, d_ψ [rad/s²].
 using DisturbanceVector = Eigen::Matrix<double, 6, 1>;
@@ -43,17 +44,20 @@ struct RotorWrench {
   Eigen::Vector4d wrench{0.0, 0.0, 0.0, 0.0};  ///< U1 [N], U2, U3, U4 [N·m]
 };
 
-/// Time-varying inputs of the plant, sampled at every RK4 stage.
+struct DisturbanceProfile;
+struct EfficiencySchedule;
+
+/// Time-varying inputs of the plant, sampled at every RK4 stage time.
 struct PlantEnvironment {
-  std::function<DisturbanceVector(double)> disturbance;  ///< d(t); empty = none
-  std::function<RotorArray(double)> efficiency;          ///< ρ(t); empty = all 1
+  const DisturbanceProfile* disturbance = nullptr;  ///< d(t); null = none
+  const EfficiencySchedule* efficiency = nullptr;   ///< true ρ(t); null = all 1
 };
 
 class Plant {
  public:
   explicit Plant(const PlantParams& params, const PlantState& initial = {});
 
-  /// Advances by @p dt_s [s] in @p substeps RK4 steps with rotor commands @p omega_cmd [rad/s] held.
+  /// Advances by @p dt_s [s] in @p substeps (1..kMaxSubsteps) RK4 steps with rotor commands @p omega_cmd [rad/s] held.
   void step(const RotorArray& omega_cmd, double t_s, double dt_s, int substeps, const PlantEnvironment& env);
 
   /// U1..U4 of rotor speeds @p omega with efficiencies @p efficiency (SPEC §2 '+' layout).
@@ -67,14 +71,42 @@ class Plant {
 
  private:
   using Vector = Eigen::Matrix<double, 16, 1>;
-  [[nodiscard]] Vector derivative(const Vector& x, const RotorArray& omega_cmd, double t_s,
-                                  const PlantEnvironment& env) const;
+  /// The environment at one stage time.
+  struct StageInputs {
+    RotorArray efficiency;
+    DisturbanceVector disturbance;
+    Eigen::Vector4d wrench;  // U of the held command; used when there is no motor lag
+  };
+  /// sin and cos of the Euler angles at the start of a substep, from which stage angles are reached.
+  struct AngleBase {
+    Eigen::Vector3d angle;
+    Eigen::Vector3d sin;
+    Eigen::Vector3d cos;
+  };
+  [[nodiscard]] StageInputs sample(const PlantEnvironment& env, const RotorArray& omega_cmd, double t_s) const;
+  [[nodiscard]] StageInputs sample(const PlantEnvironment& env, const RotorArray& omega_cmd, double t_s,
+                                   const DisturbanceVector& disturbance) const;
+  [[nodiscard]] static AngleBase angleBase(const Vector& x);
+  [[nodiscard]] static AngleBase angleBaseNear(const Vector& x, const AngleBase& previous);
+  [[nodiscard]] Vector derivative(const Vector& x, const RotorArray& omega_cmd, const StageInputs& in,
+                                  const AngleBase& base) const;
   [[nodiscard]] RotorArray clampSpeeds(const RotorArray& omega) const;
   static Vector pack(const PlantState& s);
   static PlantState unpack(const Vector& x);
 
+  /// Ratios of the parameters that the equations use, computed once.
+  struct Coefficients {
+    double inv_mass = 1.0;
+    Eigen::Vector3d lin_drag;     // c/m
+    Eigen::Vector3d inv_inertia;  // 1/I
+    Eigen::Vector3d gyro;         // (Iyy − Izz)/Ixx, (Izz − Ixx)/Iyy, (Ixx − Iyy)/Izz
+    Eigen::Vector3d ang_drag;     // c/I
+    double kappa = 0.0;           // k/b
+  };
+
   PlantParams params_;
   PlantState state_;
+  Coefficients coeff_{};
 };
 
 }  // namespace funnelfc::sim

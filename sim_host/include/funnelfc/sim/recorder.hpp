@@ -22,6 +22,11 @@ struct RecordRow {
 
 /// The CSV header, one name per column, in row order.
 [[nodiscard]] std::string csvHeader();
+/// Writes @p value with 8 significant digits and no trailing zeros, fixed for 1e-5 ≤ |v| < 1e8 (0.00125, 1400)
+/// and scientific otherwise (1.25e-7); 0, nan, inf, -inf as such. Returns the end; @p out must have 24 bytes
+/// of room, which may be scribbled past the end. The relative rounding error is at most 5e-8, float's own precision; an exact round trip of every float
+/// would need 9 digits, so bit-exact comparisons use the binary snapshots, not the CSV text.
+char* formatFloat(char* out, float value);
 /// Formats @p row as one CSV line (with '\n') into @p out; returns the characters written.
 std::size_t formatCsvRow(const RecordRow& row, char* out, std::size_t capacity);
 inline constexpr std::size_t kMaxCsvRowChars = 2048;
@@ -43,7 +48,7 @@ class CsvRecorder {
   /// HAL TelemetrySink: enqueue; false (and counted) when the queue is full.
   bool publish(const hal::TelemetrySnapshot& snapshot);
   /// Lockstep runs: waits until the queue has room, so that no row is dropped. Never called by the task.
-  void waitForRoom() const;
+  void waitForRoom();
   /// Drains the queue, closes the file and gives it its final name; false on an I/O error.
   bool close();
   [[nodiscard]] std::uint64_t drops() const { return drops_; }

@@ -17,8 +17,8 @@ struct ThrustAttitude {
 
 /// Maps @p accel_cmd (U1x, U1y, U1z) [m/s²] to thrust and attitude for yaw reference @p yaw_rad.
 /// U1z + g is kept ≥ @p min_vertical_accel (> 0) and the horizontal part is scaled so that the thrust vector
-/// tilts at most @p tilt_max_rad from vertical; asin's argument is clamped to [−1, 1].
+/// tilts at most atan(@p tan_tilt_max) from vertical; asin's argument is clamped to [−1, 1].
 [[nodiscard]] ThrustAttitude thrustAttitude(const Eigen::Vector3f& accel_cmd, float yaw_rad, float mass_kg,
-                                            float gravity, float tilt_max_rad, float min_vertical_accel);
+                                            float gravity, float tan_tilt_max, float min_vertical_accel);
 
 }  // namespace funnelfc::control

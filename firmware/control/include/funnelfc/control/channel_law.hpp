@@ -33,8 +33,8 @@ struct ChannelSettings {
 
 /// The channel's dynamics seen by the law: ë = f + g·U + D − v̈_d.
 struct ChannelPlant {
-  float drift = 0.0F;       ///< f, the known drift [channel unit/s²]
-  float input_gain = 1.0F;  ///< g > 0, control effectiveness [channel unit/s² per unit U]
+  float drift = 0.0F;         ///< f, the known drift [channel unit/s²]
+  float inverse_gain = 1.0F;  ///< 1/g > 0: 1 for a position channel, the inertia I for an attitude channel
 };
 
 /// What one update computed, for telemetry.

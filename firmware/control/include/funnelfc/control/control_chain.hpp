@@ -105,6 +105,11 @@ class ControlChain {
   std::array<ChannelLaw, kChannelCount> laws_{};
   std::array<CommandFilter, 2> filters_{};  // roll, pitch
   Mixer mixer_{};
+  // Ratios of the model that every period uses, computed by configure().
+  float tan_tilt_max_ = 0.5F;
+  Eigen::Vector3f drag_per_mass_{0.0F, 0.0F, 0.0F};             // c/m
+  Eigen::Vector3f gyro_coupling_{0.0F, 0.0F, 0.0F};             // (Iyy − Izz)/Ixx, (Izz − Ixx)/Iyy, (Ixx − Iyy)/Izz
+  Eigen::Vector3f angular_drag_per_inertia_{0.0F, 0.0F, 0.0F};  // c/I
 };
 
 /// Wraps an angle to (−π, π] [rad].

@@ -12,8 +12,14 @@ class TerminalFunction {
   /// @param gamma exponent γ, 0 < γ < 1;  @param epsilon blend radius ε > 0.
   void configure(float gamma, float epsilon);
 
-  [[nodiscard]] float value(float xi) const;  ///< sig(ξ)
-  [[nodiscard]] float slope(float xi) const;  ///< sig′(ξ) = d sig / dξ, always finite and > 0
+  /// sig(ξ) and sig′(ξ) together (one pow).
+  struct Sample {
+    float value;  ///< sig(ξ)
+    float slope;  ///< sig′(ξ) = d sig / dξ, always finite and > 0
+  };
+  [[nodiscard]] Sample evaluate(float xi) const;
+  [[nodiscard]] float value(float xi) const { return evaluate(xi).value; }
+  [[nodiscard]] float slope(float xi) const { return evaluate(xi).slope; }
 
  private:
   float gamma_ = 0.5F;

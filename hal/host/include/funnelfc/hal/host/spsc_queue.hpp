@@ -5,6 +5,7 @@
 #include <array>
 #include <atomic>
 #include <cstddef>
+#include <cstring>
 #include <new>
 #include <type_traits>
 
@@ -27,8 +28,14 @@ class SpscQueue {
         return false;
       }
     }
-    slots_[head & kMask] = value;
+    std::memcpy(slots_[head & kMask].bytes, &value, sizeof(T));
     head_.store(head + 1, std::memory_order_release);
+    // The next slot's lines were last read by the consumer's core: ask for them now, so the ownership
+    // transfer overlaps the producer's next period instead of stalling its next push.
+    const unsigned char* next = slots_[(head + 1) & kMask].bytes;
+    for (std::size_t offset = 0; offset < sizeof(T); offset += kLine) {
+      __builtin_prefetch(next + offset, 1);
+    }
     return true;
   }
 
@@ -41,9 +48,19 @@ class SpscQueue {
         return false;
       }
     }
-    out = slots_[tail & kMask];
+    std::memcpy(&out, slots_[tail & kMask].bytes, sizeof(T));
     tail_.store(tail + 1, std::memory_order_release);
     return true;
+  }
+
+  /// Producer: true when a push would succeed. Reads the consumer's index only when the producer's cached view
+  /// says full, so calling it every period costs no cache-line transfer.
+  [[nodiscard]] bool hasRoom() {
+    const std::size_t head = head_.load(std::memory_order_relaxed);
+    if (head - tail_cache_ == Capacity) {
+      tail_cache_ = tail_.load(std::memory_order_acquire);
+    }
+    return head - tail_cache_ < Capacity;
   }
 
   /// Records waiting; exact from either thread only when the other is idle.
@@ -59,7 +76,11 @@ class SpscQueue {
   alignas(kLine) std::size_t tail_cache_ = 0;  // producer's view of tail_
   alignas(kLine) std::atomic<std::size_t> tail_{0};
   alignas(kLine) std::size_t head_cache_ = 0;  // consumer's view of head_
-  alignas(kLine) std::array<T, Capacity> slots_{};
+  // Raw storage: no constructor runs over megabytes of slots, each is written before it is read.
+  struct Slot {
+    alignas(T) unsigned char bytes[sizeof(T)];
+  };
+  alignas(kLine) std::array<Slot, Capacity> slots_;
 };
 
 }  // namespace funnelfc::hal::host

@@ -1,1 +1,21 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+# funnelfc_add_gtest(<name> SOURCES <files...> LIBS <targets...>)
+function(funnelfc_add_gtest name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock funnelfc_host_flags)
+  target_compile_definitions(${name} PRIVATE FUNNELFC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             FUNNEL_SIM_EXE="$<TARGET_FILE:funnel-sim>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(control)
+add_subdirectory(sim)
+add_subdirectory(closed_loop)
 add_subdirectory(benchmarks)
+
+# The plotting tool, with Debian's python3 (matplotlib, numpy).
+add_test(NAME tools.plot_run COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_plot_run.py)

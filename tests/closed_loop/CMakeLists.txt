@@ -1,0 +1,2 @@
+funnelfc_add_gtest(test_closed_loop SOURCES test_plant.cpp test_paper_scenario.cpp test_control_task.cpp
+                   LIBS funnelfc_sim)

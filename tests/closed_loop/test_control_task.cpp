@@ -1,0 +1,223 @@
+// The control task against a fake board that records what crosses the HAL boundary.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "funnelfc/hal/concepts.hpp"
+#include "funnelfc/sim/scenario.hpp"
+#include "funnelfc/task/control_task.hpp"
+
+namespace funnelfc::task {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+constexpr float kInf = std::numeric_limits<float>::infinity();
+constexpr std::uint64_t kPeriodUs = 1000;
+
+struct FakeClock {
+  std::uint64_t now_us = 0;
+  [[nodiscard]] std::uint64_t nowUs() const { return now_us; }
+};
+
+struct ScriptedSensors {
+  hal::SensorSnapshot sample{};
+  bool available = true;
+  bool read(hal::SensorSnapshot& out) {
+    if (available) {
+      out = sample;
+    }
+    return available;
+  }
+};
+
+struct RecordingMotors {
+  std::vector<hal::MotorCommand> written;
+  void write(const hal::MotorCommand& command) { written.push_back(command); }
+};
+
+struct RecordingTelemetry {
+  std::vector<hal::TelemetrySnapshot> published;
+  bool accept = true;
+  bool publish(const hal::TelemetrySnapshot& snapshot) {
+    if (accept) {
+      published.push_back(snapshot);
+    }
+    return accept;
+  }
+};
+
+struct FakeBoard {
+  FakeClock clock_;
+  ScriptedSensors sensors_;
+  RecordingMotors motors_;
+  RecordingTelemetry telemetry_;
+  FakeClock& clock() { return clock_; }
+  ScriptedSensors& sensors() { return sensors_; }
+  RecordingMotors& motors() { return motors_; }
+  RecordingTelemetry& telemetry() { return telemetry_; }
+};
+static_assert(hal::Board<FakeBoard>);
+
+TaskConfig paperConfig() {
+  return sim::loadScenario(std::filesystem::path(FUNNELFC_SOURCE_DIR) / "sim_host/scenarios/paper.toml").task;
+}
+
+/// A task started at rest at the origin (the paper's start), one period done.
+class ControlTaskTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_EQ(task.configure(paperConfig()), TaskError::None);
+    ASSERT_EQ(task.start(), TaskError::None);
+  }
+  void period() {
+    task.step();
+    board.clock_.now_us += kPeriodUs;
+  }
+  static bool finiteAndSafe(const hal::MotorCommand& c) {
+    for (std::size_t i = 0; i < hal::kMotorCount; ++i) {
+      if (!std::isfinite(c.rotor_speed_rad_s[i]) || !std::isfinite(c.normalized[i]) || c.normalized[i] < 0.0F ||
+          c.normalized[i] > 1.0F) {
+        return false;
+      }
+    }
+    return true;
+  }
+  FakeBoard board;
+  ControlTask<FakeBoard> task{board};
+};
+
+TEST(ControlTaskConfig, RefusesRatesOutsideTheSupportedRange) {
+  FakeBoard board;
+  ControlTask<FakeBoard> task(board);
+  TaskConfig cfg = paperConfig();
+  for (const std::uint32_t rate : {0U, 100U, 249U, 999U, 8001U, 9000U}) {
+    cfg.rate_hz = rate;
+    EXPECT_EQ(task.configure(cfg), TaskError::InvalidRate) << rate;
+  }
+  for (const std::uint32_t rate : {250U, 500U, 1000U, 2000U, 4000U, 8000U}) {
+    cfg.rate_hz = rate;
+    EXPECT_EQ(task.configure(cfg), TaskError::None) << rate;
+    EXPECT_EQ(task.periodUs(), 1'000'000U / rate);
+  }
+}
+
+TEST(ControlTaskConfig, StartNeedsAFiniteSampleInsideEveryFunnel) {
+  FakeBoard board;
+  ControlTask<FakeBoard> task(board);
+  ASSERT_EQ(task.configure(paperConfig()), TaskError::None);
+  board.sensors_.available = false;
+  EXPECT_EQ(task.start(), TaskError::SensorUnavailable);
+  board.sensors_.available = true;
+  board.sensors_.sample.velocity_m_s[1] = kNaN;
+  EXPECT_EQ(task.start(), TaskError::NonFiniteInput);
+  board.sensors_.sample.velocity_m_s[1] = 0.0F;
+  board.sensors_.sample.position_m[0] = 5.0F;  // x_d(0) = 1, δ0 = 2: |e(0)| = 4 ≥ δ0
+  EXPECT_EQ(task.start(), TaskError::InitialErrorOutsideFunnel);
+  EXPECT_EQ(task.startResult().channel, control::kX);
+  EXPECT_FLOAT_EQ(task.startResult().error, 4.0F);
+  EXPECT_EQ(task.mode(), hal::TaskMode::Idle);
+}
+
+TEST(ControlTaskConfig, IdleTaskKeepsTheMotorsStopped) {
+  FakeBoard board;
+  ControlTask<FakeBoard> task(board);
+  ASSERT_EQ(task.configure(paperConfig()), TaskError::None);
+  task.step();
+  ASSERT_EQ(board.motors_.written.size(), 1U);
+  for (const float v : board.motors_.written[0].normalized) {
+    EXPECT_EQ(v, 0.0F);
+  }
+}
+
+TEST_F(ControlTaskTest, WritesOneMotorCommandAndOneSnapshotPerPeriod) {
+  for (int k = 0; k < 10; ++k) {
+    period();
+  }
+  EXPECT_EQ(board.motors_.written.size(), 10U);
+  ASSERT_EQ(board.telemetry_.published.size(), 10U);
+  EXPECT_EQ(board.telemetry_.published.back().step, 10U);
+  EXPECT_EQ(board.telemetry_.published.back().timestamp_us, 9 * kPeriodUs);
+  for (const hal::MotorCommand& c : board.motors_.written) {
+    EXPECT_TRUE(finiteAndSafe(c));
+  }
+}
+
+TEST_F(ControlTaskTest, SnapshotCarriesErrorsFunnelsAndCommands) {
+  period();
+  const hal::TelemetrySnapshot& s = board.telemetry_.published.at(0);
+  EXPECT_EQ(s.mode, hal::TaskMode::Running);
+  EXPECT_FLOAT_EQ(s.error[control::kX], -1.0F);  // x = 0, x_d(0) = cos 0 = 1
+  EXPECT_FLOAT_EQ(s.error[control::kZ], -1.0F);  // z = 0, z_d(0) = 1
+  EXPECT_FLOAT_EQ(s.delta[control::kX], 2.0F);   // δ(0) = δ0
+  EXPECT_FLOAT_EQ(s.reference[control::kY], 0.0F);
+  EXPECT_GT(s.thrust_n, 0.0F);
+  EXPECT_NE(s.xi[control::kX], 0.0F);
+  EXPECT_EQ(s.motors.normalized, board.motors_.written.at(0).normalized);
+}
+
+void expectFailsafeWithinOnePeriod(FakeBoard& board, ControlTask<FakeBoard>& task) {
+  const std::size_t before = board.motors_.written.size();
+  task.step();
+  ASSERT_EQ(board.motors_.written.size(), before + 1);
+  EXPECT_EQ(task.mode(), hal::TaskMode::Failsafe);
+  const hal::MotorCommand& c = board.motors_.written.back();
+  for (std::size_t i = 0; i < hal::kMotorCount; ++i) {
+    EXPECT_EQ(c.rotor_speed_rad_s[i], 0.0F);
+    EXPECT_EQ(c.normalized[i], 0.0F);
+  }
+  EXPECT_EQ(board.telemetry_.published.back().mode, hal::TaskMode::Failsafe);
+}
+
+TEST_F(ControlTaskTest, NaNPositionGoesToFailsafeWithinOnePeriodAndNeverReachesTheMotors) {
+  period();
+  board.sensors_.sample.position_m[2] = kNaN;
+  expectFailsafeWithinOnePeriod(board, task);
+}
+
+TEST_F(ControlTaskTest, InfiniteRateGoesToFailsafeWithinOnePeriod) {
+  period();
+  board.sensors_.sample.attitude_rate_rad_s[0] = kInf;
+  expectFailsafeWithinOnePeriod(board, task);
+}
+
+TEST_F(ControlTaskTest, MissingSampleGoesToFailsafeWithinOnePeriod) {
+  period();
+  board.sensors_.available = false;
+  expectFailsafeWithinOnePeriod(board, task);
+}
+
+TEST_F(ControlTaskTest, FailsafeHoldsUntilRestartedEvenWhenTheInputRecovers) {
+  period();
+  board.sensors_.sample.attitude_rad[1] = kNaN;
+  period();
+  board.sensors_.sample.attitude_rad[1] = 0.0F;
+  for (int k = 0; k < 5; ++k) {
+    period();
+  }
+  EXPECT_EQ(task.mode(), hal::TaskMode::Failsafe);
+  for (const float v : board.motors_.written.back().normalized) {
+    EXPECT_EQ(v, 0.0F);
+  }
+  ASSERT_EQ(task.start(), TaskError::None);
+  period();
+  EXPECT_EQ(task.mode(), hal::TaskMode::Running);
+  EXPECT_GT(board.motors_.written.back().normalized[0], 0.0F);
+}
+
+TEST_F(ControlTaskTest, RefusedSnapshotsAreCountedNotBlocking) {
+  board.telemetry_.accept = false;
+  for (int k = 0; k < 3; ++k) {
+    period();
+  }
+  EXPECT_EQ(task.snapshot().telemetry_drops, 3U);
+  EXPECT_EQ(board.motors_.written.size(), 3U);  // control went on
+  board.telemetry_.accept = true;
+  period();
+  EXPECT_EQ(board.telemetry_.published.back().telemetry_drops, 3U);
+}
+
+}  // namespace
+}  // namespace funnelfc::task

@@ -1,0 +1,137 @@
+// The plant of SPEC §2 against closed forms: hover equilibrium and free responses.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "funnelfc/sim/environment.hpp"
+#include "funnelfc/sim/plant.hpp"
+
+namespace funnelfc::sim {
+namespace {
+
+constexpr double kDt = 1e-3;
+constexpr int kSubsteps = 4;
+
+double hoverSpeed(const PlantParams& p) { return std::sqrt(p.mass_kg * p.gravity / (4.0 * p.thrust_coeff)); }
+
+TEST(Plant, HoversInEquilibriumWithEqualRotorsAtHoverSpeed) {
+  // GIVEN the paper vehicle at rest, level, with every rotor at Ω_h = sqrt(m g / 4b)
+  const PlantParams params{};
+  Plant plant(params);
+  const double omega = hoverSpeed(params);
+  const RotorArray cmd{omega, omega, omega, omega};
+  // WHEN it is stepped for 10 s
+  for (int k = 0; k < 10'000; ++k) {
+    plant.step(cmd, k * kDt, kDt, kSubsteps, {});
+  }
+  // THEN it has not moved: thrust balances weight and the torques cancel (yaw too: 1,3 against 2,4)
+  EXPECT_NEAR(plant.state().position.norm(), 0.0, 1e-9);
+  EXPECT_NEAR(plant.state().velocity.norm(), 0.0, 1e-9);
+  EXPECT_NEAR(plant.state().attitude.norm(), 0.0, 1e-12);
+  EXPECT_NEAR(plant.state().attitude_rate.norm(), 0.0, 1e-12);
+}
+
+TEST(Plant, FallsFreelyWithLinearDragAsTheClosedFormSays) {
+  // z̈ = −g − (c/m) ż with the rotors stopped: ż(t) = −(g m/c)(1 − e^(−ct/m)),
+  // z(t) = −(g m/c) t + (g m²/c²)(1 − e^(−ct/m)).
+  const PlantParams params{};
+  Plant plant(params);
+  const RotorArray off{0.0, 0.0, 0.0, 0.0};
+  constexpr int kSteps = 2000;
+  for (int k = 0; k < kSteps; ++k) {
+    plant.step(off, k * kDt, kDt, kSubsteps, {});
+  }
+  const double t = kSteps * kDt;
+  const double m = params.mass_kg;
+  const double c = params.linear_drag.z();
+  const double g = params.gravity;
+  const double decay = 1.0 - std::exp(-c * t / m);
+  EXPECT_NEAR(plant.state().velocity.z(), -(g * m / c) * decay, 1e-9);
+  EXPECT_NEAR(plant.state().position.z(), -(g * m / c) * t + (g * m * m / (c * c)) * decay, 1e-9);
+  EXPECT_NEAR(plant.state().position.head<2>().norm(), 0.0, 1e-12);
+}
+
+TEST(Plant, YawRateDecaysExponentiallyUnderRotationalDragAlone) {
+  // ψ̈ = −(c_ψ/Izz) ψ̇ with no torque and no other rates: ψ̇(t) = ψ̇0 e^(−c t / Izz).
+  const PlantParams params{};
+  PlantState initial{};
+  constexpr double kYawRate = 2.0;
+  initial.attitude_rate = {0.0, 0.0, kYawRate};
+  Plant plant(params, initial);
+  // Hover speed on all rotors: no net torque, thrust balances gravity.
+  const double omega = hoverSpeed(params);
+  const RotorArray cmd{omega, omega, omega, omega};
+  constexpr int kSteps = 3000;
+  for (int k = 0; k < kSteps; ++k) {
+    plant.step(cmd, k * kDt, kDt, kSubsteps, {});
+  }
+  const double t = kSteps * kDt;
+  const double a = params.angular_drag.z() / params.inertia.z();
+  EXPECT_NEAR(plant.state().attitude_rate.z(), kYawRate * std::exp(-a * t), 1e-10);
+  EXPECT_NEAR(plant.state().attitude.z(), kYawRate / a * (1.0 - std::exp(-a * t)), 1e-9);
+}
+
+TEST(Plant, RotorEfficiencyScalesThrustAndDragTorque) {
+  // SPEC §2: T_i = ρ_i b Ω_i²; with only rotor 1 at half efficiency the vehicle pitches and yaws.
+  const PlantParams params{};
+  const Plant plant(params);
+  const RotorArray omega{1000.0, 1000.0, 1000.0, 1000.0};
+  const RotorWrench w = plant.rotorWrench(omega, {0.5, 1.0, 1.0, 1.0});
+  const double t = params.thrust_coeff * 1e6;
+  EXPECT_DOUBLE_EQ(w.thrust_n[0], 0.5 * t);
+  EXPECT_DOUBLE_EQ(w.wrench(0), 3.5 * t);
+  EXPECT_DOUBLE_EQ(w.wrench(1), 0.0);
+  EXPECT_DOUBLE_EQ(w.wrench(2), params.arm_m * 0.5 * t);
+  EXPECT_DOUBLE_EQ(w.wrench(3), params.drag_torque_coeff / params.thrust_coeff * 0.5 * t);
+}
+
+TEST(Plant, DisturbanceEntersAsAnAccelerationWhereThePaperPutsIt) {
+  const PlantParams params{};
+  const Plant plant(params);
+  DisturbanceProfile profile;
+  DisturbanceTerm term;
+  term.channels = {false, false, false, true, false, false};  // roll
+  term.offset = 1.5;
+  profile.terms.push_back(term);
+  const double omega = hoverSpeed(params);
+  const Eigen::Matrix<double, 6, 1> a =
+      plant.accelerations(PlantState{}, {omega, omega, omega, omega}, 0.0, PlantEnvironment{&profile, nullptr});
+  EXPECT_NEAR(a(3), 1.5, 1e-12);
+  EXPECT_NEAR(a(0), 0.0, 1e-12);
+  EXPECT_NEAR(a(2), 0.0, 1e-12);
+}
+
+TEST(Plant, GridSamplingOfDisturbancesMatchesPointEvaluation) {
+  // The plant samples d(t) on the RK4 stage grid by recurrence; it must agree with direct evaluation.
+  DisturbanceProfile profile;
+  DisturbanceTerm paper;
+  paper.channels = {false, false, false, true, true, true};
+  paper.start_s = 40.0;
+  paper.offset = 1.0;
+  paper.exp_amplitude = 1.0;
+  paper.exp_time_constant_s = 2.0;
+  paper.sine_amplitude = 1.0;
+  paper.sine_omega = 1.0;
+  profile.terms.push_back(paper);
+  constexpr int kPoints = 9;
+  for (const double t0 : {39.9996, 40.0, 41.2345, 79.999}) {
+    std::array<DisturbanceVector, kPoints> grid;
+    profile.sampleGrid(t0, 1.25e-4, kPoints, grid.data());
+    for (int j = 0; j < kPoints; ++j) {
+      const DisturbanceVector direct = profile.evaluate(t0 + j * 1.25e-4);
+      EXPECT_NEAR((grid[static_cast<std::size_t>(j)] - direct).norm(), 0.0, 1e-12) << "t0 " << t0 << " j " << j;
+    }
+  }
+}
+
+TEST(Plant, EfficiencyScheduleStepsAtItsTimes) {
+  EfficiencySchedule schedule;
+  schedule.steps.push_back({40.0, {0.85, 0.80, 0.75, 0.70}});
+  EXPECT_EQ(schedule.evaluate(39.999)[0], 1.0);
+  EXPECT_EQ(schedule.evaluate(40.0)[3], 0.70);
+  EXPECT_EQ(schedule.evaluate(80.0)[1], 0.80);
+}
+
+}  // namespace
+}  // namespace funnelfc::sim

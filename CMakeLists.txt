@@ -5,6 +5,9 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Nothing reads errno: sqrt becomes one instruction and libm calls skip their error wrappers. Results are
+# unchanged (IEEE semantics are kept; no -ffast-math).
+add_compile_options(-fno-math-errno)
 
 option(FUNNELFC_BUILD_HOST "Build the host side: SITL runner, tests, benchmarks" ON)
 

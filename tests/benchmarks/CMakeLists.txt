@@ -2,3 +2,7 @@ find_package(benchmark REQUIRED)
 add_executable(bench_sitl bench_sitl.cpp)
 target_link_libraries(bench_sitl PRIVATE funnelfc_sim benchmark::benchmark funnelfc_host_flags)
 target_compile_definitions(bench_sitl PRIVATE FUNNELFC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The benchmarks must keep running; this smoke test asserts nothing about time.
+add_test(NAME bench_sitl.smoke
+         COMMAND bench_sitl --benchmark_filter=ControlChainStep|PlantPeriod|CsvRow --benchmark_min_time=0.01)

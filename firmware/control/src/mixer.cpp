@@ -20,7 +20,10 @@ void Mixer::configure(const MixerConfig& config) {
     const float gain = config.efficiency[static_cast<unsigned>(i)] * config.thrust_coeff;
     thrust_min_(i) = gain * config.omega_min * config.omega_min;
     thrust_max_(i) = gain * config.omega_max * config.omega_max;
+    inverse_gain_(i) = 1.0F / gain;
   }
+  const float span = config.omega_max - config.omega_min;
+  inverse_span_ = span > 0.0F ? 1.0F / span : 0.0F;
 }
 
 MixerOutput Mixer::mix(const Eigen::Vector4f& wrench) const {
@@ -37,16 +40,20 @@ MixerOutput Mixer::mix(const Eigen::Vector4f& wrench) const {
 
     // 1. Largest share s of roll/pitch for which some collective level fits every rotor:
     //    max_i(lo_i − s·rp_i) ≤ min_j(hi_j − s·rp_j)  ⇔  s·(rp_j − rp_i) ≤ hi_j − lo_i for all i, j.
-    float rp_scale = 1.0F;
+    //    The smallest ratio is kept as numerator/denominator (denominators > 0): one division at the end.
+    float rp_num = 1.0F;
+    float rp_den = 1.0F;
     for (int i = 0; i < kRotorCount; ++i) {
       for (int j = 0; j < kRotorCount; ++j) {
         const float spread = roll_pitch(j) - roll_pitch(i);
-        if (spread > 0.0F) {
-          rp_scale = std::min(rp_scale, (thrust_max_(j) - thrust_min_(i)) / spread);
+        const float room = thrust_max_(j) - thrust_min_(i);
+        if (spread > 0.0F && room * rp_den < rp_num * spread) {
+          rp_num = room;
+          rp_den = spread;
         }
       }
     }
-    rp_scale = std::max(rp_scale, 0.0F);
+    const float rp_scale = std::max(rp_num / rp_den, 0.0F);
     roll_pitch *= rp_scale;
 
     // 2. Collective thrust clipped into the band roll/pitch leaves.
@@ -57,15 +64,17 @@ MixerOutput Mixer::mix(const Eigen::Vector4f& wrench) const {
     thrust = roll_pitch.array() + level;
 
     // 3. Yaw: the largest share that keeps every rotor inside its range.
-    float yaw_scale = 1.0F;
+    float yaw_num = 1.0F;
+    float yaw_den = 1.0F;
     for (int i = 0; i < kRotorCount; ++i) {
-      if (yaw(i) > 0.0F) {
-        yaw_scale = std::min(yaw_scale, (thrust_max_(i) - thrust(i)) / yaw(i));
-      } else if (yaw(i) < 0.0F) {
-        yaw_scale = std::min(yaw_scale, (thrust_min_(i) - thrust(i)) / yaw(i));
+      const float magnitude = std::fabs(yaw(i));
+      const float room = yaw(i) > 0.0F ? thrust_max_(i) - thrust(i) : thrust(i) - thrust_min_(i);
+      if (magnitude > 0.0F && room * yaw_den < yaw_num * magnitude) {
+        yaw_num = room;
+        yaw_den = magnitude;
       }
     }
-    yaw_scale = std::max(yaw_scale, 0.0F);
+    const float yaw_scale = std::max(yaw_num / yaw_den, 0.0F);
     thrust += yaw * yaw_scale;
     thrust = thrust.cwiseMax(thrust_min_).cwiseMin(thrust_max_);  // rounding only
 
@@ -74,12 +83,11 @@ MixerOutput Mixer::mix(const Eigen::Vector4f& wrench) const {
     out.saturated = rp_scale < 1.0F || yaw_scale < 1.0F || out.thrust_clipped;
   }
 
-  const float span = config_.omega_max - config_.omega_min;
   for (int i = 0; i < kRotorCount; ++i) {
     const auto u = static_cast<unsigned>(i);
-    const float speed = std::sqrt(thrust(i) / (config_.efficiency[u] * config_.thrust_coeff));
+    const float speed = std::sqrt(thrust(i) * inverse_gain_(i));  // Ω = sqrt(T / (ρ̂ b))
     out.rotor_speed_rad_s[u] = std::clamp(speed, config_.omega_min, config_.omega_max);
-    out.command[u] = span > 0.0F ? (out.rotor_speed_rad_s[u] - config_.omega_min) / span : 0.0F;
+    out.command[u] = (out.rotor_speed_rad_s[u] - config_.omega_min) * inverse_span_;
   }
   out.achieved = effectiveness_ * thrust;
   return out;

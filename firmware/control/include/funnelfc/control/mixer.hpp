@@ -53,6 +53,8 @@ class Mixer {
   Eigen::Matrix4f allocation_ = Eigen::Matrix4f::Identity();     // T = M⁻¹·U
   Eigen::Vector4f thrust_min_ = Eigen::Vector4f::Zero();         // per-rotor T range under ρ̂
   Eigen::Vector4f thrust_max_ = Eigen::Vector4f::Zero();
+  Eigen::Vector4f inverse_gain_ = Eigen::Vector4f::Ones();  // 1/(ρ̂_i b)
+  float inverse_span_ = 0.0F;                                // 1/(Ω_max − Ω_min)
 };
 
 }  // namespace funnelfc::control

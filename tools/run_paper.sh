@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# The main job: installs what is missing, builds, flies the paper scenario in SITL and plots it.
+# Usage: tools/run_paper.sh [run folder]        (default: runs/paper)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=${1:-runs/paper}
+
+bash tools/setup.sh
+cmake --preset host >/dev/null
+cmake --build --preset host --target funnel-sim
+./build/host/sim_host/funnel-sim --scenario sim_host/scenarios/paper.toml --out "$out"
+/usr/bin/python3 tools/plot_run.py "$out"

@@ -4,7 +4,8 @@
 Usage: /usr/bin/python3 tools/plot_run.py <run_dir> [--out <dir>]
 
 Reads <run_dir>/telemetry.csv and <run_dir>/metrics.json and writes
-fig2_states.png, trajectory_3d.png, fig3_funnels.png and rotors.png into the
+fig2_states.png, trajectory_3d.png, fig3_funnels.png, fig3_funnels_steady.png (from
+5 s on, zoomed to the funnel) and rotors.png into the
 output directory (default: <run_dir>), printing one line per written file.
 Bad input ends with one line on stderr and exit status 2.
 """
@@ -34,6 +35,7 @@ STATE_COLUMNS = ("x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad")
 UNITS = ("m", "m", "m", "rad", "rad", "rad")
 ROTORS = (1, 2, 3, 4)
 MAX_POINTS = 20000  # longer time series are thinned to this many points per line
+STEADY_FROM_S = 5.0  # the zoomed funnel figure starts here, once the funnels are near δ∞
 REQUIRED_COLUMNS = (
     ("t_s",)
     + STATE_COLUMNS
@@ -225,15 +227,18 @@ def plot_trajectory(data, scenario, onset, path):
     finish(fig, f"{scenario}: 3D trajectory", path)
 
 
-def plot_funnels(data, scenario, onset, ratios, path):
-    """Fig. 3: each tracking error inside its funnel boundary."""
+def plot_funnels(data, scenario, onset, ratios, path, start_s=None):
+    """Fig. 3: each tracking error inside its funnel boundary; from start_s on, if given, zoomed to the funnel."""
     fig, axes = plt.subplots(3, 2, figsize=FIGSIZE_IN, sharex=True)
-    t = data["t_s"]
+    keep = data["t_s"] >= start_s if start_s is not None else np.ones(len(data["t_s"]), dtype=bool)
+    t = data["t_s"][keep]
     for ax, channel, unit in zip(axes.T.flat, CHANNELS, UNITS):
-        delta = data[f"delta_{channel}"]
-        plot_series(ax, t, data[f"e_{channel}"], color="tab:red", linewidth=1.2, label=f"e_{channel}")
+        delta = data[f"delta_{channel}"][keep]
+        plot_series(ax, t, data[f"e_{channel}"][keep], color="tab:red", linewidth=1.2, label=f"e_{channel}")
         plot_series(ax, t, delta, color="tab:blue", linestyle="--", linewidth=1.0, label="±δ")
         plot_series(ax, t, -delta, color="tab:blue", linestyle="--", linewidth=1.0)
+        if start_s is not None and len(delta) > 0 and np.isfinite(np.nanmax(delta)):
+            ax.set_ylim(-1.15 * np.nanmax(delta), 1.15 * np.nanmax(delta))
         mark_fault(ax, onset)
         if channel in ratios:
             ax.set_title(f"{channel}: max |e/δ| = {ratios[channel]:.3g}", fontsize="medium")
@@ -242,7 +247,8 @@ def plot_funnels(data, scenario, onset, ratios, path):
         ax.legend(loc="best", fontsize="small")
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
-    finish(fig, f"{scenario}: tracking errors and funnels", path)
+    window = f" from {start_s:g} s" if start_s is not None else ""
+    finish(fig, f"{scenario}: tracking errors and funnels{window}", path)
 
 
 def plot_rotors(data, scenario, onset, path):
@@ -281,6 +287,8 @@ def main(argv=None):
         plot_states(data, scenario, onset, os.path.join(out_dir, "fig2_states.png"))
         plot_trajectory(data, scenario, onset, os.path.join(out_dir, "trajectory_3d.png"))
         plot_funnels(data, scenario, onset, ratios, os.path.join(out_dir, "fig3_funnels.png"))
+        plot_funnels(data, scenario, onset, ratios, os.path.join(out_dir, "fig3_funnels_steady.png"),
+                     start_s=STEADY_FROM_S)
         plot_rotors(data, scenario, onset, os.path.join(out_dir, "rotors.png"))
     except InputError as exc:
         print(f"plot_run: {exc}", file=sys.stderr)

@@ -11,7 +11,7 @@ import unittest
 
 TOOL = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools", "plot_run.py"))
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-FIGURES = ("fig2_states.png", "trajectory_3d.png", "fig3_funnels.png", "rotors.png")
+FIGURES = ("fig2_states.png", "trajectory_3d.png", "fig3_funnels.png", "fig3_funnels_steady.png", "rotors.png")
 HEADER = (
     "t_s,mode,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad,x_ref,y_ref,z_ref,roll_ref,pitch_ref,yaw_ref,"
     "e_x,e_y,e_z,e_roll,e_pitch,e_yaw,delta_x,delta_y,delta_z,delta_roll,delta_pitch,delta_yaw,"

@@ -84,7 +84,7 @@ int main(int argc, char** argv) {
     std::cout << app.help();
     return 0;
   } catch (const CLI::ParseError& e) {
-    std::cerr << "funnel-sim: " << e.what() << " (see --help)\n";
+    std::cerr << "funnel-sim: " << funnelfc::sim::printable(e.what()) << " (see --help)\n";
     return 2;
   }
 
@@ -112,14 +112,8 @@ int main(int argc, char** argv) {
       printSummary(scenario, result.metrics, out_dir);
     }
     return check && !result.metrics.spec4Failures().empty() ? 1 : 0;
-  } catch (const funnelfc::sim::ConfigError& e) {
-    std::cerr << "funnel-sim: " << e.what() << '\n';
-    return 2;
-  } catch (const funnelfc::sim::RunError& e) {
-    std::cerr << "funnel-sim: " << e.what() << '\n';
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << "funnel-sim: " << e.what() << '\n';
+  } catch (const std::exception& e) {  // ConfigError, RunError and anything else: one line, exit 2
+    std::cerr << "funnel-sim: " << funnelfc::sim::printable(e.what()) << '\n';
     return 2;
   }
 }

@@ -1,36 +1,44 @@
 #include "funnelfc/sim/config_reader.hpp"
 
+#include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <sstream>
 
 namespace funnelfc::sim {
 namespace {
 
-std::string show(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
-}
+std::string show(double v) { return showNumber(v); }
 
 std::string describe(const toml::node& node) {
-  std::ostringstream s;
-  if (node.is_string()) {
-    s << '"' << node.as_string()->get() << '"';
-  } else if (node.is_table()) {
-    s << "a table";
-  } else if (node.is_array()) {
-    s << "an array";
-  } else if (const auto* i = node.as_integer()) {
-    s << i->get();
-  } else if (const auto* f = node.as_floating_point()) {
-    s << f->get();
-  } else if (const auto* b = node.as_boolean()) {
-    s << (b->get() ? "true" : "false");
-  } else {
-    s << "a date or time";
+  if (const auto* str = node.as_string()) {
+    return '"' + printable(str->get()) + '"';
   }
-  return s.str();
+  if (node.is_table()) {
+    return "a table";
+  }
+  if (const auto* array = node.as_array()) {
+    std::string out = "[";
+    for (std::size_t i = 0; i < array->size(); ++i) {
+      out += (i == 0 ? "" : ", ") + describe(*array->get(i));
+    }
+    return out + "]";
+  }
+  if (const auto* i = node.as_integer()) {
+    return std::to_string(i->get());
+  }
+  if (const auto* f = node.as_floating_point()) {
+    std::string text = showNumber(f->get());
+    if (text.find_first_of(".eni") == std::string::npos) {
+      text += ".0";  // a float that looks whole is still a float: show it as written
+    }
+    return text;
+  }
+  if (const auto* b = node.as_boolean()) {
+    return b->get() ? "true" : "false";
+  }
+  return "a date or time";
 }
 
 std::string joined(std::initializer_list<std::string_view> allowed) {
@@ -46,6 +54,39 @@ std::string joined(std::initializer_list<std::string_view> allowed) {
 
 }  // namespace
 
+std::string printable(std::string_view text) {
+  std::string out;
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (u < 0x20U || u == 0x7FU) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02X", u);
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+std::string showNumber(double v) {
+  char buf[32];
+  const auto end = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general).ptr;
+  return std::string(buf, end);
+}
+
+std::string showNumber(float v) {
+  char buf[32];
+  const auto end = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general).ptr;
+  return std::string(buf, end);
+}
+
 bool Range::contains(double v) const {
   if (!std::isfinite(v)) {
     return false;
@@ -59,7 +100,7 @@ TableReader::TableReader(const toml::table& table, std::string path, std::string
     : table_(table), path_(std::move(path)), file_(std::move(file)) {}
 
 std::string TableReader::field(std::string_view key) const {
-  return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
+  return path_.empty() ? printable(key) : path_ + "." + printable(key);
 }
 
 void TableReader::fail(std::string_view key, const std::string& what) const {
@@ -192,7 +233,7 @@ std::string TableReader::choice(std::string_view key, std::initializer_list<std:
       return v;
     }
   }
-  fail(key, "value \"" + v + "\" is not allowed (expected " + expected + ")");
+  fail(key, "value \"" + printable(v) + "\" is not allowed (expected " + expected + ")");
 }
 
 std::vector<std::string> TableReader::choices(std::string_view key, std::initializer_list<std::string_view> allowed) {
@@ -256,7 +297,7 @@ void TableReader::finish() const {
     if (known_.find(key.str()) == known_.end()) {
       std::string allowed;
       for (const std::string& k : known_) {
-        allowed += allowed.empty() ? k : ", " + k;
+        allowed += allowed.empty() ? printable(k) : ", " + printable(k);
       }
       throw ConfigError(file_ + ": field '" + field(key.str()) + "': unknown key (allowed here: " + allowed + ")");
     }
@@ -264,6 +305,12 @@ void TableReader::finish() const {
 }
 
 toml::table parseTomlFile(const std::string& file) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) {
+    const bool exists = std::filesystem::exists(file, ec);
+    throw ConfigError(printable(file) + ": cannot read the file (" +
+                      (exists ? "not a regular file" : "no such file") + ")");
+  }
   try {
     return toml::parse_file(file);
   } catch (const toml::parse_error& e) {

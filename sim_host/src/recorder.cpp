@@ -223,8 +223,6 @@ void CsvRecorder::waitForRoom() {
 
 void CsvRecorder::writerLoop() {
   constexpr std::size_t kFlushAt = 1U << 20;
-  std::error_code ignored;
-  std::filesystem::remove(path_, ignored);  // a previous run's file: freeing its pages is this thread's work
   std::vector<char> buffer(kFlushAt + kMaxCsvRowChars);
   std::size_t used = 0;
   RecordRow row{};

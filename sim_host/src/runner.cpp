@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "funnelfc/hal/host/lockstep_board.hpp"
+#include "funnelfc/sim/config_reader.hpp"
 #include "funnelfc/sim/recorder.hpp"
 #include "funnelfc/task/control_task.hpp"
 
@@ -89,9 +90,9 @@ RunMetrics runLoop(const Scenario& sc, const RunOptions& opt, const task::TaskCo
     throw RunError(startErrorLine(sc, cfg, configured, {}));
   }
   Plant plant(sc.plant, sc.initial);
-  board.clock().set(0);
+  board.clock().setUs(0);
   board.sensors().set(sampleFromPlant(plant.state(), 0));
-  const task::TaskError started = control_task.start();
+  const task::TaskError started = control_task.arm();
   if (started != task::TaskError::None) {
     throw RunError(startErrorLine(sc, cfg, started, control_task.startResult()));
   }
@@ -99,6 +100,10 @@ RunMetrics runLoop(const Scenario& sc, const RunOptions& opt, const task::TaskCo
   const std::uint64_t period_us = control_task.periodUs();
   const double period_s = static_cast<double>(period_us) * 1e-6;
   const auto steps = static_cast<std::uint64_t>(std::llround(sc.duration_s / period_s));
+  if (steps == 0) {
+    throw RunError(sc.source.string() + ": field 'scenario.duration_s': value " + showNumber(sc.duration_s) +
+                   " is not allowed (expected at least one control period, " + showNumber(period_s) + " s)");
+  }
   double position_delta_inf = 1e300;
   for (std::size_t c = 0; c < 3; ++c) {
     position_delta_inf = std::min(position_delta_inf, static_cast<double>(cfg.controller.gains[c].funnel.delta_inf));
@@ -111,7 +116,7 @@ RunMetrics runLoop(const Scenario& sc, const RunOptions& opt, const task::TaskCo
   for (std::uint64_t k = 0; k < steps; ++k) {
     const std::uint64_t now_us = k * period_us;
     const double t = static_cast<double>(now_us) * 1e-6;
-    board.clock().set(now_us);
+    board.clock().setUs(now_us);
     board.sensors().set(sampleFromPlant(plant.state(), now_us));
     if (recorder != nullptr) {
       const RotorArray rho = env.efficiency != nullptr ? env.efficiency->evaluate(t) : RotorArray{1.0, 1.0, 1.0, 1.0};
@@ -154,15 +159,22 @@ RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
   if (opt.switching) {
     cfg.controller.settings.switching = *opt.switching;
   }
+  if (!opt.out_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(opt.out_dir, ec);
+    if (ec || !std::filesystem::is_directory(opt.out_dir)) {
+      throw RunError(opt.out_dir.string() + ": cannot create the run folder (" +
+                     (ec ? ec.message() : std::string("a file is in the way")) + ")");
+    }
+    // A new run replaces the folder's results: an earlier run's files must not pass for this one's.
+    for (const char* name : {"metrics.json", "metrics.json.partial", "telemetry.csv", "telemetry.csv.partial"}) {
+      std::filesystem::remove(opt.out_dir / name, ec);
+    }
+  }
   const auto t0 = Clock::now();
   RunResult result;
   std::unique_ptr<CsvRecorder> recorder;  // on the heap: its queue is megabytes
   if (!opt.out_dir.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(opt.out_dir, ec);
-    if (ec) {
-      throw RunError(opt.out_dir.string() + ": cannot create the run folder (" + ec.message() + ")");
-    }
     if (opt.write_csv) {
       try {
         recorder = std::make_unique<CsvRecorder>(opt.out_dir / "telemetry.csv");

@@ -42,8 +42,8 @@ void readRotorRange(TableReader& t, PlantParams& p, Fill fill) {
   p.omega_max = t.number("omega_max_rad_s", kPositive, fill(p.omega_max));
   p.motor_time_constant_s = t.number("motor_time_constant_s", kNonNegative, fill(p.motor_time_constant_s));
   if (p.omega_max <= p.omega_min) {
-    t.fail("omega_max_rad_s", "value " + std::to_string(p.omega_max) + " is not allowed (expected > omega_min_rad_s = " +
-                                  std::to_string(p.omega_min) + ")");
+    t.fail("omega_max_rad_s", "value " + showNumber(p.omega_max) + " is not allowed (expected > omega_min_rad_s = " +
+                                  showNumber(p.omega_min) + ")");
   }
 }
 
@@ -51,8 +51,8 @@ void checkLift(TableReader& t, const PlantParams& p) {
   const double max_thrust = 4.0 * p.thrust_coeff * p.omega_max * p.omega_max;
   const double weight = p.mass_kg * p.gravity;
   if (max_thrust <= weight) {
-    t.fail("omega_max_rad_s", "value " + std::to_string(p.omega_max) + " cannot lift the vehicle (4·b·Ω_max² = " +
-                                  std::to_string(max_thrust) + " N, need more than m·g = " + std::to_string(weight) +
+    t.fail("omega_max_rad_s", "value " + showNumber(p.omega_max) + " cannot lift the vehicle (4·b·Ω_max² = " +
+                                  showNumber(max_thrust) + " N, need more than m·g = " + showNumber(weight) +
                                   " N)");
   }
 }
@@ -69,8 +69,8 @@ void readGains(TableReader& t, ChannelGains& g, Fill fill) {
   g.k_robust = static_cast<float>(t.number("k_robust", kPositive, f(g.k_robust)));
   g.boundary = static_cast<float>(t.number("boundary", kPositive, f(g.boundary)));
   if (g.funnel.delta_inf > g.funnel.delta0) {
-    t.fail("delta_inf", "value " + std::to_string(g.funnel.delta_inf) + " is not allowed (expected <= delta0 = " +
-                            std::to_string(g.funnel.delta0) + ")");
+    t.fail("delta_inf", "value " + showNumber(g.funnel.delta_inf) + " is not allowed (expected <= delta0 = " +
+                            showNumber(g.funnel.delta0) + ")");
   }
   t.finish();
 }
@@ -107,9 +107,9 @@ void readControllerSettings(TableReader& t, task::TaskConfig& task, Fill fill) {
   c.settings.recovery_ratio =
       static_cast<float>(t.number("funnel_recovery_ratio", kOpenUnit, f(c.settings.recovery_ratio)));
   if (c.settings.recovery_ratio >= c.settings.funnel_guard) {
-    t.fail("funnel_recovery_ratio", "value " + std::to_string(c.settings.recovery_ratio) +
+    t.fail("funnel_recovery_ratio", "value " + showNumber(c.settings.recovery_ratio) +
                                         " is not allowed (expected < funnel_guard = " +
-                                        std::to_string(c.settings.funnel_guard) + ")");
+                                        showNumber(c.settings.funnel_guard) + ")");
   }
   c.settings.widen_initial_funnel = t.flag("widen_initial_funnel", fill(c.settings.widen_initial_funnel));
   c.filter_natural_frequency =
@@ -183,7 +183,7 @@ DisturbanceTerm readDisturbance(TableReader& t) {
   d.start_s = t.number("start_s", kNonNegative, 0.0);
   d.end_s = t.number("end_s", kPositive, 1e300);
   if (d.end_s <= d.start_s) {
-    t.fail("end_s", "value " + std::to_string(d.end_s) + " is not allowed (expected > start_s)");
+    t.fail("end_s", "value " + showNumber(d.end_s) + " is not allowed (expected > start_s = " + showNumber(d.start_s) + ")");
   }
   double scale = t.number("scale", kFinite, 1.0);
   if (kind == "paper") {
@@ -334,7 +334,7 @@ Scenario loadScenario(const std::filesystem::path& file) {
     const std::array<double, 3> att = initial->numbers<3>("attitude_rad", kFinite, std::array<double, 3>{});
     for (std::size_t i = 0; i < 2; ++i) {
       if (!tilt.contains(att[i])) {
-        initial->fail("attitude_rad", "element " + std::to_string(i) + " value " + std::to_string(att[i]) +
+        initial->fail("attitude_rad", "element " + std::to_string(i) + " value " + showNumber(att[i]) +
                                           " is not allowed (expected " + tilt.text + ")");
       }
     }

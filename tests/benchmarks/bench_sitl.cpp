@@ -91,7 +91,9 @@ void BM_CsvRow(benchmark::State& state) {
 }
 BENCHMARK(BM_CsvRow);
 
-/// The whole 80 s paper scenario in lockstep SITL, telemetry.csv and metrics.json written.
+/// The whole 80 s paper scenario in lockstep SITL, telemetry.csv and metrics.json written. The time is the
+/// runner's own wall time (what funnel-sim reports): from the start of the run to metrics.json written, without
+/// removing the previous iteration's files from the run folder.
 void BM_ClosedLoopPaper(benchmark::State& state) {
   const bool csv = state.range(0) != 0;
   const std::filesystem::path out = std::filesystem::temp_directory_path() / "funnelfc_bench_run";
@@ -102,12 +104,19 @@ void BM_ClosedLoopPaper(benchmark::State& state) {
     options.write_csv = csv;
     const funnelfc::sim::RunResult result = funnelfc::sim::runScenario(paper(), options);
     factor = result.metrics.realtime_factor;
+    state.SetIterationTime(result.metrics.wall_time_s);
     benchmark::DoNotOptimize(result);
   }
   state.counters["realtime_factor"] = factor;
   std::filesystem::remove_all(out);
 }
-BENCHMARK(BM_ClosedLoopPaper)->Arg(1)->Arg(0)->ArgName("csv")->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_ClosedLoopPaper)
+    ->Arg(1)
+    ->Arg(0)
+    ->ArgName("csv")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3)
+    ->UseManualTime();
 
 }  // namespace
 

@@ -19,7 +19,7 @@ constexpr std::uint64_t kPeriodUs = 1000;
 
 struct FakeClock {
   std::uint64_t now_us = 0;
-  [[nodiscard]] std::uint64_t nowUs() const { return now_us; }
+  [[nodiscard]] std::uint64_t nowNs() const { return now_us * 1000U; }
 };
 
 struct ScriptedSensors {
@@ -70,9 +70,13 @@ class ControlTaskTest : public ::testing::Test {
  protected:
   void SetUp() override {
     ASSERT_EQ(task.configure(paperConfig()), TaskError::None);
-    ASSERT_EQ(task.start(), TaskError::None);
+    ASSERT_EQ(task.arm(), TaskError::None);
   }
+  /// One period with a fresh sample (timestamped now), unless the sensor is frozen.
   void period() {
+    if (!frozen) {
+      board.sensors_.sample.timestamp_us = board.clock_.now_us;
+    }
     task.step();
     board.clock_.now_us += kPeriodUs;
   }
@@ -87,6 +91,7 @@ class ControlTaskTest : public ::testing::Test {
   }
   FakeBoard board;
   ControlTask<FakeBoard> task{board};
+  bool frozen = false;
 };
 
 TEST(ControlTaskConfig, RefusesRatesOutsideTheSupportedRange) {
@@ -109,16 +114,16 @@ TEST(ControlTaskConfig, StartNeedsAFiniteSampleInsideEveryFunnel) {
   ControlTask<FakeBoard> task(board);
   ASSERT_EQ(task.configure(paperConfig()), TaskError::None);
   board.sensors_.available = false;
-  EXPECT_EQ(task.start(), TaskError::SensorUnavailable);
+  EXPECT_EQ(task.arm(), TaskError::SensorUnavailable);
   board.sensors_.available = true;
   board.sensors_.sample.velocity_m_s[1] = kNaN;
-  EXPECT_EQ(task.start(), TaskError::NonFiniteInput);
+  EXPECT_EQ(task.arm(), TaskError::NonFiniteInput);
   board.sensors_.sample.velocity_m_s[1] = 0.0F;
   board.sensors_.sample.position_m[0] = 5.0F;  // x_d(0) = 1, δ0 = 2: |e(0)| = 4 ≥ δ0
-  EXPECT_EQ(task.start(), TaskError::InitialErrorOutsideFunnel);
+  EXPECT_EQ(task.arm(), TaskError::InitialErrorOutsideFunnel);
   EXPECT_EQ(task.startResult().channel, control::kX);
   EXPECT_FLOAT_EQ(task.startResult().error, 4.0F);
-  EXPECT_EQ(task.mode(), hal::TaskMode::Idle);
+  EXPECT_EQ(task.mode(), hal::TaskMode::Disarmed);
 }
 
 TEST(ControlTaskConfig, IdleTaskKeepsTheMotorsStopped) {
@@ -148,7 +153,7 @@ TEST_F(ControlTaskTest, WritesOneMotorCommandAndOneSnapshotPerPeriod) {
 TEST_F(ControlTaskTest, SnapshotCarriesErrorsFunnelsAndCommands) {
   period();
   const hal::TelemetrySnapshot& s = board.telemetry_.published.at(0);
-  EXPECT_EQ(s.mode, hal::TaskMode::Running);
+  EXPECT_EQ(s.mode, hal::TaskMode::Armed);
   EXPECT_FLOAT_EQ(s.error[control::kX], -1.0F);  // x = 0, x_d(0) = cos 0 = 1
   EXPECT_FLOAT_EQ(s.error[control::kZ], -1.0F);  // z = 0, z_d(0) = 1
   EXPECT_FLOAT_EQ(s.delta[control::kX], 2.0F);   // δ(0) = δ0
@@ -183,6 +188,20 @@ TEST_F(ControlTaskTest, InfiniteRateGoesToFailsafeWithinOnePeriod) {
   expectFailsafeWithinOnePeriod(board, task);
 }
 
+TEST_F(ControlTaskTest, StaleSampleGoesToFailsafeWithinOnePeriod) {
+  period();
+  frozen = true;  // the sensor keeps returning the sample of the period before
+  expectFailsafeWithinOnePeriod(board, task);
+  EXPECT_EQ(task.snapshot().failsafe_reason, hal::FailsafeReason::SensorStale);
+}
+
+TEST_F(ControlTaskTest, ImplausibleTiltGoesToFailsafeWithinOnePeriod) {
+  period();
+  board.sensors_.sample.attitude_rad[0] = 1.5F;  // beyond max_tilt_rad = 1.3
+  expectFailsafeWithinOnePeriod(board, task);
+  EXPECT_EQ(task.snapshot().failsafe_reason, hal::FailsafeReason::SensorOutOfRange);
+}
+
 TEST_F(ControlTaskTest, MissingSampleGoesToFailsafeWithinOnePeriod) {
   period();
   board.sensors_.available = false;
@@ -201,9 +220,11 @@ TEST_F(ControlTaskTest, FailsafeHoldsUntilRestartedEvenWhenTheInputRecovers) {
   for (const float v : board.motors_.written.back().normalized) {
     EXPECT_EQ(v, 0.0F);
   }
-  ASSERT_EQ(task.start(), TaskError::None);
+  EXPECT_EQ(task.arm(), TaskError::NotDisarmed);  // failsafe is left through disarm()
+  task.disarm();
+  ASSERT_EQ(task.arm(), TaskError::None);
   period();
-  EXPECT_EQ(task.mode(), hal::TaskMode::Running);
+  EXPECT_EQ(task.mode(), hal::TaskMode::Armed);
   EXPECT_GT(board.motors_.written.back().normalized[0], 0.0F);
 }
 

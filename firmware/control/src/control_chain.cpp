@@ -67,7 +67,8 @@ ChainStartResult ControlChain::start(float t_s, const VehicleState& state, const
   }
   // Roll/pitch references at t0 come from the position loop's first command.
   ChainStatus scratch{};
-  const PositionResult position = positionLoop(t_s, state, trajectory, scratch);
+  held_position_ = positionLoop(t_s, state, trajectory, scratch);
+  const PositionResult& position = held_position_;
   const float yaw_ref = trajectory.evaluate(kYawAxis, t_s).value;
   const ThrustAttitude ta = thrustAttitude(position.accel_cmd, yaw_ref, config_.vehicle.mass_kg,
                                            config_.vehicle.gravity, tan_tilt_max_,
@@ -133,8 +134,11 @@ Eigen::Vector3f ControlChain::attitudeLoop(float t_s, const VehicleState& state,
 }
 
 void ControlChain::update(float t_s, float dt_s, const VehicleState& state, const Trajectory& trajectory,
-                          ChainOutput& out, ChainStatus& status) {
-  const PositionResult position = positionLoop(t_s, state, trajectory, status);
+                          ChainOutput& out, ChainStatus& status, bool position_due) {
+  if (position_due) {
+    held_position_ = positionLoop(t_s, state, trajectory, status);
+  }
+  const PositionResult& position = held_position_;
   const AxisReference yaw = trajectory.evaluate(kYawAxis, t_s);
   const ThrustAttitude ta = thrustAttitude(position.accel_cmd, yaw.value, config_.vehicle.mass_kg,
                                            config_.vehicle.gravity, tan_tilt_max_,

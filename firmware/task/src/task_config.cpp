@@ -37,6 +37,54 @@ bool isFinite(const hal::SensorSnapshot& s) {
          allFinite(s.attitude_rate_rad_s);
 }
 
+bool isPlausible(const hal::SensorSnapshot& s, const SensorLimits& limits) {
+  auto within = [](const std::array<float, 3>& v, float limit, std::size_t count) {
+    for (std::size_t i = 0; i < count; ++i) {
+      if (!(std::fabs(v[i]) <= limit)) {
+        return false;
+      }
+    }
+    return true;
+  };
+  return within(s.position_m, limits.max_position_m, 3) && within(s.velocity_m_s, limits.max_speed_m_s, 3) &&
+         within(s.attitude_rad, limits.max_tilt_rad, 2) && within(s.attitude_rate_rad_s, limits.max_rate_rad_s, 3);
+}
+
+void recordLoop(hal::LoopStats& stats, std::uint64_t start_ns, std::uint64_t previous_start_ns,
+                std::uint64_t first_start_ns, std::uint32_t exec_ns, std::uint32_t period_ns) {
+  if (stats.periods == 0 || exec_ns < stats.exec_min_ns) {
+    stats.exec_min_ns = exec_ns;
+  }
+  if (exec_ns > stats.exec_max_ns) {
+    stats.exec_max_ns = exec_ns;
+  }
+  stats.exec_total_ns += exec_ns;
+  if (exec_ns > period_ns) {
+    ++stats.overruns;
+  }
+  if (previous_start_ns != 0U && start_ns >= previous_start_ns) {
+    const std::uint64_t interval = start_ns - previous_start_ns;
+    const std::uint64_t deviation = interval > period_ns ? interval - period_ns : period_ns - interval;
+    const auto jitter_us = static_cast<std::uint32_t>(deviation / 1000U);
+    std::size_t bin = 0;
+    while (bin < hal::kJitterBinEdgesUs.size() && jitter_us >= hal::kJitterBinEdgesUs[bin]) {
+      ++bin;
+    }
+    ++stats.jitter_histogram[bin];
+    if (jitter_us > stats.jitter_max_us) {
+      stats.jitter_max_us = jitter_us;
+    }
+    // A gap of n periods between two starts leaves n − 1 periods without a step (rounded to the nearest).
+    const std::uint64_t periods_elapsed = (interval + period_ns / 2U) / period_ns;
+    if (periods_elapsed > 1U) {
+      stats.missed_deadlines += static_cast<std::uint32_t>(periods_elapsed - 1U);
+    }
+  }
+  ++stats.periods;
+  const std::uint64_t elapsed = start_ns - first_start_ns + period_ns;
+  stats.cpu_load = static_cast<float>(stats.exec_total_ns) / static_cast<float>(elapsed);
+}
+
 control::VehicleState toVehicleState(const hal::SensorSnapshot& s) {
   return {toVector(s.position_m), toVector(s.velocity_m_s), toVector(s.attitude_rad),
           toVector(s.attitude_rate_rad_s)};
@@ -47,6 +95,8 @@ void fillSnapshot(const hal::SensorSnapshot& sample, const control::ChainOutput&
   snap.position_m = sample.position_m;
   snap.velocity_m_s = sample.velocity_m_s;
   snap.attitude_rad = sample.attitude_rad;
+  snap.attitude_rate_rad_s = sample.attitude_rate_rad_s;
+  snap.sample_timestamp_us = sample.timestamp_us;
   std::uint8_t events = 0;
   for (std::size_t c = 0; c < hal::kChannelCount; ++c) {
     const control::ChannelStatus& ch = status.channels[c];

@@ -11,10 +11,10 @@
 
 namespace funnelfc::hal {
 
-/// Monotonic time source.
+/// Monotonic time source with nanosecond resolution (a cycle counter on an MCU).
 template <class T>
 concept Clock = requires(T& clock) {
-  { clock.nowUs() } -> std::same_as<std::uint64_t>;  ///< monotonic time [µs]
+  { clock.nowNs() } -> std::same_as<std::uint64_t>;  ///< monotonic time [ns]
 };
 
 /// Sensor input: fills a snapshot; returns false when no sample is available.

@@ -26,21 +26,52 @@ struct MotorCommand {
   std::array<float, kMotorCount> normalized{};         ///< [0, 1]
 };
 
-/// Task mode as reported in telemetry.
-enum class TaskMode : std::uint8_t { Idle = 0, Running = 1, Failsafe = 2 };
+/// Task mode as reported in telemetry: Disarmed → Armed → Failsafe (see docs/design.md for the rules).
+enum class TaskMode : std::uint8_t { Disarmed = 0, Armed = 1, Failsafe = 2 };
+
+/// Why the task entered failsafe.
+enum class FailsafeReason : std::uint8_t {
+  None = 0,
+  SensorMissing = 1,     ///< no sample this period
+  SensorNonFinite = 2,   ///< NaN or infinity in the sample
+  SensorOutOfRange = 3,  ///< a value beyond the configured plausibility limits
+  SensorStale = 4,       ///< the sample is older than the stale timeout
+  OutputNonFinite = 5,   ///< the chain produced a non-finite command
+};
+
+inline constexpr std::size_t kJitterBins = 10;
+/// Upper edges [µs] of the period-jitter histogram bins; the last bin is open: [0,1) [1,2) [2,5) [5,10)
+/// [10,20) [20,50) [50,100) [100,200) [200,500) [500,∞).
+inline constexpr std::array<std::uint32_t, kJitterBins - 1> kJitterBinEdgesUs = {1, 2, 5, 10, 20, 50, 100, 200, 500};
+
+/// Loop statistics of the control task (like Betaflight's `tasks` view).
+struct LoopStats {
+  std::uint64_t periods = 0;            ///< steps run while armed or in failsafe
+  std::uint32_t exec_min_ns = 0;        ///< execution time of one step [ns]
+  std::uint32_t exec_max_ns = 0;
+  std::uint64_t exec_total_ns = 0;      ///< sum, for the mean
+  std::uint32_t overruns = 0;           ///< steps that took longer than the period
+  std::uint32_t missed_deadlines = 0;   ///< periods with no step (gaps between step starts)
+  std::uint32_t jitter_max_us = 0;      ///< max |start-to-start interval − period| [µs]
+  std::array<std::uint32_t, kJitterBins> jitter_histogram{};  ///< of |interval − period|, see kJitterBinEdgesUs
+  float cpu_load = 0.0F;                ///< execution time / elapsed time, [0, 1]
+};
 
 /// Everything the control task reports on one period.
 struct TelemetrySnapshot {
   std::uint64_t timestamp_us = 0;  ///< clock time of the period [µs]
-  std::uint32_t step = 0;          ///< periods since start
-  float time_s = 0.0F;             ///< controller time since start [s]
-  TaskMode mode = TaskMode::Idle;
+  std::uint32_t step = 0;          ///< control periods run since arming
+  float time_s = 0.0F;             ///< controller time since arming [s]
+  TaskMode mode = TaskMode::Disarmed;
+  FailsafeReason failsafe_reason = FailsafeReason::None;
   std::uint8_t saturated = 0;      ///< the mixer limited this period's request
   std::uint8_t funnel_event_mask = 0;  ///< bit c set: channel c reached its funnel guard this period
   std::uint8_t tilt_limited = 0;
   std::array<float, 3> position_m{};
   std::array<float, 3> velocity_m_s{};
   std::array<float, 3> attitude_rad{};
+  std::array<float, 3> attitude_rate_rad_s{};
+  std::uint64_t sample_timestamp_us = 0;         ///< timestamp of the sensor sample used
   std::array<float, kChannelCount> reference{};  ///< x_d, y_d, z_d [m], φ_d, θ_d, ψ_d [rad]
   std::array<float, kChannelCount> error{};      ///< e = v − v_d
   std::array<float, kChannelCount> delta{};      ///< funnel half-width δ
@@ -53,6 +84,7 @@ struct TelemetrySnapshot {
   std::uint32_t funnel_events = 0;               ///< since start, all channels
   std::uint32_t saturated_steps = 0;             ///< since start
   std::uint32_t telemetry_drops = 0;             ///< snapshots the sink refused, since start
+  LoopStats loop{};                              ///< up to the previous step (this one is still running)
 };
 
 static_assert(std::is_trivially_copyable_v<SensorSnapshot>);

@@ -94,6 +94,13 @@ class TableReader {
   std::set<std::string, std::less<>> known_;
 };
 
+/// @p text with control characters escaped (\n, \t, \xHH), so that it fits in a one-line message.
+[[nodiscard]] std::string printable(std::string_view text);
+/// @p v as written: the shortest decimal that reads back as the same double (-0.8, 2e-07, 1400).
+[[nodiscard]] std::string showNumber(double v);
+/// The same for a float: 0.05F shows as 0.05.
+[[nodiscard]] std::string showNumber(float v);
+
 /// Parses @p file; syntax errors become one ConfigError line with the position.
 toml::table parseTomlFile(const std::string& file);
 

@@ -85,9 +85,11 @@ class ControlChain {
   /// Starts all funnels at @p t_s from @p state and @p trajectory; checks δ0 > |e(0)| on all six channels.
   [[nodiscard]] ChainStartResult start(float t_s, const VehicleState& state, const Trajectory& trajectory);
 
-  /// One period of @p dt_s at time @p t_s.
+  /// One period of @p dt_s at time @p t_s. With @p position_due false the position loop is skipped and its
+  /// last outputs (virtual accelerations and the position channels' status) are held: the loop can run at a
+  /// divided rate while the attitude loop and the mixer run every period.
   void update(float t_s, float dt_s, const VehicleState& state, const Trajectory& trajectory, ChainOutput& out,
-              ChainStatus& status);
+              ChainStatus& status, bool position_due = true);
 
   [[nodiscard]] const ControllerConfig& config() const { return config_; }
 
@@ -105,6 +107,7 @@ class ControlChain {
   std::array<ChannelLaw, kChannelCount> laws_{};
   std::array<CommandFilter, 2> filters_{};  // roll, pitch
   Mixer mixer_{};
+  PositionResult held_position_{Eigen::Vector3f::Zero(), false};  // last position-loop result
   // Ratios of the model that every period uses, computed by configure().
   float tan_tilt_max_ = 0.5F;
   Eigen::Vector3f drag_per_mass_{0.0F, 0.0F, 0.0F};             // c/m

@@ -14,32 +14,41 @@ namespace funnelfc::task {
 
 /// Control task templated on the board (HAL backend) it runs against.
 ///
-/// Modes: Idle until start() succeeds, then Running. A period whose sensor sample is missing or not finite, or
-/// whose chain output is not finite, moves the task to Failsafe: the motors get safeMotorCommand() (all rotors
-/// stopped) on that same period and on every later one; the bad values never reach the motors. Leaving
-/// Failsafe takes a new start().
+/// Modes (docs/design.md):
+///  - Disarmed: after configure() and disarm(); motors stopped.
+///  - Armed: after a successful arm(); the chain runs every period.
+///  - Failsafe: entered from Armed in the very period whose sample is missing, non-finite, implausible or
+///    stale, or whose chain output is not finite; the motors get safeMotorCommand() (all rotors stopped) in
+///    that period and every later one, so a bad value never reaches them. Leaving failsafe takes disarm()
+///    and then arm(), which checks the sample again and restarts every funnel.
 template <hal::Board B>
 class ControlTask {
  public:
   explicit ControlTask(B& board) : board_(board) {}
 
-  /// Takes @p config; refuses unsupported rates. The task is Idle afterwards.
+  /// Takes @p config; refuses unsupported rates and dividers. The task is Disarmed afterwards.
   [[nodiscard]] TaskError configure(const TaskConfig& config) {
     const std::uint32_t period = task::periodUs(config.rate_hz);
     if (period == 0) {
       return TaskError::InvalidRate;
     }
+    if (config.position_divider < 1 || config.position_divider > kMaxPositionDivider) {
+      return TaskError::InvalidDivider;
+    }
     config_ = config;
     period_us_ = period;
     period_s_ = static_cast<float>(period) * 1e-6F;
+    stale_timeout_us_ = config.sensor_limits.stale_timeout_us != 0 ? config.sensor_limits.stale_timeout_us : period;
     chain_.configure(config.controller);
     snapshot_ = {};
-    snapshot_.mode = hal::TaskMode::Idle;
     return TaskError::None;
   }
 
-  /// Reads one sample and starts every funnel from it; the controller's time starts now.
-  [[nodiscard]] TaskError start() {
+  /// Disarmed → Armed: reads one sample and starts every funnel from it; controller time starts now.
+  [[nodiscard]] TaskError arm() {
+    if (snapshot_.mode != hal::TaskMode::Disarmed) {
+      return TaskError::NotDisarmed;
+    }
     hal::SensorSnapshot sample{};
     if (!board_.sensors().read(sample)) {
       return TaskError::SensorUnavailable;
@@ -47,63 +56,102 @@ class ControlTask {
     if (!isFinite(sample)) {
       return TaskError::NonFiniteInput;
     }
-    start_us_ = board_.clock().nowUs();
+    if (!isPlausible(sample, config_.sensor_limits)) {
+      return TaskError::InputOutOfRange;
+    }
+    start_us_ = board_.clock().nowNs() / 1000U;
     start_result_ = chain_.start(0.0F, toVehicleState(sample), config_.trajectory);
     if (start_result_.result != control::StartResult::Ok) {
       return TaskError::InitialErrorOutsideFunnel;
     }
+    const hal::LoopStats loop = snapshot_.loop;
     snapshot_ = {};
-    snapshot_.mode = hal::TaskMode::Running;
+    snapshot_.loop = loop;
+    snapshot_.mode = hal::TaskMode::Armed;
     return TaskError::None;
   }
 
+  /// Any mode → Disarmed: motors stopped from the next step on.
+  void disarm() { snapshot_.mode = hal::TaskMode::Disarmed; }
+
   /// One control period. Call at the configured rate.
   void step() {
-    const std::uint64_t now = board_.clock().nowUs();
-    snapshot_.timestamp_us = now;
-    snapshot_.time_s = static_cast<float>(now - start_us_) * 1e-6F;
-    if (snapshot_.mode != hal::TaskMode::Running) {
-      board_.motors().write(safeMotorCommand());
-      snapshot_.motors = safeMotorCommand();
-      publish();
-      return;
+    const std::uint64_t begin_ns = board_.clock().nowNs();
+    const std::uint64_t now_us = begin_ns / 1000U;
+    snapshot_.timestamp_us = now_us;
+    snapshot_.time_s = static_cast<float>(now_us - start_us_) * 1e-6F;
+    if (snapshot_.mode == hal::TaskMode::Armed) {
+      runArmed(now_us);
+    } else {
+      writeSafe();
     }
-    hal::SensorSnapshot sample{};
-    if (!board_.sensors().read(sample) || !isFinite(sample)) {
-      enterFailsafe();
-      return;
-    }
-    chain_.update(snapshot_.time_s, period_s_, toVehicleState(sample), config_.trajectory, output_, status_);
-    if (!output_.wrench.allFinite() || output_.mixer.invalid_input) {
-      enterFailsafe();
-      return;
-    }
-    hal::MotorCommand command{};
-    command.rotor_speed_rad_s = output_.mixer.rotor_speed_rad_s;
-    command.normalized = output_.mixer.command;
-    board_.motors().write(command);
-
-    fillSnapshot(sample, output_, status_, snapshot_);
-    if (output_.mixer.saturated) {
-      ++snapshot_.saturated_steps;
-    }
-    ++snapshot_.step;
     publish();
+    if (snapshot_.mode != hal::TaskMode::Disarmed) {
+      const std::uint64_t end_ns = board_.clock().nowNs();
+      recordLoop(snapshot_.loop, begin_ns, previous_start_ns_, first_start_ns_,
+                 static_cast<std::uint32_t>(end_ns - begin_ns), period_us_ * 1000U);
+      if (first_start_ns_ == 0U) {
+        first_start_ns_ = begin_ns;
+      }
+      previous_start_ns_ = begin_ns;
+    }
   }
 
   [[nodiscard]] hal::TaskMode mode() const { return snapshot_.mode; }
   [[nodiscard]] const hal::TelemetrySnapshot& snapshot() const { return snapshot_; }
+  [[nodiscard]] const hal::LoopStats& loopStats() const { return snapshot_.loop; }
   [[nodiscard]] const control::ChainStartResult& startResult() const { return start_result_; }
   [[nodiscard]] const control::ChainStatus& chainStatus() const { return status_; }
   [[nodiscard]] const control::ChainOutput& chainOutput() const { return output_; }
   [[nodiscard]] std::uint32_t periodUs() const { return period_us_; }
 
  private:
-  void enterFailsafe() {
+  void runArmed(std::uint64_t now_us) {
+    hal::SensorSnapshot sample{};
+    if (!board_.sensors().read(sample)) {
+      enterFailsafe(hal::FailsafeReason::SensorMissing);
+      return;
+    }
+    if (!isFinite(sample)) {
+      enterFailsafe(hal::FailsafeReason::SensorNonFinite);
+      return;
+    }
+    if (!isPlausible(sample, config_.sensor_limits)) {
+      enterFailsafe(hal::FailsafeReason::SensorOutOfRange);
+      return;
+    }
+    if (sample.timestamp_us + stale_timeout_us_ <= now_us) {  // at least one timeout old
+      enterFailsafe(hal::FailsafeReason::SensorStale);
+      return;
+    }
+    // The position loop may run every N-th period; between, its outputs are held (docs/design.md).
+    const bool position_due = snapshot_.step % config_.position_divider == 0U;
+    chain_.update(snapshot_.time_s, period_s_, toVehicleState(sample), config_.trajectory, output_, status_,
+                  position_due);
+    if (!output_.wrench.allFinite() || output_.mixer.invalid_input) {
+      enterFailsafe(hal::FailsafeReason::OutputNonFinite);
+      return;
+    }
+    hal::MotorCommand command{};
+    command.rotor_speed_rad_s = output_.mixer.rotor_speed_rad_s;
+    command.normalized = output_.mixer.command;
+    board_.motors().write(command);
+    fillSnapshot(sample, output_, status_, snapshot_);
+    if (output_.mixer.saturated) {
+      ++snapshot_.saturated_steps;
+    }
+    ++snapshot_.step;
+  }
+
+  void writeSafe() {
     board_.motors().write(safeMotorCommand());
-    snapshot_.mode = hal::TaskMode::Failsafe;
     snapshot_.motors = safeMotorCommand();
-    publish();
+  }
+
+  void enterFailsafe(hal::FailsafeReason reason) {
+    snapshot_.mode = hal::TaskMode::Failsafe;
+    snapshot_.failsafe_reason = reason;
+    writeSafe();
   }
 
   void publish() {
@@ -120,7 +168,10 @@ class ControlTask {
   control::ChainStartResult start_result_{};
   hal::TelemetrySnapshot snapshot_{};
   std::uint64_t start_us_ = 0;
+  std::uint64_t first_start_ns_ = 0;
+  std::uint64_t previous_start_ns_ = 0;
   std::uint32_t period_us_ = 1000;
+  std::uint32_t stale_timeout_us_ = 1000;
   float period_s_ = 1e-3F;
 };
 

@@ -10,24 +10,39 @@
 
 namespace funnelfc::task {
 
+/// Plausibility limits of a sensor sample; a sample beyond them puts the task in failsafe.
+struct SensorLimits {
+  float max_position_m = 1000.0F;   ///< |x|, |y|, |z|
+  float max_speed_m_s = 50.0F;      ///< |ẋ|, |ẏ|, |ż|
+  float max_tilt_rad = 1.3F;        ///< |φ|, |θ|
+  float max_rate_rad_s = 35.0F;     ///< |φ̇|, |θ̇|, |ψ̇| (2000 °/s, a common gyro range)
+  std::uint32_t stale_timeout_us = 0;  ///< a sample at least this old is stale; 0 = one control period
+};
+
 /// What the task runs and how fast.
 struct TaskConfig {
   control::ControllerConfig controller{};
   control::Trajectory trajectory{};
-  std::uint32_t rate_hz = 1000;  ///< control rate [Hz], 1 kHz by default
+  std::uint32_t rate_hz = 1000;         ///< control rate [Hz], 1 kHz by default
+  std::uint32_t position_divider = 1;   ///< the position loop runs every N-th period (1..kMaxPositionDivider)
+  SensorLimits sensor_limits{};
 };
 
 /// Why configure() or start() refused.
 enum class TaskError : std::uint8_t {
   None,
   InvalidRate,                ///< rate_hz outside [kMinRateHz, kMaxRateHz] or not dividing 1 s in whole µs
-  SensorUnavailable,          ///< no sample at start
-  NonFiniteInput,             ///< the sample at start is not finite
+  InvalidDivider,             ///< position_divider outside [1, kMaxPositionDivider]
+  NotDisarmed,                ///< arm() outside Disarmed: leaving failsafe takes disarm() first
+  SensorUnavailable,          ///< no sample at arming
+  NonFiniteInput,             ///< the sample at arming is not finite
+  InputOutOfRange,            ///< the sample at arming is beyond the plausibility limits
   InitialErrorOutsideFunnel,  ///< δ0 ≤ |e(0)| on some channel and widening is off
 };
 
 inline constexpr std::uint32_t kMinRateHz = 250;
 inline constexpr std::uint32_t kMaxRateHz = 8000;
+inline constexpr std::uint32_t kMaxPositionDivider = 8;
 
 /// The control period for @p rate_hz [µs], or 0 when the rate is not supported.
 [[nodiscard]] std::uint32_t periodUs(std::uint32_t rate_hz);
@@ -35,8 +50,16 @@ inline constexpr std::uint32_t kMaxRateHz = 8000;
 /// True when every field of @p sample is finite.
 [[nodiscard]] bool isFinite(const hal::SensorSnapshot& sample);
 
+/// True when @p sample is within @p limits (assumes it is finite).
+[[nodiscard]] bool isPlausible(const hal::SensorSnapshot& sample, const SensorLimits& limits);
+
 /// The chain's view of a sensor sample.
 [[nodiscard]] control::VehicleState toVehicleState(const hal::SensorSnapshot& sample);
+
+/// Adds one step to @p stats: its start @p start_ns, the previous step's start @p previous_start_ns (0: none),
+/// its execution time @p exec_ns and the period @p period_ns.
+void recordLoop(hal::LoopStats& stats, std::uint64_t start_ns, std::uint64_t previous_start_ns,
+                std::uint64_t first_start_ns, std::uint32_t exec_ns, std::uint32_t period_ns);
 
 /// Copies the chain's results of one period into the telemetry record.
 void fillSnapshot(const hal::SensorSnapshot& sample, const control::ChainOutput& out,

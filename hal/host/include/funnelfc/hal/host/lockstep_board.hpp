@@ -10,15 +10,14 @@
 
 namespace funnelfc::hal::host {
 
-/// Simulated clock: time moves only when the runner advances it.
+/// Simulated clock: time moves only when the runner sets it, so every step takes zero time.
 class LockstepClock {
  public:
-  [[nodiscard]] std::uint64_t nowUs() const { return now_us_; }
-  void advance(std::uint64_t delta_us) { now_us_ += delta_us; }
-  void set(std::uint64_t now_us) { now_us_ = now_us; }
+  [[nodiscard]] std::uint64_t nowNs() const { return now_ns_; }
+  void setUs(std::uint64_t now_us) { now_ns_ = now_us * 1000U; }
 
  private:
-  std::uint64_t now_us_ = 0;
+  std::uint64_t now_ns_ = 0;
 };
 
 /// Sensor port that the plant side fills; a read returns the latest sample, if any.

@@ -1,0 +1,454 @@
+// Bad board and scenario files are refused by loadScenario/loadBoard with one ConfigError line naming the file,
+// the full dotted field, the value and what is allowed (SPEC §6).
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <array>
+#include <functional>
+
+#include "funnelfc/sim/config_reader.hpp"
+#include "funnelfc/sim/scenario.hpp"
+#include "scenario_files.hpp"
+
+namespace funnelfc::sim {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::AnyOf;
+using ::testing::ContainsRegex;
+using ::testing::HasSubstr;
+using ::testing::Not;
+using ::testing::StartsWith;
+using test::isOneLineNaming;
+
+/// The ConfigError line for a file that must not load; a test failure when it loads or throws something else.
+std::string configErrorOf(const std::function<void()>& load) {
+  try {
+    load();
+  } catch (const ConfigError& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "threw something other than ConfigError: " << e.what();
+    return {};
+  }
+  ADD_FAILURE() << "loaded although the file is bad";
+  return {};
+}
+
+class ScenarioFile : public test::ScenarioFiles {
+ protected:
+  /// Writes both files and loads the scenario (and through it the board); returns the error line.
+  std::string scenarioError() {
+    const std::filesystem::path file = writeFiles();
+    return configErrorOf([&] { (void)loadScenario(file); });
+  }
+  /// Writes both files and loads the board alone; returns the error line.
+  std::string boardError() {
+    writeFiles();
+    return configErrorOf([&] { (void)loadBoard(boardPath()); });
+  }
+};
+
+// --- The reference files load -----------------------------------------------------------------------------------
+
+TEST(PaperScenario, LoadsWithTheReferenceRunsValues) {
+  const Scenario sc = loadScenario(test::kPaperScenario);
+
+  EXPECT_EQ(sc.name, "paper");
+  EXPECT_DOUBLE_EQ(sc.duration_s, 80.0);
+  EXPECT_EQ(sc.task.rate_hz, 1000U);
+  EXPECT_EQ(sc.board.name, "paper_quad");
+  EXPECT_DOUBLE_EQ(sc.plant.mass_kg, 0.8);
+  ASSERT_EQ(sc.faults.steps.size(), 1U);
+  EXPECT_DOUBLE_EQ(sc.faults.steps[0].time_s, 40.0);
+  EXPECT_THAT(sc.faults.steps[0].efficiency,
+              ::testing::ElementsAre(::testing::DoubleEq(0.85), ::testing::DoubleEq(0.80), ::testing::DoubleEq(0.75),
+                                     ::testing::DoubleEq(0.70)));
+  ASSERT_EQ(sc.disturbances.terms.size(), 1U);
+  const std::array<bool, 6> roll_pitch_yaw = {false, false, false, true, true, true};
+  EXPECT_EQ(sc.disturbances.terms[0].channels, roll_pitch_yaw);
+  EXPECT_DOUBLE_EQ(sc.disturbances.terms[0].start_s, 40.0);
+  EXPECT_DOUBLE_EQ(sc.onsetS(), 40.0);
+}
+
+TEST_F(ScenarioFile, UneditedCopiesLoad) {
+  const std::filesystem::path file = writeFiles();
+  EXPECT_NO_THROW((void)loadScenario(file));
+  EXPECT_NO_THROW((void)loadBoard(boardPath()));
+}
+
+// --- Unknown keys: named, with the keys allowed there ------------------------------------------------------------
+
+TEST_F(ScenarioFile, UnknownTopLevelKeyIsRefusedListingTheAllowedKeys) {
+  scenario.set("", "colour", "\"red\"");
+  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "colour", "unknown key", "allowed here:"),
+                                     HasSubstr("scenario"), HasSubstr("faults"), HasSubstr("disturbances")));
+}
+
+TEST_F(ScenarioFile, UnknownKeyInScenarioTableIsRefusedListingTheAllowedKeys) {
+  scenario.set("[scenario]", "durations_s", "3.0");
+  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "scenario.durations_s", "unknown key",
+                                                     "allowed here:"),
+                                     HasSubstr("duration_s"), HasSubstr("plant_substeps")));
+}
+
+TEST_F(ScenarioFile, UnknownKeyInChannelGainsIsRefusedListingTheAllowedKeys) {
+  scenario.set("[gains.x]", "alpah", "1.0");
+  EXPECT_THAT(scenarioError(),
+              AllOf(isOneLineNaming(scenarioPath(), "gains.x.alpah", "unknown key", "allowed here:"),
+                    HasSubstr("alpha"), HasSubstr("delta0")));
+}
+
+TEST_F(ScenarioFile, UnknownKeyInBoardChannelGainsNamesTheBoardFile) {
+  board.set("[gains.yaw]", "k_robustness", "4.0");
+  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(boardPath(), "gains.yaw.k_robustness", "unknown key",
+                                                     "allowed here:"),
+                                     HasSubstr("k_robust")));
+}
+
+TEST_F(ScenarioFile, UnknownKeyInAFaultIsRefusedListingTheAllowedKeys) {
+  scenario.set("[[faults]]", "rotor", "2");
+  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "faults[0].rotor", "unknown key",
+                                                     "allowed here:"),
+                                     HasSubstr("efficiency"), HasSubstr("time_s")));
+}
+
+TEST_F(ScenarioFile, UnknownKeyInADisturbanceIsRefusedListingTheAllowedKeys) {
+  scenario.set("[[disturbances]]", "amplitude", "2.0");
+  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "disturbances[0].amplitude", "unknown key",
+                                                     "allowed here:"),
+                                     HasSubstr("kind"), HasSubstr("channels"), HasSubstr("start_s")));
+}
+
+// --- Wrong types ----------------------------------------------------------------------------------------------
+
+TEST_F(ScenarioFile, NumberWrittenAsStringIsRefusedAsWrongType) {
+  scenario.set("[scenario]", "duration_s", "\"80\"");
+  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "scenario.duration_s", "\"80\"",
+                                                     "a duration in (0, 1e6] s"),
+                                     HasSubstr("wrong type")));
+}
+
+TEST_F(ScenarioFile, FractionalSubstepCountIsRefusedAsNotAnInteger) {
+  scenario.set("[scenario]", "plant_substeps", "2.5");
+  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "scenario.plant_substeps", "2.5",
+                                                     "an integer in [1, 64]"),
+                                     HasSubstr("wrong type")));
+}
+
+TEST_F(ScenarioFile, WholeNumberWrittenAsFloatWhereAnIntegerIsExpectedIsShownAsWritten) {
+  // "value 4 has the wrong type (expected an integer ...)" would contradict itself.
+  scenario.set("[scenario]", "plant_substeps", "4.0");
+  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "scenario.plant_substeps", "wrong type",
+                                                     "an integer in [1, 64]"),
+                                     HasSubstr("value 4.0 ")));
+}
+
+TEST_F(ScenarioFile, InertiaWithTwoElementsIsRefused) {
+  board.set("[vehicle]", "inertia_kg_m2", "[0.082, 0.082]");
+  EXPECT_THAT(scenarioError(),
+              isOneLineNaming(boardPath(), "vehicle.inertia_kg_m2", "value", "an array of 3 numbers"));
+}
+
+TEST_F(ScenarioFile, ArrayOfWrongLengthIsReportedWithWhatWasGiven) {
+  // "value an array is not allowed (expected an array of 3 numbers ...)" does not say what is wrong with it.
+  board.set("[vehicle]", "inertia_kg_m2", "[0.082, 0.082]");
+  EXPECT_THAT(scenarioError(), AnyOf(HasSubstr("2 element"), HasSubstr("0.082, 0.082")));
+}
+
+TEST_F(ScenarioFile, BooleanWrittenAsStringIsRefusedAsWrongType) {
+  scenario.set("[controller]", "widen_initial_funnel", "\"true\"");
+  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "controller.widen_initial_funnel", "\"true\"",
+                                                     "true or false"),
+                                     HasSubstr("wrong type")));
+}
+
+// --- Non-finite numbers -----------------------------------------------------------------------------------------
+
+TEST_F(ScenarioFile, NanDurationIsRefused) {
+  scenario.set("[scenario]", "duration_s", "nan");
+  EXPECT_THAT(scenarioError(),
+              isOneLineNaming(scenarioPath(), "scenario.duration_s", "value nan", "a duration in (0, 1e6] s"));
+}
+
+TEST_F(ScenarioFile, InfiniteGainIsRefused) {
+  scenario.set("[gains.x]", "alpha", "inf");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(scenarioPath(), "gains.x.alpha", "value inf", "a finite number > 0"));
+}
+
+TEST_F(ScenarioFile, InfiniteBoardGainIsRefused) {
+  board.set("[gains.roll]", "k_s", "+inf");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(boardPath(), "gains.roll.k_s", "value inf", "a finite number > 0"));
+}
+
+TEST_F(ScenarioFile, MinusInfiniteInitialPositionIsRefused) {
+  scenario.set("[initial]", "position_m", "[-inf, 0.0, 0.0]");
+  EXPECT_THAT(scenarioError(),
+              isOneLineNaming(scenarioPath(), "initial.position_m", "element 0 value -inf", "a finite number"));
+}
+
+TEST_F(ScenarioFile, NanInitialVelocityIsRefused) {
+  scenario.set("[initial]", "velocity_m_s", "[0.0, 0.0, nan]");
+  EXPECT_THAT(scenarioError(),
+              isOneLineNaming(scenarioPath(), "initial.velocity_m_s", "element 2 value nan", "a finite number"));
+}
+
+// --- Physical values out of range ---------------------------------------------------------------------------
+
+TEST_F(ScenarioFile, NegativeMassIsRefused) {
+  board.set("[vehicle]", "mass_kg", "-0.8");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(boardPath(), "vehicle.mass_kg", "-0.8", "a finite number > 0"));
+}
+
+TEST_F(ScenarioFile, NegativeMassOfTheTruePlantIsRefused) {
+  scenario.set("[plant]", "mass_kg", "-0.8");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(scenarioPath(), "plant.mass_kg", "-0.8", "a finite number > 0"));
+}
+
+TEST_F(ScenarioFile, NegativeInertiaElementIsRefused) {
+  board.set("[vehicle]", "inertia_kg_m2", "[0.082, -0.5, 0.149]");
+  EXPECT_THAT(scenarioError(),
+              isOneLineNaming(boardPath(), "vehicle.inertia_kg_m2", "element 1 value -0.5", "a finite number > 0"));
+}
+
+TEST_F(ScenarioFile, ZeroArmLengthIsRefused) {
+  board.set("[vehicle]", "arm_m", "0");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(boardPath(), "vehicle.arm_m", "value 0 ", "a finite number > 0"));
+}
+
+TEST_F(ScenarioFile, NegativeThrustCoefficientIsRefused) {
+  board.set("[vehicle]", "thrust_coeff", "-0.5");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(boardPath(), "vehicle.thrust_coeff", "-0.5", "a finite number > 0"));
+}
+
+TEST_F(ScenarioFile, RefusedValueIsShownAsWrittenWithoutBinaryRoundingNoise) {
+  // 2e-6 has no exact binary form; printing it with 17 digits gives -1.9999999999999999e-06.
+  board.set("[vehicle]", "thrust_coeff", "-2e-6");
+  EXPECT_THAT(scenarioError(), AllOf(AnyOf(HasSubstr("value -2e-06 "), HasSubstr("value -2e-6 ")),
+                                     Not(HasSubstr("99999"))));
+}
+
+TEST_F(ScenarioFile, ZeroFunnelRateIsRefused) {
+  scenario.set("[gains.z]", "rate", "0");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(scenarioPath(), "gains.z.rate", "value 0 ", "a finite number > 0"));
+}
+
+TEST_F(ScenarioFile, NegativeFunnelRateIsRefused) {
+  board.set("[gains.pitch]", "rate", "-3.0");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(boardPath(), "gains.pitch.rate", "-3", "a finite number > 0"));
+}
+
+TEST_F(ScenarioFile, FinalFunnelWidthAboveInitialWidthIsRefused) {
+  scenario.set("[gains.x]", "delta_inf", "3.0");  // delta0 = 2 on the board
+  EXPECT_THAT(scenarioError(), isOneLineNaming(scenarioPath(), "gains.x.delta_inf", "3", "<= delta0 = 2"));
+}
+
+TEST_F(ScenarioFile, FunnelWidthComparisonShowsTinyWidthsWithoutRoundingThemToZero) {
+  // Six decimals would read "value 0.000000 is not allowed (expected <= delta0 = 0.000000)".
+  scenario.set("[gains.x]", "delta0", "2e-7").set("[gains.x]", "delta_inf", "3e-7");
+  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "gains.x.delta_inf", "value", "<= delta0"),
+                                     Not(HasSubstr("0.000000"))));
+}
+
+TEST_F(ScenarioFile, GammaOfOneIsRefused) {
+  scenario.set("[gains.roll]", "gamma", "1.0");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(scenarioPath(), "gains.roll.gamma", "value 1 ", "(0, 1)"));
+}
+
+TEST_F(ScenarioFile, GammaOfZeroIsRefused) {
+  board.set("[gains.yaw]", "gamma", "0.0");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(boardPath(), "gains.yaw.gamma", "value 0 ", "(0, 1)"));
+}
+
+TEST_F(ScenarioFile, FaultEfficiencyAboveOneIsRefused) {
+  scenario.set("[[faults]]", "efficiency", "[1.2, 0.80, 0.75, 0.70]");
+  EXPECT_THAT(scenarioError(),
+              isOneLineNaming(scenarioPath(), "faults[0].efficiency", "element 0 value 1.2", "a number in [0, 1]"));
+}
+
+TEST_F(ScenarioFile, NegativeFaultEfficiencyIsRefused) {
+  scenario.set("[[faults]]", "efficiency", "[0.85, -0.1, 0.75, 0.70]");
+  EXPECT_THAT(scenarioError(),
+              isOneLineNaming(scenarioPath(), "faults[0].efficiency", "element 1 value -0.1", "a number in [0, 1]"));
+}
+
+TEST_F(ScenarioFile, FaultWithThreeEfficienciesIsRefused) {
+  scenario.set("[[faults]]", "efficiency", "[0.85, 0.80, 0.75]");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(scenarioPath(), "faults[0].efficiency", "value",
+                                               "an array of 4 numbers, each a number in [0, 1]"));
+}
+
+TEST_F(ScenarioFile, ZeroEfficiencyEstimateIsRefused) {
+  board.set("[rotors]", "efficiency_estimate", "[1.0, 0.0, 1.0, 1.0]");
+  EXPECT_THAT(scenarioError(),
+              isOneLineNaming(boardPath(), "rotors.efficiency_estimate", "element 1 value 0 ", "(0, 1]"));
+}
+
+TEST_F(ScenarioFile, MaximumRotorSpeedBelowMinimumIsRefused) {
+  board.set("[rotors]", "omega_min_rad_s", "1500.0");  // omega_max_rad_s = 1400
+  EXPECT_THAT(scenarioError(),
+              isOneLineNaming(boardPath(), "rotors.omega_max_rad_s", "1400", "> omega_min_rad_s = 1500"));
+}
+
+TEST_F(ScenarioFile, MaximumRotorSpeedEqualToMinimumIsRefused) {
+  board.set("[rotors]", "omega_min_rad_s", "1400.0");
+  EXPECT_THAT(scenarioError(),
+              isOneLineNaming(boardPath(), "rotors.omega_max_rad_s", "1400", "> omega_min_rad_s = 1400"));
+}
+
+TEST_F(ScenarioFile, TruePlantRotorRangeBelowItsMinimumIsRefused) {
+  scenario.set("[plant]", "omega_max_rad_s", "100.0").set("[plant]", "omega_min_rad_s", "200.0");
+  EXPECT_THAT(scenarioError(),
+              isOneLineNaming(scenarioPath(), "plant.omega_max_rad_s", "100", "> omega_min_rad_s = 200"));
+}
+
+TEST_F(ScenarioFile, ZeroDurationIsRefused) {
+  scenario.set("[scenario]", "duration_s", "0.0");
+  EXPECT_THAT(scenarioError(),
+              isOneLineNaming(scenarioPath(), "scenario.duration_s", "value 0 ", "a duration in (0, 1e6] s"));
+}
+
+TEST_F(ScenarioFile, RotorRangeThatCannotLiftTheVehicleIsRefused) {
+  // 4 b Ω² = 4 · 2e-6 · 300² = 0.72 N against m g = 0.8 · 9.81 = 7.85 N.
+  board.set("[rotors]", "omega_max_rad_s", "300.0");
+  EXPECT_THAT(scenarioError(),
+              AllOf(isOneLineNaming(boardPath(), "rotors.omega_max_rad_s", "300", "cannot lift the vehicle"),
+                    HasSubstr("m·g")));
+}
+
+TEST_F(ScenarioFile, LiftShortfallShowsTheThrustWithoutRoundingItToZero) {
+  // 4 b Ω² = 4 · 2e-6 · 0.1² = 8e-8 N; six decimals would show it as 0.000000 N.
+  board.set("[rotors]", "omega_max_rad_s", "0.1");
+  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(boardPath(), "rotors.omega_max_rad_s", "0.1",
+                                                     "cannot lift the vehicle"),
+                                     Not(HasSubstr("= 0.000000 N"))));
+}
+
+TEST_F(ScenarioFile, TruePlantTooHeavyForItsRotorsIsRefused) {
+  // 4 b Ω² = 15.7 N against m g = 20 · 9.81 = 196 N.
+  scenario.set("[plant]", "mass_kg", "20.0");
+  EXPECT_THAT(scenarioError(),
+              isOneLineNaming(scenarioPath(), "plant.omega_max_rad_s", "1400", "cannot lift the vehicle"));
+}
+
+// --- Names that are not in the list ------------------------------------------------------------------------------
+
+TEST_F(ScenarioFile, UnknownSwitchingNameIsRefused) {
+  scenario.set("[controller]", "switching", "\"smooth\"");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(scenarioPath(), "controller.switching", "\"smooth\"",
+                                               "one of \"sign\", \"sat\", \"tanh\""));
+}
+
+TEST_F(ScenarioFile, UnknownSwitchingNameOnTheBoardIsRefused) {
+  board.set("[controller]", "switching", "\"Sign\"");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(boardPath(), "controller.switching", "\"Sign\"",
+                                               "one of \"sign\", \"sat\", \"tanh\""));
+}
+
+TEST_F(ScenarioFile, UnknownDisturbanceKindIsRefused) {
+  scenario.set("[[disturbances]]", "kind", "\"gust\"");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(scenarioPath(), "disturbances[0].kind", "\"gust\"",
+                                               "one of \"paper\", \"constant\", \"sine\""));
+}
+
+TEST_F(ScenarioFile, UnknownDisturbanceChannelIsRefused) {
+  scenario.set("[[disturbances]]", "channels", "[\"roll\", \"thrust\"]");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(scenarioPath(), "disturbances[0].channels", "\"thrust\"",
+                                               "each one of \"x\", \"y\", \"z\", \"roll\", \"pitch\", \"yaw\""));
+}
+
+// --- Control rates ------------------------------------------------------------------------------------------
+
+TEST_F(ScenarioFile, ControlRateBelowTheMinimumIsRefused) {
+  scenario.set("[controller]", "control_rate_hz", "100");
+  EXPECT_THAT(scenarioError(),
+              isOneLineNaming(scenarioPath(), "controller.control_rate_hz", "value 100 ", "[250, 8000]"));
+}
+
+TEST_F(ScenarioFile, ControlRateWhosePeriodIsNotWholeMicrosecondsIsRefused) {
+  scenario.set("[controller]", "control_rate_hz", "999");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(scenarioPath(), "controller.control_rate_hz", "value 999 ",
+                                               "whole number of microseconds"));
+}
+
+TEST_F(ScenarioFile, BoardControlRateWhosePeriodIsNotWholeMicrosecondsIsRefused) {
+  board.set("[controller]", "control_rate_hz", "999");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(boardPath(), "controller.control_rate_hz", "value 999 ",
+                                               "whole number of microseconds"));
+}
+
+TEST_F(ScenarioFile, ControlRateAboveTheMaximumIsRefused) {
+  scenario.set("[controller]", "control_rate_hz", "9000");
+  EXPECT_THAT(scenarioError(),
+              isOneLineNaming(scenarioPath(), "controller.control_rate_hz", "value 9000 ", "[250, 8000]"));
+}
+
+// --- Files that are missing, unreadable or not TOML --------------------------------------------------------------
+
+TEST_F(ScenarioFile, MissingBoardFileIsRefusedNamingThePathTried) {
+  scenario.set("[scenario]", "board", "\"no_such_board.toml\"");
+  EXPECT_THAT(scenarioError(),
+              AllOf(isOneLineNaming(scenarioPath(), "scenario.board", "\"no_such_board.toml\"", "a board file"),
+                    HasSubstr((dir / "no_such_board.toml").string()), HasSubstr("does not exist")));
+}
+
+TEST_F(ScenarioFile, MissingScenarioFileIsRefusedNamingIt) {
+  const std::filesystem::path absent = dir / "absent.toml";
+  EXPECT_THAT(configErrorOf([&] { (void)loadScenario(absent); }),
+              AllOf(Not(HasSubstr("\n")), StartsWith(absent.string() + ":"), HasSubstr("cannot read")));
+}
+
+TEST_F(ScenarioFile, MissingBoardFileGivenDirectlyIsRefusedNamingIt) {
+  const std::filesystem::path absent = dir / "absent_board.toml";
+  EXPECT_THAT(configErrorOf([&] { (void)loadBoard(absent); }),
+              AllOf(Not(HasSubstr("\n")), StartsWith(absent.string() + ":"), HasSubstr("cannot read")));
+}
+
+TEST_F(ScenarioFile, ScenarioPathThatIsAFolderIsReportedAsUnreadable) {
+  // Reading a folder must not look like an empty file ("field 'scenario': missing").
+  const std::filesystem::path folder = dir / "a_folder.toml";
+  std::filesystem::create_directory(folder);
+  EXPECT_THAT(configErrorOf([&] { (void)loadScenario(folder); }),
+              AllOf(Not(HasSubstr("\n")), StartsWith(folder.string() + ":"), Not(HasSubstr("missing")),
+                    AnyOf(HasSubstr("cannot read"), HasSubstr("directory"), HasSubstr("folder"))));
+}
+
+TEST_F(ScenarioFile, MalformedScenarioIsRefusedWithLineAndColumn) {
+  writeFiles();
+  test::writeText(scenarioPath(), "[scenario]\nname = \"broken\"\nduration_s = = 3.0\n");
+  EXPECT_THAT(configErrorOf([&] { (void)loadScenario(scenarioPath()); }),
+              AllOf(Not(HasSubstr("\n")), StartsWith(scenarioPath().string() + ":3:"),
+                    ContainsRegex(":3:[0-9]+: not valid TOML")));
+}
+
+TEST_F(ScenarioFile, MalformedBoardIsRefusedWithItsPathLineAndColumn) {
+  board.append("[vehicle");  // unterminated header on the last line
+  const std::string message = scenarioError();
+  EXPECT_THAT(message, AllOf(Not(HasSubstr("\n")), StartsWith(boardPath().string() + ":"),
+                             HasSubstr("not valid TOML")));
+  EXPECT_THAT(message, ContainsRegex(":[0-9]+:[0-9]+: not valid TOML"));
+}
+
+TEST_F(ScenarioFile, DuplicateKeyIsRefusedAsInvalidToml) {
+  scenario.append("[gains.x]\nalpha = 1.0\nalpha = 2.0");
+  EXPECT_THAT(scenarioError(), AllOf(Not(HasSubstr("\n")), StartsWith(scenarioPath().string() + ":"),
+                                     HasSubstr("not valid TOML")));
+}
+
+// --- Text that would break the line -------------------------------------------------------------------------------
+
+TEST_F(ScenarioFile, KeyContainingALineBreakIsReportedOnOneLine) {
+  scenario.set("", R"("bad\nkey")", "1");
+  EXPECT_THAT(scenarioError(), AllOf(Not(HasSubstr("\n")), StartsWith(scenarioPath().string() + ":"),
+                                     HasSubstr("unknown key")));
+}
+
+TEST_F(ScenarioFile, StringValueContainingALineBreakIsReportedOnOneLine) {
+  scenario.set("[controller]", "switching", R"("sa\nt")");
+  EXPECT_THAT(scenarioError(), AllOf(Not(HasSubstr("\n")), StartsWith(scenarioPath().string() + ":"),
+                                     HasSubstr("controller.switching")));
+}
+
+}  // namespace
+}  // namespace funnelfc::sim

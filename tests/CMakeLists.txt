@@ -15,6 +15,8 @@ endfunction()
 add_subdirectory(control)
 add_subdirectory(sim)
 add_subdirectory(closed_loop)
+add_subdirectory(replay)
+add_subdirectory(alloc)
 add_subdirectory(benchmarks)
 
 # The plotting tool, with Debian's python3 (matplotlib, numpy).

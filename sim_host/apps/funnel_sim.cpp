@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <optional>
 #include <iostream>
 #include <unistd.h>
 
@@ -43,6 +44,32 @@ void printSummary(const funnelfc::sim::Scenario& sc, const RunMetrics& m, const 
               static_cast<unsigned long long>(m.non_finite_steps), cell(m.motor_command_min).c_str(),
               cell(m.motor_command_max).c_str());
   std::printf("  wall time %.3f s, %.0fx real time\n", m.wall_time_s, m.realtime_factor);
+  const funnelfc::hal::LoopStats& loop = m.loop;
+  if (m.realtime) {
+    const double mean = loop.periods > 0 ? static_cast<double>(loop.exec_total_ns) / static_cast<double>(loop.periods) : 0.0;
+    std::printf("  loop: %llu periods, exec %.2f / %.2f / %.2f us (min/mean/max), cpu load %.2f%%, overruns %u, "
+                "missed deadlines %u\n",
+                static_cast<unsigned long long>(loop.periods), loop.exec_min_ns * 1e-3, mean * 1e-3,
+                loop.exec_max_ns * 1e-3, 100.0 * loop.cpu_load, loop.overruns, loop.missed_deadlines);
+    const auto& rt = *m.realtime;
+    std::printf("  real time (%s late ticks): period jitter p50 %.1f / p99 %.1f / max %.1f us, wake latency p50 %.1f / "
+                "p99 %.1f / max %.1f us, skipped periods %llu\n",
+                rt.late_policy.c_str(), rt.period_jitter_us.p50, rt.period_jitter_us.p99, rt.period_jitter_us.max,
+                rt.wake_latency_us.p50, rt.wake_latency_us.p99, rt.wake_latency_us.max,
+                static_cast<unsigned long long>(rt.skipped_periods));
+    std::printf("  jitter histogram [us]:");
+    for (std::size_t b = 0; b < funnelfc::hal::kJitterBins; ++b) {
+      if (b + 1 < funnelfc::hal::kJitterBins) {
+        std::printf(" <%u:%u", funnelfc::hal::kJitterBinEdgesUs[b], loop.jitter_histogram[b]);
+      } else {
+        std::printf(" >=%u:%u", funnelfc::hal::kJitterBinEdgesUs[b - 1], loop.jitter_histogram[b]);
+      }
+    }
+    std::printf("\n");
+    for (const std::string& note : rt.notes) {
+      std::printf("  note: %s\n", note.c_str());
+    }
+  }
   const std::vector<std::string> failed = m.spec4Failures();
   if (failed.empty()) {
     std::printf("  SPEC §4 criteria: all met\n");
@@ -70,6 +97,11 @@ int main(int argc, char** argv) {
   bool no_csv = false;
   bool quiet = false;
   bool check = false;
+  bool realtime = false;
+  std::string late_policy = "skip";
+  std::optional<std::uint32_t> rate_hz;
+  std::optional<std::uint32_t> position_divider;
+  std::optional<double> duration_s;
   app.add_option("--scenario", scenario_path, "scenario file (TOML)")->required();
   app.add_option("--out", out_dir, "run folder for telemetry.csv and metrics.json");
   app.add_option("--switching", switching, "override the switching function: sign, sat or tanh");
@@ -78,6 +110,11 @@ int main(int argc, char** argv) {
   app.add_flag("--no-csv", no_csv, "do not record telemetry.csv");
   app.add_flag("--quiet", quiet, "no progress and no summary");
   app.add_flag("--check", check, "exit 1 when a SPEC §4 criterion is not met");
+  app.add_flag("--realtime", realtime, "pace the loop by CLOCK_MONOTONIC (absolute deadlines) instead of lockstep");
+  app.add_option("--late-policy", late_policy, "real time: late ticks are skipped (skip) or run back to back (catch-up)");
+  app.add_option("--rate-hz", rate_hz, "control rate [Hz], 250..8000 with a whole-microsecond period");
+  app.add_option("--position-divider", position_divider, "run the position loop every N-th period (1..8)");
+  app.add_option("--duration", duration_s, "override the scenario's duration [s]");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
@@ -94,6 +131,29 @@ int main(int argc, char** argv) {
     options.faults = !no_faults;
     options.disturbances = !no_disturbances;
     options.out_dir = out_dir;
+    options.realtime = realtime;
+    if (late_policy == "skip" || late_policy == "catch-up") {
+      options.late_policy = late_policy == "skip" ? funnelfc::task::LatePolicy::Skip : funnelfc::task::LatePolicy::CatchUp;
+    } else {
+      throw funnelfc::sim::ConfigError("--late-policy: value \"" + funnelfc::sim::printable(late_policy) +
+                                       "\" is not allowed (expected \"skip\" or \"catch-up\")");
+    }
+    if (rate_hz && funnelfc::task::periodUs(*rate_hz) == 0) {
+      throw funnelfc::sim::ConfigError("--rate-hz: value " + std::to_string(*rate_hz) +
+                                       " is not allowed (expected a rate in [250, 8000] Hz whose period is a whole "
+                                       "number of microseconds)");
+    }
+    if (position_divider && (*position_divider < 1 || *position_divider > funnelfc::task::kMaxPositionDivider)) {
+      throw funnelfc::sim::ConfigError("--position-divider: value " + std::to_string(*position_divider) +
+                                       " is not allowed (expected an integer in [1, 8])");
+    }
+    if (duration_s && !(*duration_s > 0.0 && *duration_s <= 1e6)) {
+      throw funnelfc::sim::ConfigError("--duration: value " + funnelfc::sim::showNumber(*duration_s) +
+                                       " is not allowed (expected a duration in (0, 1e6] s)");
+    }
+    options.rate_hz = rate_hz;
+    options.position_divider = position_divider;
+    options.duration_s = duration_s;
     options.write_csv = !no_csv;
     if (!switching.empty()) {
       options.switching = funnelfc::sim::parseSwitching(switching, "--switching");

@@ -29,8 +29,7 @@ MetricsAccumulator::MetricsAccumulator(double onset_s, double position_delta_inf
     : onset_s_(onset_s), after_s_(onset_s >= 0.0 ? onset_s : 40.0), threshold_(position_delta_inf),
       period_s_(period_s) {}
 
-void MetricsAccumulator::add(const hal::TelemetrySnapshot& s) {
-  const double t = static_cast<double>(s.timestamp_us) * 1e-6;
+void MetricsAccumulator::add(const hal::TelemetrySnapshot& s, double t) {
   last_time_ = t;
   if (s.mode == hal::TaskMode::Failsafe) {
     ++failsafe_;
@@ -152,6 +151,31 @@ nlohmann::json RunMetrics::toJson() const {
   j["telemetry_drops"] = telemetry_drops;
   j["wall_time_s"] = wall_time_s;
   j["realtime_factor"] = realtime_factor;
+  j["position_divider"] = position_divider;
+  nlohmann::json histogram = nlohmann::json::array();
+  for (const std::uint32_t count : loop.jitter_histogram) {
+    histogram.push_back(count);
+  }
+  const double exec_mean = loop.periods > 0 ? static_cast<double>(loop.exec_total_ns) / static_cast<double>(loop.periods)
+                                            : 0.0;
+  j["loop"] = {{"periods", loop.periods},
+               {"exec_ns", {{"min", loop.exec_min_ns}, {"mean", exec_mean}, {"max", loop.exec_max_ns}}},
+               {"overruns", loop.overruns},
+               {"missed_deadlines", loop.missed_deadlines},
+               {"jitter_max_us", loop.jitter_max_us},
+               {"jitter_histogram_edges_us", hal::kJitterBinEdgesUs},
+               {"jitter_histogram", histogram},
+               {"cpu_load", loop.cpu_load}};
+  if (realtime) {
+    auto pct = [](const Percentiles& p) { return nlohmann::json{{"p50", p.p50}, {"p99", p.p99}, {"max", p.max}}; };
+    j["realtime"] = {{"late_policy", realtime->late_policy},
+                     {"sched_fifo", realtime->sched_fifo},
+                     {"memory_locked", realtime->memory_locked},
+                     {"notes", realtime->notes},
+                     {"skipped_periods", realtime->skipped_periods},
+                     {"wake_latency_us", pct(realtime->wake_latency_us)},
+                     {"period_jitter_us", pct(realtime->period_jitter_us)}};
+  }
   j["spec4_failures"] = spec4Failures();
   return j;
 }
@@ -168,15 +192,16 @@ std::vector<std::string> RunMetrics::spec4Failures() const {
                        " funnel events (need 0)");
     }
   }
-  if (!(position_rms_nominal_10_40 <= 0.005)) {
-    failed.push_back("position RMS [10, 40) s = " + fmt(position_rms_nominal_10_40) + " m (need <= 0.005)");
-  }
-  if (!(position_rms_post_fault_45_80 <= 0.025)) {
-    failed.push_back("position RMS [45, 80) s = " + fmt(position_rms_post_fault_45_80) + " m (need <= 0.025)");
-  }
-  if (!(position_max_error_after_fault <= 0.05)) {
-    failed.push_back("max 3D error after the fault = " + fmt(position_max_error_after_fault) + " m (need <= 0.05)");
-  }
+  auto bound = [&](double value, double limit, const std::string& what) {
+    if (std::isnan(value)) {
+      failed.push_back(what + ": not measured, the run does not reach its window (need <= " + fmt(limit) + " m)");
+    } else if (!(value <= limit)) {
+      failed.push_back(what + " = " + fmt(value) + " m (need <= " + fmt(limit) + ")");
+    }
+  };
+  bound(position_rms_nominal_10_40, 0.005, "position RMS [10, 40) s");
+  bound(position_rms_post_fault_45_80, 0.025, "position RMS [45, 80) s");
+  bound(position_max_error_after_fault, 0.05, "max 3D error after the fault");
   if (non_finite_steps != 0) {
     failed.push_back(std::to_string(non_finite_steps) + " steps with NaN or inf (need 0)");
   }

@@ -1,16 +1,25 @@
 #include "funnelfc/sim/runner.hpp"
 
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+
+#include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <memory>
 #include <optional>
 #include <sstream>
 
 #include "funnelfc/hal/host/lockstep_board.hpp"
+#include "funnelfc/hal/host/realtime_board.hpp"
 #include "funnelfc/sim/config_reader.hpp"
 #include "funnelfc/sim/recorder.hpp"
 #include "funnelfc/task/control_task.hpp"
+#include "funnelfc/task/pacer.hpp"
 
 namespace funnelfc::sim {
 namespace {
@@ -54,6 +63,19 @@ std::string startErrorLine(const Scenario& sc, const task::TaskConfig& cfg, task
   }
 }
 
+/// p50, p99 and max of @p values_ns, in µs.
+Percentiles percentiles(std::vector<std::uint64_t> values_ns) {
+  if (values_ns.empty()) {
+    return {};
+  }
+  std::sort(values_ns.begin(), values_ns.end());
+  auto at = [&](double q) {
+    const auto i = static_cast<std::size_t>(q * static_cast<double>(values_ns.size() - 1) + 0.5);
+    return static_cast<double>(values_ns[i]) * 1e-3;
+  };
+  return {at(0.5), at(0.99), static_cast<double>(values_ns.back()) * 1e-3};
+}
+
 void writeJsonAtomically(const std::filesystem::path& path, const nlohmann::json& j) {
   std::filesystem::path tmp = path;
   tmp += ".partial";
@@ -67,82 +89,243 @@ void writeJsonAtomically(const std::filesystem::path& path, const nlohmann::json
   std::filesystem::rename(tmp, path);
 }
 
+/// One run's plant, environment, control task and metrics, shared by the lockstep and the real-time loop.
+template <class Board>
+class Session {
+ public:
+  Session(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Board& board,
+          CsvRecorder* recorder)
+      : sc_(sc), opt_(opt), cfg_(cfg), board_(board), recorder_(recorder), task_(board), plant_(sc.plant, sc.initial) {
+    if (opt.faults && !sc.faults.steps.empty()) {
+      env_.efficiency = &sc.faults;
+      onset_ = sc.faults.steps.front().time_s;
+    }
+    if (opt.disturbances && !sc.disturbances.terms.empty()) {
+      env_.disturbance = &sc.disturbances;
+      for (const DisturbanceTerm& d : sc.disturbances.terms) {
+        onset_ = onset_ < 0.0 ? d.start_s : std::min(onset_, d.start_s);
+      }
+    }
+    const task::TaskError configured = task_.configure(cfg);
+    if (configured != task::TaskError::None) {
+      throw RunError(startErrorLine(sc, cfg, configured, {}));
+    }
+    period_us_ = task_.periodUs();
+    period_s_ = static_cast<double>(period_us_) * 1e-6;
+    steps_ = static_cast<std::uint64_t>(std::llround(sc.duration_s / period_s_));
+    if (steps_ == 0) {
+      throw RunError(sc.source.string() + ": field 'scenario.duration_s': value " + showNumber(sc.duration_s) +
+                     " is not allowed (expected at least one control period, " + showNumber(period_s_) + " s)");
+    }
+    double position_delta_inf = 1e300;
+    for (std::size_t c = 0; c < 3; ++c) {
+      position_delta_inf = std::min(position_delta_inf, static_cast<double>(cfg.controller.gains[c].funnel.delta_inf));
+    }
+    metrics_.emplace(onset_, position_delta_inf, period_s_);
+  }
+
+  /// Samples the plant at @p now_us and arms the task.
+  void arm(std::uint64_t now_us) {
+    board_.sensors().set(sampleFromPlant(plant_.state(), now_us));
+    const task::TaskError armed = task_.arm();
+    if (armed != task::TaskError::None) {
+      throw RunError(startErrorLine(sc_, cfg_, armed, task_.startResult()));
+    }
+  }
+
+  /// Plant period @p k with a control step at clock time @p now_us.
+  void controlPeriod(std::uint64_t k, std::uint64_t now_us) {
+    const double t = time(k);
+    board_.sensors().set(sampleFromPlant(plant_.state(), now_us));
+    if (recorder_ != nullptr) {
+      const RotorArray rho = env_.efficiency != nullptr ? env_.efficiency->evaluate(t) : RotorArray{1.0, 1.0, 1.0, 1.0};
+      recorder_->annotate({static_cast<float>(rho[0]), static_cast<float>(rho[1]), static_cast<float>(rho[2]),
+                           static_cast<float>(rho[3])});
+      if (!opt_.realtime) {
+        recorder_->waitForRoom();  // lockstep: the runner, never the task, waits so that no row is lost
+      }
+    }
+    task_.step();
+    metrics_->add(task_.snapshot(), t);
+    stepPlant(t);
+    report(k);
+  }
+
+  /// Plant period @p k with no control step (a dropped tick): the last command stays held.
+  void heldPeriod(std::uint64_t k) {
+    stepPlant(time(k));
+    report(k);
+  }
+
+  RunMetrics finish() {
+    RunMetrics m;
+    metrics_->finish(m);
+    m.loop = task_.loopStats();
+    return m;
+  }
+
+  [[nodiscard]] std::uint64_t steps() const { return steps_; }
+  [[nodiscard]] std::uint32_t periodUs() const { return period_us_; }
+
+ private:
+  [[nodiscard]] double time(std::uint64_t k) const { return static_cast<double>(k * period_us_) * 1e-6; }
+
+  void stepPlant(double t) {
+    const hal::MotorCommand& cmd = board_.motors().latest();
+    const RotorArray omega{cmd.rotor_speed_rad_s[0], cmd.rotor_speed_rad_s[1], cmd.rotor_speed_rad_s[2],
+                           cmd.rotor_speed_rad_s[3]};
+    plant_.step(omega, t, period_s_, sc_.plant_substeps, env_);
+  }
+
+  void report(std::uint64_t k) {
+    if (opt_.progress && (k & 1023U) == 0 && Clock::now() >= next_report_) {
+      opt_.progress(time(k), sc_.duration_s);
+      next_report_ = Clock::now() + std::chrono::seconds(1);
+    }
+  }
+
+  const Scenario& sc_;
+  const RunOptions& opt_;
+  const task::TaskConfig& cfg_;
+  Board& board_;
+  CsvRecorder* recorder_;
+  task::ControlTask<Board> task_;
+  Plant plant_;
+  PlantEnvironment env_{};
+  double onset_ = -1.0;
+  std::uint32_t period_us_ = 1000;
+  double period_s_ = 1e-3;
+  std::uint64_t steps_ = 0;
+  std::optional<MetricsAccumulator> metrics_;
+  Clock::time_point next_report_ = Clock::now() + std::chrono::seconds(1);
+};
+
 template <class Sink>
-RunMetrics runLoop(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Sink& sink,
-                   CsvRecorder* recorder) {
-  PlantEnvironment env;
-  double onset = -1.0;
-  if (opt.faults && !sc.faults.steps.empty()) {
-    env.efficiency = &sc.faults;
-    onset = sc.faults.steps.front().time_s;
-  }
-  if (opt.disturbances && !sc.disturbances.terms.empty()) {
-    env.disturbance = &sc.disturbances;
-    for (const DisturbanceTerm& d : sc.disturbances.terms) {
-      onset = onset < 0.0 ? d.start_s : std::min(onset, d.start_s);
-    }
-  }
-
+RunMetrics runLockstep(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Sink& sink,
+                       CsvRecorder* recorder) {
   hal::host::LockstepBoard<Sink> board(sink);
-  task::ControlTask<hal::host::LockstepBoard<Sink>> control_task(board);
-  const task::TaskError configured = control_task.configure(cfg);
-  if (configured != task::TaskError::None) {
-    throw RunError(startErrorLine(sc, cfg, configured, {}));
-  }
-  Plant plant(sc.plant, sc.initial);
+  Session<hal::host::LockstepBoard<Sink>> session(sc, opt, cfg, board, recorder);
   board.clock().setUs(0);
-  board.sensors().set(sampleFromPlant(plant.state(), 0));
-  const task::TaskError started = control_task.arm();
-  if (started != task::TaskError::None) {
-    throw RunError(startErrorLine(sc, cfg, started, control_task.startResult()));
-  }
-
-  const std::uint64_t period_us = control_task.periodUs();
-  const double period_s = static_cast<double>(period_us) * 1e-6;
-  const auto steps = static_cast<std::uint64_t>(std::llround(sc.duration_s / period_s));
-  if (steps == 0) {
-    throw RunError(sc.source.string() + ": field 'scenario.duration_s': value " + showNumber(sc.duration_s) +
-                   " is not allowed (expected at least one control period, " + showNumber(period_s) + " s)");
-  }
-  double position_delta_inf = 1e300;
-  for (std::size_t c = 0; c < 3; ++c) {
-    position_delta_inf = std::min(position_delta_inf, static_cast<double>(cfg.controller.gains[c].funnel.delta_inf));
-  }
-  MetricsAccumulator metrics(onset, position_delta_inf, period_s);
-
-  const auto t0 = Clock::now();
-  auto next_report = t0 + std::chrono::seconds(1);
-  RotorArray omega{};
-  for (std::uint64_t k = 0; k < steps; ++k) {
-    const std::uint64_t now_us = k * period_us;
-    const double t = static_cast<double>(now_us) * 1e-6;
+  session.arm(0);
+  for (std::uint64_t k = 0; k < session.steps(); ++k) {
+    const std::uint64_t now_us = k * session.periodUs();
     board.clock().setUs(now_us);
-    board.sensors().set(sampleFromPlant(plant.state(), now_us));
-    if (recorder != nullptr) {
-      const RotorArray rho = env.efficiency != nullptr ? env.efficiency->evaluate(t) : RotorArray{1.0, 1.0, 1.0, 1.0};
-      recorder->annotate({static_cast<float>(rho[0]), static_cast<float>(rho[1]), static_cast<float>(rho[2]),
-                          static_cast<float>(rho[3])});
-      recorder->waitForRoom();
+    session.controlPeriod(k, now_us);
+  }
+  return session.finish();
+}
+
+/// SCHED_FIFO and locked memory for the real-time loop, when permitted; undone on destruction.
+class RealtimeEnvironment {
+ public:
+  RealtimeEnvironment() {
+    sched_param param{};
+    param.sched_priority = kPriority;
+    const int fifo = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+    fifo_ = fifo == 0;
+    notes_.push_back(fifo_ ? "SCHED_FIFO priority " + std::to_string(kPriority)
+                           : std::string("SCHED_FIFO not permitted (") + std::strerror(fifo) +
+                                 "): running with the default scheduler");
+    locked_ = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+    notes_.push_back(locked_ ? std::string("memory locked (mlockall)")
+                             : std::string("mlockall not permitted (") + std::strerror(errno) +
+                                   "): pages may fault during the run");
+  }
+  ~RealtimeEnvironment() {
+    if (fifo_) {
+      sched_param param{};
+      pthread_setschedparam(pthread_self(), SCHED_OTHER, &param);
     }
-    control_task.step();
-    metrics.add(control_task.snapshot());
-    const hal::MotorCommand& cmd = board.motors().latest();
-    for (std::size_t i = 0; i < 4; ++i) {
-      omega[i] = cmd.rotor_speed_rad_s[i];
-    }
-    plant.step(omega, t, period_s, sc.plant_substeps, env);
-    if (opt.progress && (k & 1023U) == 0 && Clock::now() >= next_report) {
-      opt.progress(t, sc.duration_s);
-      next_report += std::chrono::seconds(1);
+    if (locked_) {
+      munlockall();
     }
   }
-  RunMetrics m;
-  metrics.finish(m);
-  m.wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  RealtimeEnvironment(const RealtimeEnvironment&) = delete;
+  RealtimeEnvironment& operator=(const RealtimeEnvironment&) = delete;
+  [[nodiscard]] bool fifo() const { return fifo_; }
+  [[nodiscard]] bool locked() const { return locked_; }
+  [[nodiscard]] const std::vector<std::string>& notes() const { return notes_; }
+
+ private:
+  static constexpr int kPriority = 80;
+  bool fifo_ = false;
+  bool locked_ = false;
+  std::vector<std::string> notes_;
+};
+
+template <class Sink>
+RunMetrics runRealtime(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Sink& sink,
+                       CsvRecorder* recorder) {
+  hal::host::RealtimeBoard<Sink> board(sink);
+  Session<hal::host::RealtimeBoard<Sink>> session(sc, opt, cfg, board, recorder);
+  const std::uint64_t steps = session.steps();
+  std::vector<std::uint64_t> wake_latency_ns;  // allocated before the loop starts
+  std::vector<std::uint64_t> start_ns;
+  wake_latency_ns.reserve(steps);
+  start_ns.reserve(steps);
+
+  const RealtimeEnvironment rt;
+  const std::uint32_t period_ns = session.periodUs() * 1000U;
+  const std::uint64_t t0 = board.clock().nowNs();
+  session.arm(t0 / 1000U);
+  task::Pacer pacer;
+  pacer.start(t0, period_ns, opt.late_policy);
+  std::uint64_t k = 0;
+  while (k < steps) {
+    const std::uint64_t deadline = pacer.deadline();
+    hal::host::MonotonicClock::sleepUntilNs(deadline);
+    const std::uint64_t woke = board.clock().nowNs();
+    wake_latency_ns.push_back(woke - deadline);
+    const task::PacerTick tick = pacer.due(woke);
+    for (std::uint32_t i = 0; i < tick.run && k < steps; ++i, ++k) {
+      const std::uint64_t now = board.clock().nowNs();
+      start_ns.push_back(now);
+      session.controlPeriod(k, now / 1000U);
+    }
+    for (std::uint32_t i = 0; i < tick.skipped && k < steps; ++i, ++k) {
+      session.heldPeriod(k);
+    }
+  }
+  RunMetrics m = session.finish();
+  RealtimeReport report;
+  report.late_policy = opt.late_policy == task::LatePolicy::Skip ? "skip" : "catch-up";
+  report.sched_fifo = rt.fifo();
+  report.memory_locked = rt.locked();
+  report.notes = rt.notes();
+  report.skipped_periods = pacer.skippedTotal();
+  report.wake_latency_us = percentiles(wake_latency_ns);
+  std::vector<std::uint64_t> jitter_ns;
+  jitter_ns.reserve(start_ns.size());
+  for (std::size_t i = 1; i < start_ns.size(); ++i) {
+    const std::uint64_t interval = start_ns[i] - start_ns[i - 1];
+    jitter_ns.push_back(interval > period_ns ? interval - period_ns : period_ns - interval);
+  }
+  report.period_jitter_us = percentiles(jitter_ns);
+  m.realtime = report;
   return m;
 }
 
+template <class Sink>
+RunMetrics runLoop(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Sink& sink,
+                   CsvRecorder* recorder) {
+  return opt.realtime ? runRealtime(sc, opt, cfg, sink, recorder) : runLockstep(sc, opt, cfg, sink, recorder);
+}
+
 }  // namespace
+
+task::TaskConfig effectiveConfig(const Scenario& sc, const RunOptions& opt) {
+  task::TaskConfig cfg = sc.task;
+  if (opt.switching) {
+    cfg.controller.settings.switching = *opt.switching;
+  }
+  if (opt.rate_hz) {
+    cfg.rate_hz = *opt.rate_hz;
+  }
+  if (opt.position_divider) {
+    cfg.position_divider = *opt.position_divider;
+  }
+  return cfg;
+}
 
 hal::SensorSnapshot sampleFromPlant(const PlantState& state, std::uint64_t timestamp_us) {
   hal::SensorSnapshot s{};
@@ -155,10 +338,14 @@ hal::SensorSnapshot sampleFromPlant(const PlantState& state, std::uint64_t times
 }
 
 RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
-  task::TaskConfig cfg = sc.task;
-  if (opt.switching) {
-    cfg.controller.settings.switching = *opt.switching;
+  const Scenario* scenario = &sc;
+  Scenario adjusted;
+  if (opt.duration_s) {
+    adjusted = sc;
+    adjusted.duration_s = *opt.duration_s;
+    scenario = &adjusted;
   }
+  task::TaskConfig cfg = effectiveConfig(sc, opt);
   if (!opt.out_dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(opt.out_dir, ec);
@@ -184,21 +371,22 @@ RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
     }
   }
   if (recorder) {
-    result.metrics = runLoop(sc, opt, cfg, *recorder, recorder.get());
+    result.metrics = runLoop(*scenario, opt, cfg, *recorder, recorder.get());
     if (!recorder->close()) {
       throw RunError((opt.out_dir / "telemetry.csv").string() + ": write failed");
     }
     result.csv_rows = recorder->rows();
   } else {
     hal::host::NullTelemetry sink;
-    result.metrics = runLoop(sc, opt, cfg, sink, nullptr);
+    result.metrics = runLoop(*scenario, opt, cfg, sink, nullptr);
   }
   RunMetrics& m = result.metrics;
   m.wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
-  m.realtime_factor = m.wall_time_s > 0.0 ? sc.duration_s / m.wall_time_s : 0.0;
+  m.realtime_factor = m.wall_time_s > 0.0 ? scenario->duration_s / m.wall_time_s : 0.0;
   m.scenario = sc.name;
   m.switching = switchingName(cfg.controller.settings.switching);
-  m.duration_s = sc.duration_s;
+  m.duration_s = scenario->duration_s;
+  m.position_divider = cfg.position_divider;
   m.control_rate_hz = cfg.rate_hz;
   if (!opt.out_dir.empty()) {
     writeJsonAtomically(opt.out_dir / "metrics.json", m.toJson());

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,24 @@ struct ChannelMetrics {
 /// Names of the control outputs whose chattering index is reported.
 inline constexpr std::array<const char*, 7> kOutputNames = {"u1x", "u1y", "u1z", "thrust", "torque_roll",
                                                             "torque_pitch", "torque_yaw"};
+
+/// p50, p99 and max of a distribution [µs].
+struct Percentiles {
+  double p50 = 0.0;
+  double p99 = 0.0;
+  double max = 0.0;
+};
+
+/// What a real-time run measured of its own timing.
+struct RealtimeReport {
+  std::string late_policy;
+  bool sched_fifo = false;
+  bool memory_locked = false;
+  std::vector<std::string> notes;   ///< what was used or skipped, one line each
+  std::uint64_t skipped_periods = 0;  ///< ticks the pacer dropped (late policy)
+  Percentiles wake_latency_us;        ///< wake-up time − absolute deadline
+  Percentiles period_jitter_us;       ///< |start-to-start interval of control steps − period|
+};
 
 struct RunMetrics {
   static constexpr double kNone = std::numeric_limits<double>::quiet_NaN();  ///< "not defined" (JSON null)
@@ -49,6 +68,9 @@ struct RunMetrics {
   std::uint64_t telemetry_drops = 0;
   double wall_time_s = 0.0;
   double realtime_factor = 0.0;
+  std::uint32_t position_divider = 1;
+  hal::LoopStats loop{};                   ///< the task's own loop statistics
+  std::optional<RealtimeReport> realtime;  ///< set by real-time runs
 
   [[nodiscard]] nlohmann::json toJson() const;
   /// SPEC §4 criteria; returns the failed ones, each as one line (empty = all met).
@@ -60,7 +82,8 @@ class MetricsAccumulator {
  public:
   /// @param onset_s fault/disturbance onset [s] (negative: none); @param position_delta_inf recovery threshold [m].
   MetricsAccumulator(double onset_s, double position_delta_inf, double period_s);
-  void add(const hal::TelemetrySnapshot& snapshot);
+  /// One control step whose snapshot is @p snapshot, at plant time @p t_s.
+  void add(const hal::TelemetrySnapshot& snapshot, double t_s);
   /// Closes the run; fills every field of @p out except identity and timing ones.
   void finish(RunMetrics& out) const;
 

@@ -10,6 +10,7 @@
 #include "funnelfc/control/switching.hpp"
 #include "funnelfc/sim/metrics.hpp"
 #include "funnelfc/sim/scenario.hpp"
+#include "funnelfc/task/pacer.hpp"
 
 namespace funnelfc::sim {
 
@@ -20,6 +21,11 @@ class RunError : public std::runtime_error {
 };
 
 struct RunOptions {
+  bool realtime = false;                           ///< pace by CLOCK_MONOTONIC instead of lockstep time
+  task::LatePolicy late_policy = task::LatePolicy::Skip;  ///< real time: what to do with late ticks
+  std::optional<std::uint32_t> rate_hz;            ///< override the control rate
+  std::optional<std::uint32_t> position_divider;   ///< override the position-loop divider
+  std::optional<double> duration_s;                ///< override the scenario's duration
   bool faults = true;                              ///< apply the scenario's rotor faults
   bool disturbances = true;                        ///< apply the scenario's disturbances
   std::optional<control::Switching> switching;     ///< override the configured switching function
@@ -35,6 +41,9 @@ struct RunResult {
 
 /// Runs @p scenario with @p options; writes the run folder when out_dir is set.
 [[nodiscard]] RunResult runScenario(const Scenario& scenario, const RunOptions& options);
+
+/// The task configuration a run uses: the scenario's, with the options' overrides.
+[[nodiscard]] task::TaskConfig effectiveConfig(const Scenario& scenario, const RunOptions& options);
 
 /// The float sensor sample the host backend gives the task for plant state @p state at @p timestamp_us.
 [[nodiscard]] hal::SensorSnapshot sampleFromPlant(const PlantState& state, std::uint64_t timestamp_us);

@@ -1,0 +1,212 @@
+#pragma once
+/// @file
+/// Binary flight log of a run and its bit-exact replay through the control task.
+///
+/// The log holds, per control period, what the task was given (the clock time and the sensor sample it used)
+/// and what it answered (mode, failsafe reason, motor command). `funnel-replay` feeds the samples back to a
+/// fresh ControlTask and checks that every motor command is the same bit for bit.
+///
+/// File layout (version 1). Every integer is little-endian; every float is stored as its IEEE-754 bit pattern
+/// (u32, little-endian), so NaN payloads and −0 survive. Nothing is written as raw struct bytes.
+///
+///     header    "FFCLOG01"                       8 bytes, magic
+///               version               u32        = kFlightLogVersion
+///               record_bytes          u32        = kRecordBytes (refused when different)
+///               scenario              u32 n, n bytes UTF-8, n <= kMaxTextBytes
+///               rate_hz               u32
+///               position_divider      u32
+///               switching             u32 n, n bytes ("sign", "sat", "tanh"), n <= kMaxTextBytes
+///               config_fingerprint    u64        configFingerprint() of the task configuration
+///               arming_time_us        u64        clock time at arm() [µs]
+///               arming_sample         u64 timestamp_us, 12 × f32: position, velocity, attitude, rate
+///               header_crc            u32        CRC-32 of every header byte before it
+///     records   kRecordBytes each, one per step, in step order:
+///                 0  timestamp_us          u64   clock time of the period [µs]
+///                 8  step                  u32   periods run since arming (TelemetrySnapshot::step)
+///                12  mode                  u8    hal::TaskMode
+///                13  failsafe_reason       u8    hal::FailsafeReason
+///                14  reserved              2 × u8, zero
+///                16  sample_timestamp_us   u64   timestamp of the sample used [µs]
+///                24  position_m            3 × f32
+///                36  velocity_m_s          3 × f32
+///                48  attitude_rad          3 × f32
+///                60  attitude_rate_rad_s   3 × f32
+///                72  rotor_speed_rad_s     4 × f32
+///                88  normalized            4 × f32
+///               104  crc                   u32   CRC-32 of bytes [0, 104) of the record
+///     trailer   "FFCEND01"                       8 bytes
+///               record_count          u64
+///               header_crc            u32        the header's CRC again: the trailer belongs to this header
+///               records_crc           u32        CRC-32 of all record bytes, in order (CRCs included)
+///               trailer_crc           u32        CRC-32 of the 24 trailer bytes before it
+///
+/// The trailer is written by close() only; a log whose run stopped early has none and is refused. CRC-32 is the
+/// IEEE 802.3 polynomial (reflected 0xEDB88320, init and final xor 0xFFFFFFFF), as in zlib.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "funnelfc/hal/types.hpp"
+#include "funnelfc/task/task_config.hpp"
+
+namespace funnelfc::sim {
+
+inline constexpr std::array<char, 8> kFlightLogMagic = {'F', 'F', 'C', 'L', 'O', 'G', '0', '1'};
+inline constexpr std::array<char, 8> kFlightLogTrailerTag = {'F', 'F', 'C', 'E', 'N', 'D', '0', '1'};
+inline constexpr std::uint32_t kFlightLogVersion = 1;
+inline constexpr std::size_t kRecordBytes = 108;   ///< one record, its CRC included
+inline constexpr std::size_t kTrailerBytes = 28;
+inline constexpr std::size_t kMaxTextBytes = 1024;  ///< longest scenario or switching name
+/// Logs larger than this are refused before they are read into memory (an 80 s run at 8 kHz is ~70 MB).
+inline constexpr std::uintmax_t kMaxFlightLogBytes = std::uintmax_t{1} << 31U;
+
+/// What a log says about the run it comes from.
+struct FlightLogHeader {
+  std::string scenario;                 ///< Scenario::name
+  std::uint32_t rate_hz = 0;            ///< control rate [Hz]
+  std::uint32_t position_divider = 0;
+  std::string switching;                ///< switchingName() of the configuration used
+  std::uint64_t config_fingerprint = 0; ///< configFingerprint() of the configuration used
+  hal::SensorSnapshot arming_sample{};  ///< the sample arm() read
+  std::uint64_t arming_time_us = 0;     ///< clock().nowNs() / 1000 when arm() ran [µs]
+};
+
+/// One control period as the replay needs it.
+struct FlightLogRecord {
+  std::uint64_t timestamp_us = 0;  ///< TelemetrySnapshot::timestamp_us [µs]
+  std::uint32_t step = 0;
+  hal::TaskMode mode = hal::TaskMode::Disarmed;
+  hal::FailsafeReason failsafe_reason = hal::FailsafeReason::None;
+  /// The sample used: timestamp_us is TelemetrySnapshot::sample_timestamp_us. In a period that entered
+  /// failsafe the task did not use its sample, and this is still the previous period's.
+  hal::SensorSnapshot sample{};
+  hal::MotorCommand motors{};      ///< the command written this period
+};
+
+/// A whole log in memory.
+struct FlightLog {
+  FlightLogHeader header;
+  std::vector<FlightLogRecord> records;
+};
+
+/// The record fields of @p snapshot.
+[[nodiscard]] FlightLogRecord recordFromSnapshot(const hal::TelemetrySnapshot& snapshot);
+
+/// Bitwise equality (floats compared by bit pattern: NaN == NaN with the same payload, 0 != −0).
+[[nodiscard]] bool sameBits(const FlightLogRecord& a, const FlightLogRecord& b);
+[[nodiscard]] bool sameBits(const FlightLogHeader& a, const FlightLogHeader& b);
+
+/// 64-bit FNV-1a of every field of @p config (controller vehicle, mixer, limits, all gains, settings, command
+/// filter, trajectory, rate, divider, sensor limits), each serialized explicitly; floats by bit pattern.
+/// Any change of any field gives another value (up to hash collisions); equal configurations give equal values
+/// on every host.
+[[nodiscard]] std::uint64_t configFingerprint(const task::TaskConfig& config);
+
+/// 64-bit FNV-1a of the records' serialized bytes (as in the file, CRCs excluded): two runs that commanded the
+/// same motors from the same samples give the same value.
+[[nodiscard]] std::uint64_t hashRecords(std::span<const FlightLogRecord> records);
+
+/// CRC-32 (IEEE 802.3, as zlib's crc32) of @p bytes.
+[[nodiscard]] std::uint32_t crc32(std::span<const std::uint8_t> bytes);
+
+/// Writes a log. Buffered; open(), append() and close() are called from one thread at a time, in order.
+///
+/// The file is written as `<path>.partial` and renamed to @p path by close(), after the trailer: a run that
+/// stops early leaves no file under the final name. open() removes an existing file at @p path, so an
+/// earlier run's log cannot pass for this one's.
+class FlightLogWriter {
+ public:
+  FlightLogWriter() = default;
+  ~FlightLogWriter();  ///< abandons an open log: the .partial file stays, without trailer
+  FlightLogWriter(const FlightLogWriter&) = delete;
+  FlightLogWriter& operator=(const FlightLogWriter&) = delete;
+
+  /// Starts a log; false when a log is already open, a text field is longer than kMaxTextBytes, or the file
+  /// cannot be created.
+  [[nodiscard]] bool open(const std::filesystem::path& path, const FlightLogHeader& header);
+  /// Adds one period; false when no log is open or on an I/O error (sticky until the next open()).
+  bool append(const hal::TelemetrySnapshot& snapshot);
+  bool append(const FlightLogRecord& record);
+  /// Writes the trailer, flushes, closes and renames; false on an I/O error or when no log is open.
+  bool close();
+
+  [[nodiscard]] bool isOpen() const { return file_ != nullptr; }
+  [[nodiscard]] std::uint64_t records() const { return count_; }
+  /// hashRecords() of what was appended so far.
+  [[nodiscard]] std::uint64_t recordsHash() const { return hash_; }
+
+ private:
+  bool put(const std::uint8_t* bytes, std::size_t size);
+  bool flush();
+  void abandon();
+
+  std::FILE* file_ = nullptr;
+  std::filesystem::path path_;
+  std::filesystem::path partial_;
+  std::vector<std::uint8_t> buffer_;
+  std::uint64_t count_ = 0;
+  std::uint64_t hash_ = 0;
+  std::uint32_t header_crc_ = 0;
+  std::uint32_t records_crc_state_ = 0;
+  bool failed_ = false;
+};
+
+/// Writes @p log as a complete file (header, records, trailer); false on an I/O error.
+[[nodiscard]] bool writeFlightLog(const std::filesystem::path& path, const FlightLog& log);
+
+/// The bytes writeFlightLog() would write.
+[[nodiscard]] std::vector<std::uint8_t> serializeFlightLog(const FlightLog& log);
+
+/// Parses a log from memory; @p source names it in messages. Any problem throws ConfigError with one line:
+/// "<source>: <what is wrong> (expected <what is allowed>)" — bad magic, unsupported version, truncated header
+/// or record at byte N, CRC mismatch in record K, a missing trailer, a record count mismatch, trailing bytes.
+[[nodiscard]] FlightLog parseFlightLog(std::span<const std::uint8_t> bytes, const std::string& source);
+
+/// Reads and parses @p file; throws ConfigError (one line) when it cannot be read or is not a valid log.
+[[nodiscard]] FlightLog readFlightLog(const std::filesystem::path& file);
+
+/// The one-line reason why @p header does not belong to @p scenario_name run with @p config (scenario name,
+/// rate, divider, switching, then the fingerprint, the first that differs); nullopt when it does.
+[[nodiscard]] std::optional<std::string> headerMismatch(const FlightLogHeader& header,
+                                                        const std::string& scenario_name,
+                                                        const task::TaskConfig& config);
+
+/// The first difference found by a replay.
+struct ReplayMismatch {
+  std::size_t step = 0;        ///< record index (0 = first step after arming)
+  std::uint64_t timestamp_us = 0;
+  std::string field;           ///< "mode", "failsafe_reason", "motors.rotor_speed_rad_s[2]", "arm", ...
+  std::string recorded;        ///< value as in the log, hex and decimal
+  std::string replayed;
+};
+
+/// Outcome of replayFlightLog().
+struct ReplayResult {
+  std::size_t steps = 0;       ///< records replayed
+  std::size_t mismatches = 0;  ///< steps whose mode, failsafe reason or any motor value differs
+  std::optional<ReplayMismatch> first;
+};
+
+/// Replays @p log through a fresh ControlTask configured with @p config on a lockstep board: the clock is set to
+/// arming_time_us and the arming sample is given to arm(), then for each record the clock is set to its
+/// timestamp_us, the sensor returns its sample, the task steps, and the motor command it wrote (each float by
+/// bit pattern), its mode and failsafe reason are compared with the record.
+///
+/// The task's snapshot does not hold the sample that made it enter failsafe, so in the record where the mode
+/// turns from Armed to Failsafe the replay recreates the recorded reason (no sample, a NaN, an implausible
+/// value, a stale timestamp) and checks that the task answers with the same mode and motor command. An
+/// OutputNonFinite entry cannot be recreated; its sample is given as recorded. A refused configure() or arm()
+/// counts as one mismatch with field "configure" or "arm" and ends the replay.
+[[nodiscard]] ReplayResult replayFlightLog(const task::TaskConfig& config, const FlightLog& log);
+
+/// "0x3f800000 (1)" for a float; used in mismatch reports.
+[[nodiscard]] std::string showBits(float value);
+
+}  // namespace funnelfc::sim

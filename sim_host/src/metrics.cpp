@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include "funnelfc/sim/scenario.hpp"
@@ -152,6 +153,9 @@ nlohmann::json RunMetrics::toJson() const {
   j["wall_time_s"] = wall_time_s;
   j["realtime_factor"] = realtime_factor;
   j["position_divider"] = position_divider;
+  char hash[17];
+  std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(control_output_hash));
+  j["control_output_hash"] = hash;
   nlohmann::json histogram = nlohmann::json::array();
   for (const std::uint32_t count : loop.jitter_histogram) {
     histogram.push_back(count);

@@ -5,6 +5,7 @@
 #include <sys/mman.h>
 
 #include <algorithm>
+#include <bit>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -147,6 +148,7 @@ class Session {
     }
     task_.step();
     metrics_->add(task_.snapshot(), t);
+    hashOutputs(task_.snapshot());
     stepPlant(t);
     report(k);
   }
@@ -161,6 +163,7 @@ class Session {
     RunMetrics m;
     metrics_->finish(m);
     m.loop = task_.loopStats();
+    m.control_output_hash = output_hash_;
     return m;
   }
 
@@ -175,6 +178,24 @@ class Session {
     const RotorArray omega{cmd.rotor_speed_rad_s[0], cmd.rotor_speed_rad_s[1], cmd.rotor_speed_rad_s[2],
                            cmd.rotor_speed_rad_s[3]};
     plant_.step(omega, t, period_s_, sc_.plant_substeps, env_);
+  }
+
+  /// FNV-1a over the bit patterns of every control output (motor commands, wrench, mode), step by step.
+  void hashOutputs(const hal::TelemetrySnapshot& s) {
+    auto mix = [this](std::uint32_t word) {
+      for (int byte = 0; byte < 4; ++byte) {
+        output_hash_ = (output_hash_ ^ ((word >> (8 * byte)) & 0xFFU)) * 1099511628211ULL;
+      }
+    };
+    for (std::size_t i = 0; i < hal::kMotorCount; ++i) {
+      mix(std::bit_cast<std::uint32_t>(s.motors.rotor_speed_rad_s[i]));
+      mix(std::bit_cast<std::uint32_t>(s.motors.normalized[i]));
+    }
+    mix(std::bit_cast<std::uint32_t>(s.thrust_n));
+    for (const float torque : s.torque_nm) {
+      mix(std::bit_cast<std::uint32_t>(torque));
+    }
+    mix(static_cast<std::uint32_t>(s.mode));
   }
 
   void report(std::uint64_t k) {
@@ -197,6 +218,7 @@ class Session {
   double period_s_ = 1e-3;
   std::uint64_t steps_ = 0;
   std::optional<MetricsAccumulator> metrics_;
+  std::uint64_t output_hash_ = 14695981039346656037ULL;  // FNV-1a offset basis
   Clock::time_point next_report_ = Clock::now() + std::chrono::seconds(1);
 };
 

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include "funnelfc/sim/runner.hpp"
 #include "funnelfc/sim/scenario.hpp"
@@ -136,6 +138,103 @@ TEST(PaperScenario, MetricsJsonHoldsTheSpecKeys) {
   EXPECT_TRUE(j["position_rms_m"].contains("post_fault_45_80"));
   EXPECT_EQ(j["control_rate_hz"], 1000);
   EXPECT_EQ(j["fault_onset_s"], 40.0);
+}
+
+}  // namespace
+}  // namespace funnelfc::sim
+
+namespace funnelfc::sim {
+namespace {
+
+std::string fileBytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+TEST(PaperScenarioRates, MeetsSpecFourAtFiveHundredHertz) {
+  RunOptions options;
+  options.rate_hz = 500;
+  const RunMetrics m = run(options);
+  EXPECT_EQ(m.steps, 40'000U);
+  EXPECT_TRUE(m.spec4Failures().empty()) << ::testing::PrintToString(m.spec4Failures());
+}
+
+TEST(PaperScenarioRates, MeetsSpecFourAtTwoKilohertz) {
+  RunOptions options;
+  options.rate_hz = 2000;
+  const RunMetrics m = run(options);
+  EXPECT_EQ(m.steps, 160'000U);
+  EXPECT_TRUE(m.spec4Failures().empty()) << ::testing::PrintToString(m.spec4Failures());
+}
+
+TEST(PaperScenarioRates, MeetsSpecFourWithThePositionLoopAtHalfRate) {
+  RunOptions options;
+  options.position_divider = 2;
+  const RunMetrics m = run(options);
+  EXPECT_TRUE(m.spec4Failures().empty()) << ::testing::PrintToString(m.spec4Failures());
+  EXPECT_NE(m.control_output_hash, paperRun().control_output_hash);  // the divider really changed the loop
+}
+
+TEST(Determinism, TwoLockstepRunsGiveBitIdenticalTelemetry) {
+  const std::filesystem::path base = std::filesystem::temp_directory_path() / "funnelfc_determinism";
+  std::filesystem::remove_all(base);
+  RunOptions a;
+  a.out_dir = base / "a";
+  RunOptions b;
+  b.out_dir = base / "b";
+  const RunMetrics ma = runScenario(loadScenario(kPaper), a).metrics;
+  const RunMetrics mb = runScenario(loadScenario(kPaper), b).metrics;
+  EXPECT_EQ(ma.control_output_hash, mb.control_output_hash);
+  const std::string csv_a = fileBytes(a.out_dir / "telemetry.csv");
+  ASSERT_GT(csv_a.size(), 1'000'000U);
+  EXPECT_TRUE(csv_a == fileBytes(b.out_dir / "telemetry.csv"));  // byte for byte, 80,000 rows
+  std::filesystem::remove_all(base);
+}
+
+TEST(Determinism, TelemetrySinkOnOrOffLeavesEveryControlOutputBitIdentical) {
+  const std::filesystem::path out = std::filesystem::temp_directory_path() / "funnelfc_sink_on";
+  RunOptions with_sink;
+  with_sink.out_dir = out;  // the CSV recorder is the task's telemetry sink
+  RunOptions without_sink;  // no run folder: the null sink
+  const RunMetrics on = runScenario(loadScenario(kPaper), with_sink).metrics;
+  const RunMetrics off = runScenario(loadScenario(kPaper), without_sink).metrics;
+  EXPECT_EQ(on.control_output_hash, off.control_output_hash);
+  EXPECT_EQ(on.telemetry_drops, 0U);
+  std::filesystem::remove_all(out);
+}
+
+TEST(Determinism, OutputHashSeesASingleChangedGain) {
+  // The hash comparisons above can fail: one gain changed by 1% changes the hash.
+  Scenario changed = loadScenario(kPaper);
+  changed.task.controller.gains[control::kRoll].k_s *= 1.01F;
+  EXPECT_NE(run({}, changed).control_output_hash, paperRun().control_output_hash);
+}
+
+}  // namespace
+}  // namespace funnelfc::sim
+
+namespace funnelfc::sim {
+namespace {
+
+TEST(RealtimeMode, PacesTheTaskByTheMonotonicClockAndReportsItsTiming) {
+  // Behaviour only, no wall-clock bound: the machines are shared. One second of the paper run at 1 kHz.
+  RunOptions options;
+  options.realtime = true;
+  options.duration_s = 1.0;
+  const RunMetrics m = run(options);
+  ASSERT_TRUE(m.realtime.has_value());
+  EXPECT_EQ(m.steps + m.realtime->skipped_periods, 1000U);  // every period either ran or was skipped, counted
+  EXPECT_EQ(m.loop.periods, m.steps);
+  EXPECT_GT(m.loop.exec_max_ns, 0U);  // a real clock: execution takes time
+  EXPECT_GE(m.loop.exec_max_ns, m.loop.exec_min_ns);
+  EXPECT_GT(m.wall_time_s, 0.9);  // paced: one simulated second takes about one second
+  EXPECT_EQ(m.failsafe_steps, 0U);
+  EXPECT_EQ(m.realtime->notes.size(), 2U);  // SCHED_FIFO and mlockall: used or skipped, said either way
+  std::uint64_t histogram_total = 0;
+  for (const std::uint32_t count : m.loop.jitter_histogram) {
+    histogram_total += count;
+  }
+  EXPECT_EQ(histogram_total, m.loop.periods - 1);  // one interval per pair of steps
 }
 
 }  // namespace

@@ -122,6 +122,22 @@ void readControllerSettings(TableReader& t, task::TaskConfig& task, Fill fill) {
                                                                 "whose period is a whole number of microseconds)");
   }
   task.rate_hz = static_cast<std::uint32_t>(rate);
+  // Optional everywhere: 1 (the position loop at the control rate) unless a file says otherwise.
+  task.position_divider = static_cast<std::uint32_t>(
+      t.integer("position_divider", 1, task::kMaxPositionDivider, static_cast<std::int64_t>(task.position_divider)));
+  t.finish();
+}
+
+/// [failsafe]: the sensor plausibility limits and the stale timeout; optional, every field defaults.
+void readFailsafe(TableReader& t, task::SensorLimits& l) {
+  auto f = [](float v) { return std::optional<double>(static_cast<double>(v)); };
+  l.max_position_m = static_cast<float>(t.number("max_position_m", kPositive, f(l.max_position_m)));
+  l.max_speed_m_s = static_cast<float>(t.number("max_speed_m_s", kPositive, f(l.max_speed_m_s)));
+  const Range tilt{0.0, std::numbers::pi / 2.0, true, true, "an angle in (0, pi/2) rad"};
+  l.max_tilt_rad = static_cast<float>(t.number("max_tilt_rad", tilt, f(l.max_tilt_rad)));
+  l.max_rate_rad_s = static_cast<float>(t.number("max_rate_rad_s", kPositive, f(l.max_rate_rad_s)));
+  l.stale_timeout_us = static_cast<std::uint32_t>(
+      t.integer("stale_timeout_us", 0, 1'000'000, static_cast<std::int64_t>(l.stale_timeout_us)));
   t.finish();
 }
 
@@ -284,6 +300,9 @@ BoardConfig loadBoard(const std::filesystem::path& file) {
   TableReader controller = required(top, "controller", "a [controller] table");
   readControllerSettings(controller, board.task, all);
   readAllGains(top, board.task.controller, all);
+  if (std::optional<TableReader> failsafe = top.table("failsafe")) {
+    readFailsafe(*failsafe, board.task.sensor_limits);
+  }
   top.finish();
   return board;
 }
@@ -319,6 +338,9 @@ Scenario loadScenario(const std::filesystem::path& file) {
   readAllGains(top, sc.task.controller, overrides);
   if (std::optional<TableReader> limits = top.table("limits")) {
     readLimits(*limits, sc.task.controller, overrides);
+  }
+  if (std::optional<TableReader> failsafe = top.table("failsafe")) {
+    readFailsafe(*failsafe, sc.task.sensor_limits);
   }
   if (std::optional<TableReader> plant = top.table("plant")) {
     readVehicle(*plant, sc.plant, overrides);

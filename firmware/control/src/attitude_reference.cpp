@@ -12,7 +12,10 @@ ThrustAttitude thrustAttitude(const Eigen::Vector3f& accel_cmd, float yaw_rad, f
   const float vertical = std::max(accel_cmd.z() + gravity, min_vertical_accel);
   float ax = accel_cmd.x();
   float ay = accel_cmd.y();
-  const float horizontal = std::sqrt(ax * ax + ay * ay);
+  float horizontal = std::sqrt(ax * ax + ay * ay);
+  if (!std::isfinite(horizontal)) {
+    horizontal = std::hypot(ax, ay);  // squares overflowed: hypot scales instead (rare, so not the default)
+  }
   const float horizontal_max = vertical * tan_tilt_max;
   if (horizontal > horizontal_max) {
     const float scale = horizontal_max / horizontal;
@@ -20,7 +23,10 @@ ThrustAttitude thrustAttitude(const Eigen::Vector3f& accel_cmd, float yaw_rad, f
     ay *= scale;
     out.tilt_limited = true;
   }
-  const float norm = std::sqrt(ax * ax + ay * ay + vertical * vertical);
+  float norm = std::sqrt(ax * ax + ay * ay + vertical * vertical);
+  if (!std::isfinite(norm)) {
+    norm = std::hypot(ax, ay, vertical);
+  }
   const float s = std::sin(yaw_rad);
   const float c = std::cos(yaw_rad);
   // asin's argument is ≤ 1 in exact arithmetic; clamp it so rounding never yields NaN.

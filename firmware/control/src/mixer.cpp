@@ -24,6 +24,9 @@ void Mixer::configure(const MixerConfig& config) {
   }
   const float span = config.omega_max - config.omega_min;
   inverse_span_ = span > 0.0F ? 1.0F / span : 0.0F;
+  // |U| the rotors can produce at most, per component (all thrust on the rotors that help).
+  const float total = thrust_max_.sum();
+  request_bound_ = Eigen::Vector4f(total, d * total, d * total, kappa * total);
 }
 
 MixerOutput Mixer::mix(const Eigen::Vector4f& wrench) const {
@@ -33,9 +36,12 @@ MixerOutput Mixer::mix(const Eigen::Vector4f& wrench) const {
     out.invalid_input = true;
     out.saturated = true;
   } else {
-    const Eigen::Vector4f collective = allocation_.col(0) * wrench(0);
-    Eigen::Vector4f roll_pitch = allocation_.col(1) * wrench(1) + allocation_.col(2) * wrench(2);
-    const Eigen::Vector4f yaw = allocation_.col(3) * wrench(3);
+    // A request beyond what the rotors could ever give is clipped to that first, so that the allocation
+    // below cannot overflow (a float near its maximum times the allocation matrix is inf, and inf·0 is NaN).
+    const Eigen::Vector4f request = wrench.cwiseMax(-request_bound_).cwiseMin(request_bound_);
+    const Eigen::Vector4f collective = allocation_.col(0) * request(0);
+    Eigen::Vector4f roll_pitch = allocation_.col(1) * request(1) + allocation_.col(2) * request(2);
+    const Eigen::Vector4f yaw = allocation_.col(3) * request(3);
     const float c = collective(0);  // the collective column is uniform: ΣT/4 per rotor
 
     // 1. Largest share s of roll/pitch for which some collective level fits every rotor:

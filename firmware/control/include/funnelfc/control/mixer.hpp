@@ -55,6 +55,7 @@ class Mixer {
   Eigen::Vector4f thrust_max_ = Eigen::Vector4f::Zero();
   Eigen::Vector4f inverse_gain_ = Eigen::Vector4f::Ones();  // 1/(ρ̂_i b)
   float inverse_span_ = 0.0F;                                // 1/(Ω_max − Ω_min)
+  Eigen::Vector4f request_bound_ = Eigen::Vector4f::Zero();   // largest |U1|..|U4| the rotors can produce
 };
 
 }  // namespace funnelfc::control

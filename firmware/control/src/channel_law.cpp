@@ -34,7 +34,7 @@ float ChannelLaw::update(float t_s, float e, float e_dot, float ref_accel, const
   FunnelSample funnel = funnel_.evaluate(t_s);
   TransformedError tr = transformError(e, e_dot, funnel, settings_.funnel_guard);
   status.funnel_event = tr.at_guard;
-  if (tr.at_guard && std::isfinite(e)) {
+  if (tr.at_guard) {
     // Recovery: restart the funnel from the current error so that |z| = recovery_ratio; δ then shrinks
     // again towards δ∞ at the configured rate.
     ++events_;

@@ -26,6 +26,9 @@ float clampAbs(float value, float limit, bool& limited) {
 float wrapAngle(float angle_rad) {
   constexpr float kPi = std::numbers::pi_v<float>;
   constexpr float kTwoPi = 2.0F * kPi;
+  if (angle_rad > -kPi && angle_rad <= kPi) {
+    return angle_rad;  // already in range: untouched, so small errors keep their precision
+  }
   float wrapped = std::fmod(angle_rad + kPi, kTwoPi);
   if (wrapped < 0.0F) {
     wrapped += kTwoPi;

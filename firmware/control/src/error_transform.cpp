@@ -8,8 +8,9 @@ TransformedError transformError(float e, float e_dot, const FunnelSample& funnel
   TransformedError out{};
   const float inv_delta = 1.0F / funnel.delta;
   float z = e * inv_delta;
-  // atanh diverges at |z| = 1: clamp below it and report the event (a NaN error also lands here).
-  if (!(std::fabs(z) < guard)) {
+  // atanh diverges at |z| = 1: clamp below it and report the event. A NaN error stays NaN, so that the
+  // command is NaN and the caller's output check catches it, instead of a full-scale command of either sign.
+  if (std::fabs(z) >= guard) {
     z = std::copysign(guard, z);
     out.at_guard = true;
   }

@@ -17,7 +17,8 @@ struct TransformedError {
 };
 
 /// Transforms the error @p e and its rate @p e_dot through the funnel @p funnel.
-/// |z| is clamped to @p guard (< 1) so that atanh stays finite; reaching it sets at_guard.
+/// |z| is clamped to @p guard (< 1) so that atanh stays finite; reaching it sets at_guard. An infinite error
+/// reaches the guard; a NaN error gives NaN results (and no event), for the caller to catch.
 /// ξ is computed as ½·log1p(2z/(1−z)), which keeps its precision for small z.
 [[nodiscard]] TransformedError transformError(float e, float e_dot, const FunnelSample& funnel, float guard);
 

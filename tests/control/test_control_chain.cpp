@@ -1,0 +1,254 @@
+// The whole chain: position loop → thrust/attitude reference → command filter → attitude loop → mixer,
+// and the yaw-error wrap.
+#include "funnelfc/control/control_chain.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+namespace funnelfc::control {
+namespace {
+
+constexpr float kPi = std::numbers::pi_v<float>;
+constexpr float kDt = 1e-3F;  // 1 kHz control period [s]
+constexpr float kHoverHeight_m = 1.0F;
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// ---- wrapAngle ----
+
+TEST(WrapAngle, KeepsAnglesAlreadyInRange) {
+  // The wrap shifts by π and back, so an in-range angle may move by half an ulp of π (≈ 1.2e-7 rad).
+  constexpr float kShiftRounding = 2.4e-7F;
+  for (const float angle : {0.0F, 1e-6F, 0.1F, -0.1F, 3.0F, -3.0F, kPi}) {
+    EXPECT_NEAR(wrapAngle(angle), angle, kShiftRounding) << "angle = " << angle;
+  }
+}
+
+TEST(WrapAngle, MapsTheBranchPointsToPlusPi) {
+  EXPECT_FLOAT_EQ(wrapAngle(-kPi), kPi);
+  EXPECT_FLOAT_EQ(wrapAngle(3.0F * kPi), kPi);
+  EXPECT_FLOAT_EQ(wrapAngle(kPi), kPi);
+}
+
+TEST(WrapAngle, RemovesWholeTurns) {
+  EXPECT_NEAR(wrapAngle(2.0F * kPi + 0.1F), 0.1F, 1e-6F);
+  EXPECT_NEAR(wrapAngle(-2.0F * kPi - 0.1F), -0.1F, 1e-6F);
+  EXPECT_NEAR(wrapAngle(7.0F), 7.0F - 2.0F * kPi, 1e-6F);
+  EXPECT_NEAR(wrapAngle(-100.0F), -100.0F + 32.0F * kPi, 1e-5F);  // float 2π is rounded: 16 turns add ≈ 1e-5
+}
+
+TEST(WrapAngle, ResultIsAlwaysInTheHalfOpenRangeAndTheSameDirection) {
+  for (int k = -2000; k <= 2000; ++k) {
+    const float angle = static_cast<float>(k) * 0.0137F;
+    const float wrapped = wrapAngle(angle);
+    EXPECT_GT(wrapped, -kPi) << "angle = " << angle;
+    EXPECT_LE(wrapped, kPi) << "angle = " << angle;
+    EXPECT_NEAR(std::cos(wrapped), std::cos(angle), 1e-5F) << "angle = " << angle;
+    EXPECT_NEAR(std::sin(wrapped), std::sin(angle), 1e-5F) << "angle = " << angle;
+  }
+}
+
+// ---- ControlChain ----
+
+ChannelGains gains(float delta0, float delta_inf, float rate, float alpha, float beta, float k_s, float k_robust,
+                   float boundary) {
+  ChannelGains g{};
+  g.funnel = {delta0, delta_inf, rate};
+  g.alpha = alpha;
+  g.beta = beta;
+  g.gamma = 0.7F;
+  g.k_s = k_s;
+  g.k_robust = k_robust;
+  g.boundary = boundary;
+  return g;
+}
+
+/// SPEC §3 starting gains and limits.
+ControllerConfig specConfig() {
+  ControllerConfig config{};
+  const ChannelGains horizontal = gains(2.0F, 0.05F, 0.5F, 1.0F, 0.3F, 2.0F, 0.5F, 0.05F);
+  const ChannelGains tilt = gains(1.0F, 0.03F, 3.0F, 6.0F, 1.5F, 10.0F, 4.0F, 0.1F);
+  config.gains[kX] = horizontal;
+  config.gains[kY] = horizontal;
+  config.gains[kZ] = gains(2.0F, 0.05F, 1.0F, 2.0F, 0.5F, 4.0F, 3.0F, 0.05F);
+  config.gains[kRoll] = tilt;
+  config.gains[kPitch] = tilt;
+  config.gains[kYaw] = gains(0.3F, 0.03F, 2.0F, 5.0F, 1.0F, 10.0F, 4.0F, 0.05F);
+  config.settings.epsilon = 0.02F;
+  config.limits.accel_max = {3.0F, 3.0F, 3.0F};
+  config.limits.torque_max = {1.2F, 1.2F, 0.5F};
+  config.limits.tilt_max_rad = 0.5F;
+  config.filter_natural_frequency = 40.0F;
+  config.filter_damping = 0.9F;
+  return config;
+}
+
+Trajectory hoverTrajectory() {
+  Trajectory trajectory{};
+  trajectory.axes[2].offset = kHoverHeight_m;
+  return trajectory;
+}
+
+VehicleState onHover() {
+  VehicleState state{};
+  state.position = {0.0F, 0.0F, kHoverHeight_m};
+  return state;
+}
+
+ControlChain configuredChain() {
+  ControlChain chain;
+  chain.configure(specConfig());
+  return chain;
+}
+
+void expectRotorsFiniteAndInRange(const MixerOutput& mixer, const MixerConfig& config) {
+  for (unsigned i = 0; i < kRotorCount; ++i) {
+    EXPECT_TRUE(std::isfinite(mixer.rotor_speed_rad_s[i])) << "rotor " << i + 1;
+    EXPECT_GE(mixer.rotor_speed_rad_s[i], config.omega_min) << "rotor " << i + 1;
+    EXPECT_LE(mixer.rotor_speed_rad_s[i], config.omega_max) << "rotor " << i + 1;
+  }
+}
+
+TEST(ControlChain, VehicleAtRestOnAHoverTrajectoryGetsItsWeightAndEqualRotors) {
+  // GIVEN the vehicle level and at rest exactly on a hover reference
+  ControlChain chain = configuredChain();
+  const Trajectory trajectory = hoverTrajectory();
+  ASSERT_EQ(chain.start(0.0F, onHover(), trajectory).result, StartResult::Ok);
+  const VehicleModel& vehicle = chain.config().vehicle;
+  ChainOutput out{};
+  ChainStatus status{};
+  // WHEN the chain runs for a while
+  for (int k = 0; k < 100; ++k) {
+    chain.update(static_cast<float>(k) * kDt, kDt, onHover(), trajectory, out, status);
+    // THEN it asks for the weight and no torque, and all four rotors spin alike
+    EXPECT_NEAR(out.wrench(0), vehicle.mass_kg * vehicle.gravity, 1e-5F) << "step " << k;
+    EXPECT_NEAR(out.wrench(1), 0.0F, 1e-6F) << "step " << k;
+    EXPECT_NEAR(out.wrench(2), 0.0F, 1e-6F) << "step " << k;
+    EXPECT_NEAR(out.wrench(3), 0.0F, 1e-6F) << "step " << k;
+    for (unsigned i = 1; i < kRotorCount; ++i) {
+      EXPECT_FLOAT_EQ(out.mixer.rotor_speed_rad_s[i], out.mixer.rotor_speed_rad_s[0]) << "step " << k;
+    }
+  }
+  EXPECT_FALSE(out.mixer.saturated);
+  EXPECT_EQ(status.funnel_events, 0U);
+  EXPECT_FALSE(status.output_limited);
+  EXPECT_FALSE(status.tilt_limited);
+  EXPECT_NEAR(status.reference[kZ], kHoverHeight_m, 1e-6F);
+}
+
+TEST(ControlChain, HoverRotorSpeedCarriesAQuarterOfTheWeight) {
+  ControlChain chain = configuredChain();
+  const Trajectory trajectory = hoverTrajectory();
+  ASSERT_EQ(chain.start(0.0F, onHover(), trajectory).result, StartResult::Ok);
+  ChainOutput out{};
+  ChainStatus status{};
+  chain.update(0.0F, kDt, onHover(), trajectory, out, status);
+  const ControllerConfig& config = chain.config();
+  const double expected = std::sqrt(static_cast<double>(config.vehicle.mass_kg) * config.vehicle.gravity / 4.0 /
+                                    static_cast<double>(config.mixer.thrust_coeff));
+  EXPECT_NEAR(out.mixer.rotor_speed_rad_s[0], expected, 1e-5 * expected);
+}
+
+TEST(ControlChain, NaNInAnyStateComponentNeverReachesTheRotors) {
+  const Trajectory trajectory = hoverTrajectory();
+  for (int field = 0; field < 4; ++field) {
+    for (int axis = 0; axis < 3; ++axis) {
+      ControlChain chain = configuredChain();
+      ASSERT_EQ(chain.start(0.0F, onHover(), trajectory).result, StartResult::Ok);
+      VehicleState state = onHover();
+      Eigen::Vector3f* fields[] = {&state.position, &state.velocity, &state.attitude, &state.attitude_rate};
+      (*fields[field])(axis) = kNaN;
+      ChainOutput out{};
+      ChainStatus status{};
+      chain.update(1.0F, kDt, state, trajectory, out, status);
+      SCOPED_TRACE(testing::Message() << "state field " << field << ", axis " << axis);
+      expectRotorsFiniteAndInRange(out.mixer, chain.config().mixer);
+      for (unsigned i = 0; i < kRotorCount; ++i) {
+        EXPECT_TRUE(std::isfinite(out.mixer.command[i]));
+      }
+    }
+  }
+}
+
+TEST(ControlChain, OneNaNStateDoesNotLockTheOutputForTheFollowingPeriods) {
+  // GIVEN a chain on hover that receives one state with a NaN velocity
+  const Trajectory trajectory = hoverTrajectory();
+  ControlChain chain = configuredChain();
+  ASSERT_EQ(chain.start(0.0F, onHover(), trajectory).result, StartResult::Ok);
+  VehicleState bad = onHover();
+  bad.velocity.x() = kNaN;
+  ChainOutput out{};
+  ChainStatus status{};
+  chain.update(kDt, kDt, bad, trajectory, out, status);
+  EXPECT_TRUE(out.mixer.invalid_input);
+  // WHEN the next states are valid again
+  chain.update(2.0F * kDt, kDt, onHover(), trajectory, out, status);
+  // THEN the commands are valid again: the command filters held their last good state
+  EXPECT_FALSE(out.mixer.invalid_input);
+  EXPECT_TRUE(out.wrench.allFinite());
+  expectRotorsFiniteAndInRange(out.mixer, chain.config().mixer);
+}
+
+TEST(ControlChain, StartRefusesAnInitialPositionErrorOnTheFunnelNamingTheChannel) {
+  const Trajectory trajectory = hoverTrajectory();
+  struct Case {
+    Channel channel;
+    float error;
+  };
+  for (const Case c : {Case{kX, 2.0F}, Case{kY, -2.5F}, Case{kZ, -3.0F}}) {
+    ControlChain chain = configuredChain();
+    VehicleState state = onHover();
+    state.position(c.channel) += c.error;
+    const ChainStartResult result = chain.start(0.0F, state, trajectory);
+    EXPECT_EQ(result.result, StartResult::InitialErrorOutsideFunnel) << "channel " << static_cast<int>(c.channel);
+    EXPECT_EQ(result.channel, c.channel);
+    EXPECT_NEAR(result.error, c.error, 1e-6F);
+  }
+}
+
+TEST(ControlChain, StartRefusesAYawErrorOutsideItsFunnel) {
+  ControlChain chain = configuredChain();
+  VehicleState state = onHover();
+  state.attitude.z() = 0.5F;  // beyond the yaw funnel's δ0 = 0.3 rad
+  const ChainStartResult result = chain.start(0.0F, state, hoverTrajectory());
+  EXPECT_EQ(result.result, StartResult::InitialErrorOutsideFunnel);
+  EXPECT_EQ(result.channel, kYaw);
+}
+
+TEST(ControlChain, StartRefusesANonFiniteStateNamingTheChannel) {
+  ControlChain chain = configuredChain();
+  VehicleState state = onHover();
+  state.position.y() = kNaN;
+  const ChainStartResult result = chain.start(0.0F, state, hoverTrajectory());
+  EXPECT_EQ(result.result, StartResult::NonFiniteError);
+  EXPECT_EQ(result.channel, kY);
+}
+
+TEST(ControlChain, StartAcceptsAnInitialErrorInsideEveryFunnel) {
+  ControlChain chain = configuredChain();
+  VehicleState state = onHover();
+  state.position = {1.0F, -1.5F, 0.0F};  // SPEC §4 starts at the origin: 1 m below the reference
+  const ChainStartResult result = chain.start(0.0F, state, hoverTrajectory());
+  EXPECT_EQ(result.result, StartResult::Ok);
+}
+
+TEST(ControlChain, PositionErrorTiltsTheVehicleBackTowardsTheReference) {
+  // GIVEN the vehicle 0.5 m on +x of a hover reference, WHEN the chain runs
+  ControlChain chain = configuredChain();
+  const Trajectory trajectory = hoverTrajectory();
+  VehicleState state = onHover();
+  state.position.x() += 0.5F;
+  ASSERT_EQ(chain.start(0.0F, state, trajectory).result, StartResult::Ok);
+  ChainOutput out{};
+  ChainStatus status{};
+  chain.update(0.0F, kDt, state, trajectory, out, status);
+  // THEN it accelerates towards −x and, with ψ = 0, pitches negative (eq. (9))
+  EXPECT_LT(out.accel_cmd.x(), 0.0F);
+  EXPECT_LT(status.reference[kPitch], 0.0F);
+  expectRotorsFiniteAndInRange(out.mixer, chain.config().mixer);
+}
+
+}  // namespace
+}  // namespace funnelfc::control

@@ -3,10 +3,12 @@ find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)
 
 add_library(funnelfc_sim STATIC
   src/config_reader.cpp
   src/environment.cpp
+  src/flight_log.cpp
   src/metrics.cpp
   src/plant.cpp
   src/recorder.cpp
@@ -15,7 +17,11 @@ add_library(funnelfc_sim STATIC
 target_include_directories(funnelfc_sim PUBLIC include)
 target_link_libraries(funnelfc_sim
   PUBLIC funnelfc_task funnelfc_hal_host tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE funnelfc_host_flags)
+  PRIVATE ZLIB::ZLIB funnelfc_host_flags)
 
 add_executable(funnel-sim apps/funnel_sim.cpp)
 target_link_libraries(funnel-sim PRIVATE funnelfc_sim CLI11::CLI11 funnelfc_host_flags)
+
+# Bit-exact replay of a run's flight_log.bin through the control task.
+add_executable(funnel-replay apps/funnel_replay.cpp)
+target_link_libraries(funnel-replay PRIVATE funnelfc_sim CLI11::CLI11 funnelfc_host_flags)

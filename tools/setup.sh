@@ -7,8 +7,9 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev
   googletest libgtest-dev libgmock-dev libbenchmark-dev
-  libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
+  libtomlplusplus-dev libcli11-dev nlohmann-json3-dev zlib1g-dev
   python3 python3-matplotlib python3-numpy
+  libfastrtps-dev libfastcdr-dev libasio-dev libtinyxml2-dev fastddsgen default-jre-headless
 )
 
 missing=()

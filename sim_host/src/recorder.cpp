@@ -185,29 +185,40 @@ std::size_t formatCsvRow(const RecordRow& row, char* out, std::size_t capacity) 
   return capacity >= kMaxCsvRowChars ? w.join(out) : 0;
 }
 
-CsvRecorder::CsvRecorder(std::filesystem::path path) : path_(std::move(path)) {
-  partial_ = path_;
-  partial_ += ".partial";
-  file_ = std::fopen(partial_.c_str(), "wb");
-  if (file_ == nullptr) {
-    throw std::runtime_error(partial_.string() + ": cannot open for writing");
+RunRecorder::RunRecorder(const std::filesystem::path& dir, bool write_csv)
+    : path_(dir / "telemetry.csv"), log_path_(dir / "flight_log.bin") {
+  if (write_csv) {
+    partial_ = path_;
+    partial_ += ".partial";
+    file_ = std::fopen(partial_.c_str(), "wb");
+    if (file_ == nullptr) {
+      throw std::runtime_error(partial_.string() + ": cannot open for writing");
+    }
+    const std::string header = csvHeader();
+    std::fwrite(header.data(), 1, header.size(), file_);
   }
-  const std::string header = csvHeader();
-  std::fwrite(header.data(), 1, header.size(), file_);
   writer_ = std::thread([this] { writerLoop(); });
+  running_ = true;
 }
 
-CsvRecorder::~CsvRecorder() {
-  if (file_ != nullptr) {
+RunRecorder::~RunRecorder() {
+  if (running_) {
     stop_.store(true);
     writer_.join();
+  }
+  if (file_ != nullptr) {
     std::fclose(file_);
     std::error_code ignored;
     std::filesystem::remove(partial_, ignored);  // an unfinished recording is not presented as complete
   }
 }
 
-bool CsvRecorder::publish(const hal::TelemetrySnapshot& snapshot) {
+void RunRecorder::startLog(const FlightLogHeader& header) {
+  log_header_ = header;
+  log_started_ = true;
+}
+
+bool RunRecorder::publish(const hal::TelemetrySnapshot& snapshot) {
   if (!queue_.tryPush(RecordRow{snapshot, efficiency_})) {
     ++drops_;
     return false;
@@ -215,30 +226,40 @@ bool CsvRecorder::publish(const hal::TelemetrySnapshot& snapshot) {
   return true;
 }
 
-void CsvRecorder::waitForRoom() {
+void RunRecorder::waitForRoom() {
   while (!queue_.hasRoom()) {
     std::this_thread::sleep_for(std::chrono::microseconds(50));
   }
 }
 
-void CsvRecorder::writerLoop() {
+void RunRecorder::writerLoop() {
   constexpr std::size_t kFlushAt = 1U << 20;
   std::vector<char> buffer(kFlushAt + kMaxCsvRowChars);
   std::size_t used = 0;
   RecordRow row{};
   auto flush = [&] {
-    if (used > 0 && std::fwrite(buffer.data(), 1, used, file_) != used) {
+    if (file_ != nullptr && used > 0 && std::fwrite(buffer.data(), 1, used, file_) != used) {
       io_error_.store(true);
     }
     used = 0;
   };
   for (;;) {
     if (queue_.tryPop(row)) {
-      used += formatCsvRow(row, buffer.data() + used, kMaxCsvRowChars);
-      rows_.fetch_add(1, std::memory_order_relaxed);
-      if (used >= kFlushAt) {
-        flush();
+      if (file_ != nullptr) {
+        used += formatCsvRow(row, buffer.data() + used, kMaxCsvRowChars);
+        if (used >= kFlushAt) {
+          flush();
+        }
       }
+      if (log_started_) {
+        if (!log_.isOpen() && !log_.open(log_path_, log_header_)) {
+          io_error_.store(true);
+          log_started_ = false;
+        } else if (!log_.append(row.snapshot)) {
+          io_error_.store(true);
+        }
+      }
+      rows_.fetch_add(1, std::memory_order_relaxed);
       continue;
     }
     if (stop_.load()) {
@@ -252,20 +273,30 @@ void CsvRecorder::writerLoop() {
   flush();
 }
 
-bool CsvRecorder::close() {
-  if (file_ == nullptr) {
+bool RunRecorder::close() {
+  if (!running_) {
     return false;
   }
   stop_.store(true);
   writer_.join();
-  const bool ok = std::fflush(file_) == 0 && !io_error_.load();
-  std::fclose(file_);
-  file_ = nullptr;
-  std::error_code ec;
-  if (ok) {
-    std::filesystem::rename(partial_, path_, ec);
+  running_ = false;
+  bool ok = !io_error_.load();
+  if (log_.isOpen()) {
+    ok = log_.close() && ok;
   }
-  return ok && !ec;
+  if (file_ != nullptr) {
+    ok = std::fflush(file_) == 0 && ok;
+    std::fclose(file_);
+    file_ = nullptr;
+    std::error_code ec;
+    if (ok) {
+      std::filesystem::rename(partial_, path_, ec);
+    } else {
+      std::filesystem::remove(partial_, ec);
+    }
+    ok = ok && !ec;
+  }
+  return ok;
 }
 
 }  // namespace funnelfc::sim

@@ -95,7 +95,7 @@ template <class Board>
 class Session {
  public:
   Session(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Board& board,
-          CsvRecorder* recorder)
+          RunRecorder* recorder)
       : sc_(sc), opt_(opt), cfg_(cfg), board_(board), recorder_(recorder), task_(board), plant_(sc.plant, sc.initial) {
     if (opt.faults && !sc.faults.steps.empty()) {
       env_.efficiency = &sc.faults;
@@ -131,6 +131,17 @@ class Session {
     const task::TaskError armed = task_.arm();
     if (armed != task::TaskError::None) {
       throw RunError(startErrorLine(sc_, cfg_, armed, task_.startResult()));
+    }
+    if (recorder_ != nullptr) {
+      FlightLogHeader header;
+      header.scenario = sc_.name;
+      header.rate_hz = cfg_.rate_hz;
+      header.position_divider = cfg_.position_divider;
+      header.switching = switchingName(cfg_.controller.settings.switching);
+      header.config_fingerprint = configFingerprint(cfg_);
+      header.arming_sample = sampleFromPlant(plant_.state(), now_us);
+      header.arming_time_us = task_.armedAtUs();
+      recorder_->startLog(header);
     }
   }
 
@@ -209,7 +220,7 @@ class Session {
   const RunOptions& opt_;
   const task::TaskConfig& cfg_;
   Board& board_;
-  CsvRecorder* recorder_;
+  RunRecorder* recorder_;
   task::ControlTask<Board> task_;
   Plant plant_;
   PlantEnvironment env_{};
@@ -224,7 +235,7 @@ class Session {
 
 template <class Sink>
 RunMetrics runLockstep(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Sink& sink,
-                       CsvRecorder* recorder) {
+                       RunRecorder* recorder) {
   hal::host::LockstepBoard<Sink> board(sink);
   Session<hal::host::LockstepBoard<Sink>> session(sc, opt, cfg, board, recorder);
   board.clock().setUs(0);
@@ -277,7 +288,7 @@ class RealtimeEnvironment {
 
 template <class Sink>
 RunMetrics runRealtime(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Sink& sink,
-                       CsvRecorder* recorder) {
+                       RunRecorder* recorder) {
   hal::host::RealtimeBoard<Sink> board(sink);
   Session<hal::host::RealtimeBoard<Sink>> session(sc, opt, cfg, board, recorder);
   const std::uint64_t steps = session.steps();
@@ -329,7 +340,7 @@ RunMetrics runRealtime(const Scenario& sc, const RunOptions& opt, const task::Ta
 
 template <class Sink>
 RunMetrics runLoop(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Sink& sink,
-                   CsvRecorder* recorder) {
+                   RunRecorder* recorder) {
   return opt.realtime ? runRealtime(sc, opt, cfg, sink, recorder) : runLockstep(sc, opt, cfg, sink, recorder);
 }
 
@@ -376,26 +387,25 @@ RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
                      (ec ? ec.message() : std::string("a file is in the way")) + ")");
     }
     // A new run replaces the folder's results: an earlier run's files must not pass for this one's.
-    for (const char* name : {"metrics.json", "metrics.json.partial", "telemetry.csv", "telemetry.csv.partial"}) {
+    for (const char* name : {"metrics.json", "metrics.json.partial", "telemetry.csv", "telemetry.csv.partial",
+                             "flight_log.bin", "flight_log.bin.partial"}) {
       std::filesystem::remove(opt.out_dir / name, ec);
     }
   }
   const auto t0 = Clock::now();
   RunResult result;
-  std::unique_ptr<CsvRecorder> recorder;  // on the heap: its queue is megabytes
+  std::unique_ptr<RunRecorder> recorder;  // on the heap: its queue is megabytes
   if (!opt.out_dir.empty()) {
-    if (opt.write_csv) {
-      try {
-        recorder = std::make_unique<CsvRecorder>(opt.out_dir / "telemetry.csv");
-      } catch (const std::runtime_error& e) {
-        throw RunError(e.what());
-      }
+    try {
+      recorder = std::make_unique<RunRecorder>(opt.out_dir, opt.write_csv);
+    } catch (const std::runtime_error& e) {
+      throw RunError(e.what());
     }
   }
   if (recorder) {
     result.metrics = runLoop(*scenario, opt, cfg, *recorder, recorder.get());
     if (!recorder->close()) {
-      throw RunError((opt.out_dir / "telemetry.csv").string() + ": write failed");
+      throw RunError(opt.out_dir.string() + ": writing telemetry.csv or flight_log.bin failed");
     }
     result.csv_rows = recorder->rows();
   } else {

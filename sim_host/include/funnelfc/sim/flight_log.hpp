@@ -23,21 +23,24 @@
 ///     records   kRecordBytes each, one per step, in step order:
 ///                 0  timestamp_us          u64   clock time of the period [µs]
 ///                 8  step                  u32   periods run since arming (TelemetrySnapshot::step)
-///                12  mode                  u8    hal::TaskMode
-///                13  failsafe_reason       u8    hal::FailsafeReason
-///                14  reserved              2 × u8, zero
-///                16  sample_timestamp_us   u64   timestamp of the sample used [µs]
-///                24  position_m            3 × f32
-///                36  velocity_m_s          3 × f32
-///                48  attitude_rad          3 × f32
-///                60  attitude_rate_rad_s   3 × f32
-///                72  rotor_speed_rad_s     4 × f32
-///                88  normalized            4 × f32
-///               104  crc                   u32   CRC-32 of bytes [0, 104) of the record
+///                12  time_s                f32   controller time since arming [s]
+///                16  mode                  u8    hal::TaskMode
+///                17  failsafe_reason       u8    hal::FailsafeReason
+///                18  reserved              2 × u8, zero
+///                20  sample_timestamp_us   u64   timestamp of the sample used [µs]
+///                28  position_m            3 × f32
+///                40  velocity_m_s          3 × f32
+///                52  attitude_rad          3 × f32
+///                64  attitude_rate_rad_s   3 × f32
+///                76  rotor_speed_rad_s     4 × f32
+///                92  normalized            4 × f32
+///               108  crc                   u32   CRC-32 of bytes [0, 108) of the record
 ///     trailer   "FFCEND01"                       8 bytes
 ///               record_count          u64
 ///               header_crc            u32        the header's CRC again: the trailer belongs to this header
-///               records_crc           u32        CRC-32 of all record bytes, in order (CRCs included)
+///               records_crc           u32        CRC-32 of the sequence of the records' CRCs, in order: a
+///                                                  missing, extra or reordered record changes it (the payload
+///                                                  itself is covered by each record's own CRC)
 ///               trailer_crc           u32        CRC-32 of the 24 trailer bytes before it
 ///
 /// The trailer is written by close() only; a log whose run stopped early has none and is refused. CRC-32 is the
@@ -61,7 +64,7 @@ namespace funnelfc::sim {
 inline constexpr std::array<char, 8> kFlightLogMagic = {'F', 'F', 'C', 'L', 'O', 'G', '0', '1'};
 inline constexpr std::array<char, 8> kFlightLogTrailerTag = {'F', 'F', 'C', 'E', 'N', 'D', '0', '1'};
 inline constexpr std::uint32_t kFlightLogVersion = 1;
-inline constexpr std::size_t kRecordBytes = 108;   ///< one record, its CRC included
+inline constexpr std::size_t kRecordBytes = 112;   ///< one record, its CRC included
 inline constexpr std::size_t kTrailerBytes = 28;
 inline constexpr std::size_t kMaxTextBytes = 1024;  ///< longest scenario or switching name
 /// Logs larger than this are refused before they are read into memory (an 80 s run at 8 kHz is ~70 MB).
@@ -75,13 +78,16 @@ struct FlightLogHeader {
   std::string switching;                ///< switchingName() of the configuration used
   std::uint64_t config_fingerprint = 0; ///< configFingerprint() of the configuration used
   hal::SensorSnapshot arming_sample{};  ///< the sample arm() read
-  std::uint64_t arming_time_us = 0;     ///< clock().nowNs() / 1000 when arm() ran [µs]
+  /// clock().nowNs() / 1000 as arm() itself read it [µs]: the origin of the controller time time_s. A clock
+  /// reading taken before or after arm() differs from it on a real-time board, and the replay then differs.
+  std::uint64_t arming_time_us = 0;
 };
 
 /// One control period as the replay needs it.
 struct FlightLogRecord {
   std::uint64_t timestamp_us = 0;  ///< TelemetrySnapshot::timestamp_us [µs]
   std::uint32_t step = 0;
+  float time_s = 0.0F;             ///< TelemetrySnapshot::time_s: controller time since arming [s]
   hal::TaskMode mode = hal::TaskMode::Disarmed;
   hal::FailsafeReason failsafe_reason = hal::FailsafeReason::None;
   /// The sample used: timestamp_us is TelemetrySnapshot::sample_timestamp_us. In a period that entered
@@ -103,13 +109,13 @@ struct FlightLog {
 [[nodiscard]] bool sameBits(const FlightLogRecord& a, const FlightLogRecord& b);
 [[nodiscard]] bool sameBits(const FlightLogHeader& a, const FlightLogHeader& b);
 
-/// 64-bit FNV-1a of every field of @p config (controller vehicle, mixer, limits, all gains, settings, command
+/// 64-bit FNV-1a (over 64-bit words) of every field of @p config (controller vehicle, mixer, limits, all gains, settings, command
 /// filter, trajectory, rate, divider, sensor limits), each serialized explicitly; floats by bit pattern.
 /// Any change of any field gives another value (up to hash collisions); equal configurations give equal values
 /// on every host.
 [[nodiscard]] std::uint64_t configFingerprint(const task::TaskConfig& config);
 
-/// 64-bit FNV-1a of the records' serialized bytes (as in the file, CRCs excluded): two runs that commanded the
+/// 64-bit FNV-1a (over 64-bit words) of the records' serialized bytes (as in the file, CRCs excluded): two runs that commanded the
 /// same motors from the same samples give the same value.
 [[nodiscard]] std::uint64_t hashRecords(std::span<const FlightLogRecord> records);
 
@@ -190,14 +196,15 @@ struct ReplayMismatch {
 /// Outcome of replayFlightLog().
 struct ReplayResult {
   std::size_t steps = 0;       ///< records replayed
-  std::size_t mismatches = 0;  ///< steps whose mode, failsafe reason or any motor value differs
+  std::size_t mismatches = 0;  ///< steps whose mode, failsafe reason, time_s or any motor value differs
   std::optional<ReplayMismatch> first;
 };
 
 /// Replays @p log through a fresh ControlTask configured with @p config on a lockstep board: the clock is set to
 /// arming_time_us and the arming sample is given to arm(), then for each record the clock is set to its
-/// timestamp_us, the sensor returns its sample, the task steps, and the motor command it wrote (each float by
-/// bit pattern), its mode and failsafe reason are compared with the record.
+/// timestamp_us, the sensor returns its sample, the task steps, and its mode, failsafe reason and controller time
+/// and the motor command it wrote (each float by bit pattern) are compared with the record. A time_s that differs
+/// in every step means the header's arming_time_us is not the clock time arm() read.
 ///
 /// The task's snapshot does not hold the sample that made it enter failsafe, so in the record where the mode
 /// turns from Armed to Failsafe the replay recreates the recorded reason (no sample, a NaN, an implausible

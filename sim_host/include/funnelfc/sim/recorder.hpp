@@ -11,6 +11,7 @@
 
 #include "funnelfc/hal/host/spsc_queue.hpp"
 #include "funnelfc/hal/types.hpp"
+#include "funnelfc/sim/flight_log.hpp"
 
 namespace funnelfc::sim {
 
@@ -31,17 +32,21 @@ char* formatFloat(char* out, float value);
 std::size_t formatCsvRow(const RecordRow& row, char* out, std::size_t capacity);
 inline constexpr std::size_t kMaxCsvRowChars = 2048;
 
-/// Telemetry sink: publish() never blocks; a writer thread drains the queue into the CSV file.
-/// The file is written as telemetry.csv.partial and renamed to telemetry.csv by close().
-class CsvRecorder {
+/// Telemetry sink of a run folder: publish() never blocks; a writer thread drains the queue into telemetry.csv
+/// (optional) and flight_log.bin (the binary log that funnel-replay reads). Each file is written as
+/// `<name>.partial` and renamed by close().
+class RunRecorder {
  public:
   static constexpr std::size_t kQueueCapacity = 8192;
 
-  /// Opens @p path (final name); throws std::runtime_error with one line when it cannot.
-  explicit CsvRecorder(std::filesystem::path path);
-  ~CsvRecorder();
-  CsvRecorder(const CsvRecorder&) = delete;
-  CsvRecorder& operator=(const CsvRecorder&) = delete;
+  /// Records into @p dir; throws std::runtime_error with one line when a file cannot be created.
+  RunRecorder(const std::filesystem::path& dir, bool write_csv);
+  ~RunRecorder();
+  RunRecorder(const RunRecorder&) = delete;
+  RunRecorder& operator=(const RunRecorder&) = delete;
+
+  /// The flight log's header; call once after arming, before the first publish().
+  void startLog(const FlightLogHeader& header);
 
   /// The plant truth that accompanies the next published snapshot.
   void annotate(const std::array<float, 4>& efficiency) { efficiency_ = efficiency; }
@@ -59,7 +64,12 @@ class CsvRecorder {
 
   std::filesystem::path path_;
   std::filesystem::path partial_;
-  std::FILE* file_ = nullptr;
+  std::FILE* file_ = nullptr;  // telemetry.csv.partial, or null without CSV
+  std::filesystem::path log_path_;
+  FlightLogHeader log_header_{};
+  bool log_started_ = false;   // set before the first push: the release/acquire of the queue orders it
+  FlightLogWriter log_;        // used by the writer thread only
+  bool running_ = false;
   std::array<float, 4> efficiency_{1.0F, 1.0F, 1.0F, 1.0F};
   hal::host::SpscQueue<RecordRow, kQueueCapacity> queue_;
   std::atomic<bool> stop_{false};

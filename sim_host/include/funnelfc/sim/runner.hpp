@@ -29,7 +29,7 @@ struct RunOptions {
   bool faults = true;                              ///< apply the scenario's rotor faults
   bool disturbances = true;                        ///< apply the scenario's disturbances
   std::optional<control::Switching> switching;     ///< override the configured switching function
-  std::filesystem::path out_dir;                   ///< where telemetry.csv and metrics.json go; empty: nowhere
+  std::filesystem::path out_dir;                   ///< run folder: metrics.json, flight_log.bin, telemetry.csv
   bool write_csv = true;                           ///< record telemetry.csv (needs out_dir)
   std::function<void(double sim_s, double total_s)> progress;  ///< called about once a second of wall time
 };

@@ -104,6 +104,8 @@ class ControlTask {
   [[nodiscard]] const control::ChainStatus& chainStatus() const { return status_; }
   [[nodiscard]] const control::ChainOutput& chainOutput() const { return output_; }
   [[nodiscard]] std::uint32_t periodUs() const { return period_us_; }
+  /// Clock time of the last successful arm() [µs]: the origin of the controller's time.
+  [[nodiscard]] std::uint64_t armedAtUs() const { return start_us_; }
 
  private:
   void runArmed(std::uint64_t now_us) {

@@ -1,0 +1,562 @@
+// The flight log file: round trip bit for bit, every kind of corrupt file refused with one line, a fuzz of
+// random mutations, and the configuration fingerprint.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "funnelfc/sim/config_reader.hpp"
+#include "replay_helpers.hpp"
+
+namespace funnelfc::test {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using ::testing::Not;
+using ::testing::StartsWith;
+
+constexpr std::uint32_t kNanPayloadBits = 0x7FC01234U;  // a quiet NaN with a payload
+constexpr std::size_t kSyntheticRecords = 6;
+constexpr int kFuzzMutations = 2000;
+
+std::uint32_t bits(float v) { return std::bit_cast<std::uint32_t>(v); }
+
+/// A few armed periods with awkward values (−0, a subnormal, the largest float, a NaN payload), then failsafe.
+std::vector<hal::TelemetrySnapshot> syntheticSnapshots() {
+  std::vector<hal::TelemetrySnapshot> out;
+  for (std::size_t k = 0; k < kSyntheticRecords; ++k) {
+    hal::TelemetrySnapshot s{};
+    s.timestamp_us = 1000 * k + 7;
+    s.step = static_cast<std::uint32_t>(k);
+    s.time_s = 1e-3F * static_cast<float>(k);
+    s.mode = hal::TaskMode::Armed;
+    s.sample_timestamp_us = 1000 * k + 3;
+    for (std::size_t i = 0; i < 3; ++i) {
+      s.position_m[i] = 0.1F * static_cast<float>(k) + static_cast<float>(i);
+      s.velocity_m_s[i] = -0.25F * static_cast<float>(i + k);
+      s.attitude_rad[i] = 1e-3F * static_cast<float>(i) - 2e-3F;
+      s.attitude_rate_rad_s[i] = 3.5F - static_cast<float>(k);
+    }
+    for (std::size_t m = 0; m < hal::kMotorCount; ++m) {
+      s.motors.rotor_speed_rad_s[m] = 700.0F + 13.25F * static_cast<float>(m + k);
+      s.motors.normalized[m] = s.motors.rotor_speed_rad_s[m] / 1400.0F;
+    }
+    s.thrust_n = 7.848F;  // not in the record: ignored on purpose
+    out.push_back(s);
+  }
+  out[1].position_m[2] = -0.0F;
+  out[2].velocity_m_s[0] = std::numeric_limits<float>::denorm_min();
+  out[3].attitude_rate_rad_s[1] = std::numeric_limits<float>::max();
+  out[3].motors.normalized[1] = std::bit_cast<float>(kNanPayloadBits);
+  hal::TelemetrySnapshot& failsafe = out.back();
+  failsafe.mode = hal::TaskMode::Failsafe;
+  failsafe.failsafe_reason = hal::FailsafeReason::SensorNonFinite;
+  failsafe.motors = {};
+  failsafe.sample_timestamp_us = out[kSyntheticRecords - 2].sample_timestamp_us;  // the task kept the old sample
+  return out;
+}
+
+sim::FlightLogHeader syntheticHeader() {
+  sim::FlightLogHeader h = headerFor("paper", task::TaskConfig{});
+  h.arming_sample.timestamp_us = 5;
+  h.arming_sample.position_m = {0.5F, -0.5F, 0.0F};
+  h.arming_sample.attitude_rad = {0.01F, -0.02F, 0.03F};
+  h.arming_time_us = 6;
+  return h;
+}
+
+/// A small valid log, built by the writer and read back.
+class FlightLogFile : public ::testing::Test {
+ protected:
+  FlightLogFile() {
+    sim::FlightLogWriter writer;
+    EXPECT_TRUE(writer.open(path(), syntheticHeader()));
+    for (const hal::TelemetrySnapshot& s : syntheticSnapshots()) {
+      EXPECT_TRUE(writer.append(s));
+    }
+    EXPECT_TRUE(writer.close());
+    writer_hash = writer.recordsHash();
+    bytes_ = bytesOf(path());
+  }
+
+  static std::vector<std::uint8_t> bytesOf(const std::filesystem::path& file) {
+    const std::string text = readText(file);
+    return {text.begin(), text.end()};
+  }
+  void write(const std::filesystem::path& file, const std::vector<std::uint8_t>& bytes) const {
+    writeText(file, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  }
+  [[nodiscard]] std::filesystem::path path() const { return dir / "flight_log.bin"; }
+  [[nodiscard]] LogLayout layout() const { return layoutOf(bytes_, kSyntheticRecords); }
+
+  /// The message readFlightLog() refuses @p bytes with; fails the test when it accepts them or crashes.
+  std::string refusal(const std::vector<std::uint8_t>& bytes) const {
+    const std::filesystem::path file = dir / "corrupt.bin";
+    write(file, bytes);
+    try {
+      (void)sim::readFlightLog(file);
+    } catch (const sim::ConfigError& e) {
+      const std::string line = e.what();
+      EXPECT_THAT(line, AllOf(StartsWith(file.string() + ": "), Not(HasSubstr("\n")), HasSubstr("expected")));
+      return line;
+    }
+    ADD_FAILURE() << "a corrupt log was accepted";
+    return {};
+  }
+
+  TempDir dir;
+  std::vector<std::uint8_t> bytes_;
+  std::uint64_t writer_hash = 0;
+};
+
+// --- Round trip --------------------------------------------------------------------------------------------------
+
+TEST_F(FlightLogFile, WriterAndReaderRoundTripEveryFieldBitForBit) {
+  const sim::FlightLog log = sim::readFlightLog(path());
+  EXPECT_TRUE(sim::sameBits(log.header, syntheticHeader()));
+  EXPECT_EQ(log.header.scenario, "paper");
+  EXPECT_EQ(log.header.switching, "sat");
+  const std::vector<hal::TelemetrySnapshot> snaps = syntheticSnapshots();
+  ASSERT_EQ(log.records.size(), snaps.size());
+  for (std::size_t k = 0; k < snaps.size(); ++k) {
+    const sim::FlightLogRecord& r = log.records[k];
+    const hal::TelemetrySnapshot& s = snaps[k];
+    EXPECT_TRUE(sim::sameBits(r, sim::recordFromSnapshot(s))) << "record " << k;
+    EXPECT_EQ(r.timestamp_us, s.timestamp_us);
+    EXPECT_EQ(r.step, s.step);
+    EXPECT_EQ(bits(r.time_s), bits(s.time_s));
+    EXPECT_EQ(r.mode, s.mode);
+    EXPECT_EQ(r.failsafe_reason, s.failsafe_reason);
+    EXPECT_EQ(r.sample.timestamp_us, s.sample_timestamp_us);
+    for (std::size_t i = 0; i < 3; ++i) {
+      EXPECT_EQ(bits(r.sample.position_m[i]), bits(s.position_m[i]));
+      EXPECT_EQ(bits(r.sample.velocity_m_s[i]), bits(s.velocity_m_s[i]));
+      EXPECT_EQ(bits(r.sample.attitude_rad[i]), bits(s.attitude_rad[i]));
+      EXPECT_EQ(bits(r.sample.attitude_rate_rad_s[i]), bits(s.attitude_rate_rad_s[i]));
+    }
+    for (std::size_t m = 0; m < hal::kMotorCount; ++m) {
+      EXPECT_EQ(bits(r.motors.rotor_speed_rad_s[m]), bits(s.motors.rotor_speed_rad_s[m]));
+      EXPECT_EQ(bits(r.motors.normalized[m]), bits(s.motors.normalized[m]));
+    }
+  }
+  EXPECT_EQ(bits(log.records[1].sample.position_m[2]), bits(-0.0F));
+  EXPECT_EQ(bits(log.records[3].motors.normalized[1]), kNanPayloadBits);
+  EXPECT_EQ(log.records.back().mode, hal::TaskMode::Failsafe);
+  EXPECT_EQ(log.records.back().failsafe_reason, hal::FailsafeReason::SensorNonFinite);
+}
+
+TEST_F(FlightLogFile, WriterHashEqualsTheHashOfTheRecordsReadBack) {
+  const sim::FlightLog log = sim::readFlightLog(path());
+  EXPECT_EQ(writer_hash, sim::hashRecords(log.records));
+  sim::FlightLog changed = log;
+  changed.records[2].motors.normalized[0] = std::nextafter(changed.records[2].motors.normalized[0], 2.0F);
+  EXPECT_NE(sim::hashRecords(changed.records), writer_hash);
+}
+
+TEST_F(FlightLogFile, SerializingTheReadLogGivesTheWrittenBytes) {
+  EXPECT_EQ(sim::serializeFlightLog(sim::readFlightLog(path())), bytes_);
+  EXPECT_EQ(bytes_.size(), layout().header_bytes + kSyntheticRecords * sim::kRecordBytes + sim::kTrailerBytes);
+}
+
+TEST_F(FlightLogFile, AnEmptyLogRoundTrips) {
+  sim::FlightLog empty;
+  empty.header = syntheticHeader();
+  const std::filesystem::path file = dir / "empty_log.bin";
+  ASSERT_TRUE(sim::writeFlightLog(file, empty));
+  const sim::FlightLog back = sim::readFlightLog(file);
+  EXPECT_TRUE(sim::sameBits(back.header, empty.header));
+  EXPECT_TRUE(back.records.empty());
+}
+
+TEST_F(FlightLogFile, TheFinalNameAppearsOnlyAfterClose) {
+  const std::filesystem::path file = dir / "run_log.bin";
+  sim::FlightLogWriter writer;
+  ASSERT_TRUE(writer.open(file, syntheticHeader()));
+  EXPECT_TRUE(writer.append(syntheticSnapshots().front()));
+  EXPECT_FALSE(std::filesystem::exists(file));
+  EXPECT_TRUE(writer.close());
+  EXPECT_TRUE(std::filesystem::exists(file));
+  EXPECT_FALSE(std::filesystem::exists(dir / "run_log.bin.partial"));
+}
+
+TEST_F(FlightLogFile, AnAbandonedLogLeavesOnlyAPartialFileThatIsRefused) {
+  const std::filesystem::path file = dir / "stopped.bin";
+  writeText(file, "an earlier run's log");
+  {
+    sim::FlightLogWriter writer;
+    ASSERT_TRUE(writer.open(file, syntheticHeader()));
+    for (const hal::TelemetrySnapshot& s : syntheticSnapshots()) {
+      EXPECT_TRUE(writer.append(s));
+    }
+  }  // the run stopped: no close()
+  EXPECT_FALSE(std::filesystem::exists(file)) << "the earlier run's log must not pass for this one's";
+  std::filesystem::path partial = file;
+  partial += ".partial";
+  ASSERT_TRUE(std::filesystem::exists(partial));
+  EXPECT_THAT(refusal(bytesOf(partial)), HasSubstr("no trailer"));
+}
+
+TEST_F(FlightLogFile, WriterRefusesMisuseWithFalse) {
+  sim::FlightLogWriter writer;
+  EXPECT_FALSE(writer.append(syntheticSnapshots().front()));
+  EXPECT_FALSE(writer.close());
+  EXPECT_FALSE(writer.open(dir / "no_such_folder" / "log.bin", syntheticHeader()));
+  sim::FlightLogHeader long_name = syntheticHeader();
+  long_name.scenario.assign(sim::kMaxTextBytes + 1, 'a');
+  EXPECT_FALSE(writer.open(dir / "long.bin", long_name));
+  ASSERT_TRUE(writer.open(dir / "twice.bin", syntheticHeader()));
+  EXPECT_FALSE(writer.open(dir / "twice.bin", syntheticHeader()));
+  EXPECT_TRUE(writer.close());
+}
+
+TEST_F(FlightLogFile, WriterReportsAFullDiskAsFalse) {
+  if (!std::filesystem::exists("/dev/full")) {
+    GTEST_SKIP() << "no /dev/full";
+  }
+  // /dev/full is not renamed by close(); the write error is reported before that.
+  sim::FlightLogWriter writer;
+  const std::filesystem::path full_dir = dir / "full";
+  std::filesystem::create_directory(full_dir);
+  std::filesystem::create_symlink("/dev/full", full_dir / "log.bin.partial");
+  ASSERT_TRUE(writer.open(full_dir / "log.bin", syntheticHeader()));
+  bool ok = true;
+  for (int i = 0; i < 1000 && ok; ++i) {  // more than the write buffer
+    ok = writer.append(syntheticSnapshots().front());
+  }
+  EXPECT_FALSE(ok && writer.close());
+}
+
+// --- Corrupt files -----------------------------------------------------------------------------------------------
+
+TEST_F(FlightLogFile, EmptyFileIsRefused) { EXPECT_THAT(refusal({}), HasSubstr("empty file")); }
+
+TEST_F(FlightLogFile, WrongMagicIsRefused) {
+  std::vector<std::uint8_t> b = bytes_;
+  b[3] = 'X';
+  EXPECT_THAT(refusal(b), AllOf(HasSubstr("bad magic \"FFCXOG01\""), HasSubstr("\"FFCLOG01\"")));
+}
+
+TEST_F(FlightLogFile, TextFileIsRefusedAsBadMagic) {
+  const std::string text = "time_s,x,y,z\n0,0,0,0\n";
+  EXPECT_THAT(refusal({text.begin(), text.end()}), HasSubstr("bad magic \"time_s,x\""));
+}
+
+TEST_F(FlightLogFile, WrongVersionIsRefused) {
+  std::vector<std::uint8_t> b = bytes_;
+  putU32(b, 8, 2);
+  EXPECT_THAT(refusal(b), HasSubstr("field 'version': value 2 is not supported (expected 1)"));
+}
+
+TEST_F(FlightLogFile, WrongRecordSizeIsRefused) {
+  std::vector<std::uint8_t> b = bytes_;
+  putU32(b, 12, 96);
+  EXPECT_THAT(refusal(b), HasSubstr("field 'record_bytes': value 96 is not supported (expected 112"));
+}
+
+TEST_F(FlightLogFile, FileTruncatedInTheHeaderIsRefused) {
+  for (const std::size_t size : {std::size_t{3}, std::size_t{8}, std::size_t{14}, std::size_t{22},
+                                 layout().header_bytes - 1}) {
+    const std::vector<std::uint8_t> b(bytes_.begin(), bytes_.begin() + static_cast<std::ptrdiff_t>(size));
+    EXPECT_THAT(refusal(b), HasSubstr("truncated header at byte")) << size << " bytes";
+  }
+}
+
+TEST_F(FlightLogFile, AHugeTextLengthInTheHeaderIsRefusedWithoutReadingIt) {
+  std::vector<std::uint8_t> b = bytes_;
+  putU32(b, 16, 0xFFFFFFF0U);  // the scenario name's length
+  EXPECT_THAT(refusal(b), AllOf(HasSubstr("field 'scenario'"), HasSubstr("length 4294967280"),
+                                HasSubstr("at most 1024 bytes")));
+}
+
+TEST_F(FlightLogFile, CorruptHeaderIsRefusedByItsCrc) {
+  std::vector<std::uint8_t> b = bytes_;
+  b[20] ^= 0x01U;  // inside the scenario name
+  EXPECT_THAT(refusal(b), HasSubstr("header CRC mismatch"));
+}
+
+TEST_F(FlightLogFile, FileTruncatedMidRecordIsRefusedNamingTheRecordAndByte) {
+  const std::size_t at = layout().record(2);
+  const std::vector<std::uint8_t> b(bytes_.begin(), bytes_.begin() + static_cast<std::ptrdiff_t>(at + 50));
+  EXPECT_THAT(refusal(b), HasSubstr("truncated record 2 at byte " + std::to_string(at) + ": 50 of 112 bytes"));
+}
+
+TEST_F(FlightLogFile, FileWithoutTrailerIsRefused) {
+  const std::vector<std::uint8_t> b(bytes_.begin(), bytes_.begin() + static_cast<std::ptrdiff_t>(layout().trailer()));
+  EXPECT_THAT(refusal(b), HasSubstr("no trailer at byte " + std::to_string(layout().trailer()) + " after 6 records"));
+}
+
+TEST_F(FlightLogFile, FileTruncatedInTheTrailerIsRefused) {
+  const std::vector<std::uint8_t> b(bytes_.begin(), bytes_.end() - 5);
+  EXPECT_THAT(refusal(b), HasSubstr("truncated trailer"));
+}
+
+TEST_F(FlightLogFile, FlippedByteInARecordIsRefusedByItsCrc) {
+  std::vector<std::uint8_t> b = bytes_;
+  b[layout().record(4) + 80] ^= 0x10U;  // a rotor speed
+  EXPECT_THAT(refusal(b), HasSubstr("CRC mismatch in record 4 at byte " + std::to_string(layout().record(4))));
+}
+
+TEST_F(FlightLogFile, TrailerCountMismatchIsRefused) {
+  std::vector<std::uint8_t> b = bytes_;
+  const std::size_t t = layout().trailer();
+  putU64(b, t + 8, kSyntheticRecords + 1);
+  putU32(b, t + 24, sim::crc32(std::span(b).subspan(t, 24)));  // a consistent trailer with the wrong count
+  EXPECT_THAT(refusal(b), HasSubstr("record count mismatch: the trailer at byte " + std::to_string(t) +
+                                    " says 7, the file holds 6"));
+}
+
+TEST_F(FlightLogFile, AMissingRecordIsRefusedByTheCount) {
+  std::vector<std::uint8_t> b = bytes_;
+  const auto first = b.begin() + static_cast<std::ptrdiff_t>(layout().record(1));
+  b.erase(first, first + static_cast<std::ptrdiff_t>(sim::kRecordBytes));
+  EXPECT_THAT(refusal(b), HasSubstr("record count mismatch"));
+}
+
+TEST_F(FlightLogFile, SwappedRecordsAreRefusedByTheTrailer) {
+  // Records 4 and 5 keep their own CRCs but change places; the clock would go back, so put equal times first.
+  sim::FlightLog log = sim::readFlightLog(path());
+  log.records[4].timestamp_us = log.records[5].timestamp_us;
+  std::vector<std::uint8_t> b = sim::serializeFlightLog(log);
+  const std::size_t r4 = layout().record(4);
+  std::swap_ranges(b.begin() + static_cast<std::ptrdiff_t>(r4),
+                   b.begin() + static_cast<std::ptrdiff_t>(r4 + sim::kRecordBytes),
+                   b.begin() + static_cast<std::ptrdiff_t>(r4 + sim::kRecordBytes));
+  EXPECT_THAT(refusal(b), HasSubstr("field 'records_crc'"));
+}
+
+TEST_F(FlightLogFile, TrailerOfAnotherHeaderIsRefused) {
+  std::vector<std::uint8_t> b = bytes_;
+  const std::size_t t = layout().trailer();
+  putU32(b, t + 16, 0x12345678U);
+  putU32(b, t + 24, sim::crc32(std::span(b).subspan(t, 24)));
+  EXPECT_THAT(refusal(b), HasSubstr("field 'header_crc'"));
+}
+
+TEST_F(FlightLogFile, CorruptTrailerIsRefusedByItsCrc) {
+  std::vector<std::uint8_t> b = bytes_;
+  b[layout().trailer() + 9] ^= 0x01U;
+  EXPECT_THAT(refusal(b), HasSubstr("trailer at byte " + std::to_string(layout().trailer()) + ": CRC mismatch"));
+}
+
+TEST_F(FlightLogFile, ExtraBytesAfterTheTrailerAreRefused) {
+  for (const std::size_t extra : {std::size_t{1}, std::size_t{27}, std::size_t{200}}) {
+    std::vector<std::uint8_t> b = bytes_;
+    b.insert(b.end(), extra, 0xAB);
+    EXPECT_THAT(refusal(b), HasSubstr(std::to_string(extra) + " bytes of trailing garbage at byte " +
+                                      std::to_string(bytes_.size())));
+  }
+}
+
+TEST_F(FlightLogFile, ASecondLogAppendedIsRefusedAsTrailingGarbage) {
+  std::vector<std::uint8_t> b = bytes_;
+  b.insert(b.end(), bytes_.begin(), bytes_.end());
+  EXPECT_THAT(refusal(b), HasSubstr("trailing garbage"));
+}
+
+TEST_F(FlightLogFile, ARecordWithAValidCrcButAnUnknownModeIsRefused) {
+  std::vector<std::uint8_t> b = bytes_;
+  b[layout().record(1) + 16] = 7;
+  resealRecord(b, layout(), 1);
+  EXPECT_THAT(refusal(b), HasSubstr("record 1 at byte " + std::to_string(layout().record(1)) +
+                                    ": field 'mode' value 7 is not allowed (expected 0..2)"));
+}
+
+TEST_F(FlightLogFile, ARecordWithAValidCrcButAnUnknownFailsafeReasonIsRefused) {
+  std::vector<std::uint8_t> b = bytes_;
+  b[layout().record(0) + 17] = 9;
+  resealRecord(b, layout(), 0);
+  EXPECT_THAT(refusal(b), HasSubstr("field 'failsafe_reason' value 9 is not allowed"));
+}
+
+TEST_F(FlightLogFile, AClockThatGoesBackIsRefused) {
+  sim::FlightLog log = sim::readFlightLog(path());
+  log.records[3].timestamp_us = log.records[2].timestamp_us - 1;
+  EXPECT_THAT(refusal(sim::serializeFlightLog(log)), HasSubstr("record 3 at byte"));
+}
+
+TEST_F(FlightLogFile, PathsThatAreNotLogFilesAreRefusedWithOneLine) {
+  auto refusedPath = [](const std::filesystem::path& p) {
+    try {
+      (void)sim::readFlightLog(p);
+    } catch (const sim::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_THAT(refusedPath(dir / "absent.bin"), AllOf(StartsWith((dir / "absent.bin").string()),
+                                                     HasSubstr("cannot open"), Not(HasSubstr("\n"))));
+  EXPECT_THAT(refusedPath(dir.path()), HasSubstr("is a directory"));
+  const std::filesystem::path broken = dir / "line\nbreak.bin";
+  EXPECT_THAT(refusedPath(broken), AllOf(HasSubstr("line\\nbreak.bin"), Not(HasSubstr("\n"))));
+}
+
+// --- Fuzz --------------------------------------------------------------------------------------------------------
+
+TEST_F(FlightLogFile, RandomMutationsAreEitherTheSameLogOrRefusedWithOneLine) {
+  std::mt19937 rng(20240611U);
+  auto below = [&](std::size_t n) { return std::uniform_int_distribution<std::size_t>(0, n - 1)(rng); };
+  auto byte = [&] { return static_cast<std::uint8_t>(below(256)); };
+  const sim::FlightLog original = sim::parseFlightLog(bytes_, "original");
+  int refused = 0;
+  int accepted = 0;
+  for (int i = 0; i < kFuzzMutations; ++i) {
+    std::vector<std::uint8_t> b = bytes_;
+    const int mutations = 1 + static_cast<int>(below(3));
+    for (int m = 0; m < mutations && !b.empty(); ++m) {
+      switch (below(7)) {
+        case 0:  // one bit flipped
+          b[below(b.size())] ^= static_cast<std::uint8_t>(1U << below(8));
+          break;
+        case 1:  // one byte replaced
+          b[below(b.size())] = byte();
+          break;
+        case 2:  // truncated
+          b.resize(below(b.size()));
+          break;
+        case 3: {  // a run of random bytes
+          const std::size_t at = below(b.size());
+          const std::size_t n = std::min(b.size() - at, 1 + below(16));
+          for (std::size_t j = 0; j < n; ++j) {
+            b[at + j] = byte();
+          }
+          break;
+        }
+        case 4: {  // bytes inserted
+          const std::size_t at = below(b.size() + 1);
+          const std::size_t n = 1 + below(sim::kRecordBytes + 1);
+          std::vector<std::uint8_t> junk(n);
+          for (std::uint8_t& j : junk) {
+            j = byte();
+          }
+          b.insert(b.begin() + static_cast<std::ptrdiff_t>(at), junk.begin(), junk.end());
+          break;
+        }
+        case 5: {  // a range deleted
+          const std::size_t at = below(b.size());
+          const std::size_t n = std::min(b.size() - at, 1 + below(2 * sim::kRecordBytes));
+          b.erase(b.begin() + static_cast<std::ptrdiff_t>(at), b.begin() + static_cast<std::ptrdiff_t>(at + n));
+          break;
+        }
+        default:  // a length or count field set to an extreme value
+          if (b.size() >= 24) {
+            putU32(b, 4 * below(b.size() / 4 - 1), below(2) == 0 ? 0xFFFFFFFFU : 0U);
+          }
+          break;
+      }
+    }
+    try {
+      const sim::FlightLog log = sim::parseFlightLog(b, "fuzz.bin");
+      ASSERT_EQ(b, bytes_) << "mutation " << i << " changed the file and was accepted";
+      ASSERT_TRUE(sim::sameBits(log.header, original.header));
+      ASSERT_EQ(sim::hashRecords(log.records), sim::hashRecords(original.records));
+      ++accepted;
+    } catch (const sim::ConfigError& e) {
+      const std::string line = e.what();
+      ASSERT_THAT(line, AllOf(StartsWith("fuzz.bin: "), Not(HasSubstr("\n")), HasSubstr("expected")))
+          << "mutation " << i;
+      ++refused;
+    } catch (const std::exception& e) {
+      FAIL() << "mutation " << i << " threw something else than ConfigError: " << e.what();
+    }
+  }
+  EXPECT_EQ(refused + accepted, kFuzzMutations);
+  EXPECT_GT(refused, kFuzzMutations * 9 / 10);
+}
+
+// --- Fingerprint -------------------------------------------------------------------------------------------------
+
+TEST(ConfigFingerprint, IsEqualForEqualConfigurations) {
+  const task::TaskConfig a{};
+  const task::TaskConfig b{};
+  EXPECT_EQ(sim::configFingerprint(a), sim::configFingerprint(b));
+  const sim::Scenario sc1 = sim::loadScenario(kPaperScenario);
+  const sim::Scenario sc2 = sim::loadScenario(kPaperScenario);
+  EXPECT_EQ(sim::configFingerprint(sc1.task), sim::configFingerprint(sc2.task));
+  EXPECT_NE(sim::configFingerprint(sc1.task), sim::configFingerprint(a)) << "the board's gains are not the defaults";
+}
+
+TEST(ConfigFingerprint, ChangesWhenAnyOneFieldChanges) {
+  using Edit = std::function<void(task::TaskConfig&)>;
+  const std::vector<std::pair<const char*, Edit>> edits = {
+      {"gains.x.alpha", [](task::TaskConfig& c) { c.controller.gains[0].alpha = 1.5F; }},
+      {"gains.y.alpha", [](task::TaskConfig& c) { c.controller.gains[1].alpha = 1.5F; }},
+      {"gains.z.delta0", [](task::TaskConfig& c) { c.controller.gains[2].funnel.delta0 += 0.25F; }},
+      {"gains.roll.delta_inf", [](task::TaskConfig& c) { c.controller.gains[3].funnel.delta_inf *= 2.0F; }},
+      {"gains.pitch.rate", [](task::TaskConfig& c) { c.controller.gains[4].funnel.rate = 3.5F; }},
+      {"gains.yaw.beta", [](task::TaskConfig& c) { c.controller.gains[5].beta = 0.9F; }},
+      {"gains.x.gamma", [](task::TaskConfig& c) { c.controller.gains[0].gamma = 0.6F; }},
+      {"gains.y.k_s", [](task::TaskConfig& c) { c.controller.gains[1].k_s = 2.5F; }},
+      {"gains.z.k_robust", [](task::TaskConfig& c) { c.controller.gains[2].k_robust = 3.5F; }},
+      {"gains.roll.boundary", [](task::TaskConfig& c) { c.controller.gains[3].boundary = 0.2F; }},
+      {"gains.x.alpha one ulp", [](task::TaskConfig& c) {
+         c.controller.gains[0].alpha = std::nextafter(c.controller.gains[0].alpha, 10.0F);
+       }},
+      {"switching", [](task::TaskConfig& c) { c.controller.settings.switching = control::Switching::Sign; }},
+      {"epsilon", [](task::TaskConfig& c) { c.controller.settings.epsilon = 0.03F; }},
+      {"funnel_guard", [](task::TaskConfig& c) { c.controller.settings.funnel_guard = 0.98F; }},
+      {"recovery_ratio", [](task::TaskConfig& c) { c.controller.settings.recovery_ratio = 0.5F; }},
+      {"widen_initial_funnel", [](task::TaskConfig& c) { c.controller.settings.widen_initial_funnel = true; }},
+      {"vehicle.mass_kg", [](task::TaskConfig& c) { c.controller.vehicle.mass_kg = 0.9F; }},
+      {"vehicle.gravity", [](task::TaskConfig& c) { c.controller.vehicle.gravity = 9.8F; }},
+      {"vehicle.inertia", [](task::TaskConfig& c) { c.controller.vehicle.inertia.z() = 0.15F; }},
+      {"vehicle.linear_drag", [](task::TaskConfig& c) { c.controller.vehicle.linear_drag.y() = 0.02F; }},
+      {"vehicle.angular_drag", [](task::TaskConfig& c) { c.controller.vehicle.angular_drag.x() = 0.02F; }},
+      {"mixer.arm_m", [](task::TaskConfig& c) { c.controller.mixer.arm_m = 0.4F; }},
+      {"mixer.thrust_coeff", [](task::TaskConfig& c) { c.controller.mixer.thrust_coeff = 2.1e-6F; }},
+      {"mixer.drag_torque_coeff", [](task::TaskConfig& c) { c.controller.mixer.drag_torque_coeff = 2e-7F; }},
+      {"mixer.omega_min", [](task::TaskConfig& c) { c.controller.mixer.omega_min = 10.0F; }},
+      {"mixer.omega_max", [](task::TaskConfig& c) { c.controller.mixer.omega_max = 1500.0F; }},
+      {"mixer.efficiency", [](task::TaskConfig& c) { c.controller.mixer.efficiency[3] = 0.7F; }},
+      {"limits.accel_max", [](task::TaskConfig& c) { c.controller.limits.accel_max.x() = 4.0F; }},
+      {"limits.torque_max", [](task::TaskConfig& c) { c.controller.limits.torque_max.z() = 0.6F; }},
+      {"limits.tilt_max_rad", [](task::TaskConfig& c) { c.controller.limits.tilt_max_rad = 0.4F; }},
+      {"limits.min_vertical_accel", [](task::TaskConfig& c) { c.controller.limits.min_vertical_accel = 2.0F; }},
+      {"filter_natural_frequency", [](task::TaskConfig& c) { c.controller.filter_natural_frequency = 50.0F; }},
+      {"filter_damping", [](task::TaskConfig& c) { c.controller.filter_damping = 0.8F; }},
+      {"trajectory.x.offset", [](task::TaskConfig& c) { c.trajectory.axes[0].offset = 1.0F; }},
+      {"trajectory.y.slope", [](task::TaskConfig& c) { c.trajectory.axes[1].slope = 0.1F; }},
+      {"trajectory.z.amplitude", [](task::TaskConfig& c) { c.trajectory.axes[2].amplitude = 0.1F; }},
+      {"trajectory.yaw.omega", [](task::TaskConfig& c) { c.trajectory.axes[3].omega = 0.3F; }},
+      {"trajectory.x.phase", [](task::TaskConfig& c) { c.trajectory.axes[0].phase = 0.1F; }},
+      {"rate_hz", [](task::TaskConfig& c) { c.rate_hz = 500; }},
+      {"position_divider", [](task::TaskConfig& c) { c.position_divider = 2; }},
+      {"sensor_limits.max_position_m", [](task::TaskConfig& c) { c.sensor_limits.max_position_m = 100.0F; }},
+      {"sensor_limits.max_speed_m_s", [](task::TaskConfig& c) { c.sensor_limits.max_speed_m_s = 20.0F; }},
+      {"sensor_limits.max_tilt_rad", [](task::TaskConfig& c) { c.sensor_limits.max_tilt_rad = 1.0F; }},
+      {"sensor_limits.max_rate_rad_s", [](task::TaskConfig& c) { c.sensor_limits.max_rate_rad_s = 20.0F; }},
+      {"sensor_limits.stale_timeout_us", [](task::TaskConfig& c) { c.sensor_limits.stale_timeout_us = 3000; }},
+  };
+  const task::TaskConfig base = sim::loadScenario(kPaperScenario).task;
+  const std::uint64_t reference = sim::configFingerprint(base);
+  std::set<std::uint64_t> seen = {reference};
+  for (const auto& [name, edit] : edits) {
+    task::TaskConfig changed = base;
+    edit(changed);
+    const std::uint64_t f = sim::configFingerprint(changed);
+    EXPECT_NE(f, reference) << name;
+    EXPECT_TRUE(seen.insert(f).second) << name << " collides with another edit";
+  }
+}
+
+TEST(ConfigFingerprint, ChangesWithAGainOverrideInTheScenarioFile) {
+  TempDir dir;
+  TomlText scenario = paperScenario();
+  writeText(dir / "board.toml", paperBoard().str());
+  writeText(dir / "same.toml", scenario.str());
+  scenario.set("[gains.x]", "alpha", "1.5");
+  writeText(dir / "changed.toml", scenario.str());
+  const std::uint64_t paper = sim::configFingerprint(sim::loadScenario(kPaperScenario).task);
+  EXPECT_EQ(sim::configFingerprint(sim::loadScenario(dir / "same.toml").task), paper);
+  EXPECT_NE(sim::configFingerprint(sim::loadScenario(dir / "changed.toml").task), paper);
+}
+
+}  // namespace
+}  // namespace funnelfc::test

@@ -13,6 +13,7 @@
 #include "funnelfc/sim/flight_log.hpp"
 #include "funnelfc/sim/runner.hpp"
 #include "funnelfc/sim/scenario.hpp"
+#include "cli.hpp"
 
 namespace {
 
@@ -36,34 +37,16 @@ int main(int argc, char** argv) {
   app.add_option("--rate-hz", rate_hz, "the control-rate override the run used [Hz]");
   app.add_option("--position-divider", position_divider, "the position-loop divider override the run used");
   app.add_flag("--quiet", quiet, "print nothing when every step matches");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp&) {
-    std::cout << app.help();
-    return kMatch;
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "funnel-replay: " << funnelfc::sim::printable(e.what()) << " (see --help)\n";
-    return kBadInput;
+  if (const std::optional<int> done = funnelfc::apps::parseCommandLine(app, argc, argv, "funnel-replay")) {
+    return *done;
   }
+
 
   try {
     const funnelfc::sim::Scenario scenario = funnelfc::sim::loadScenario(scenario_path);
     // The overrides of funnel-sim, applied the same way (effectiveConfig), so that its runs can be replayed.
     funnelfc::sim::RunOptions options;
-    if (!switching.empty()) {
-      options.switching = funnelfc::sim::parseSwitching(switching, "--switching");
-    }
-    if (rate_hz && funnelfc::task::periodUs(*rate_hz) == 0) {
-      throw funnelfc::sim::ConfigError("--rate-hz: value " + std::to_string(*rate_hz) +
-                                       " is not allowed (expected a rate in [250, 8000] Hz whose period is a whole "
-                                       "number of microseconds)");
-    }
-    if (position_divider && (*position_divider < 1 || *position_divider > funnelfc::task::kMaxPositionDivider)) {
-      throw funnelfc::sim::ConfigError("--position-divider: value " + std::to_string(*position_divider) +
-                                       " is not allowed (expected an integer in [1, 8])");
-    }
-    options.rate_hz = rate_hz;
-    options.position_divider = position_divider;
+    funnelfc::sim::setConfigOverrides(options, switching, rate_hz, position_divider);
     const funnelfc::task::TaskConfig config = funnelfc::sim::effectiveConfig(scenario, options);
     const funnelfc::sim::FlightLog log = funnelfc::sim::readFlightLog(log_path);
     if (const auto why = funnelfc::sim::headerMismatch(log.header, scenario.name, config)) {

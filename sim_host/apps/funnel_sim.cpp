@@ -9,6 +9,7 @@
 #include "funnelfc/sim/config_reader.hpp"
 #include "funnelfc/sim/runner.hpp"
 #include "funnelfc/sim/scenario.hpp"
+#include "cli.hpp"
 
 namespace {
 
@@ -115,15 +116,10 @@ int main(int argc, char** argv) {
   app.add_option("--rate-hz", rate_hz, "control rate [Hz], 250..8000 with a whole-microsecond period");
   app.add_option("--position-divider", position_divider, "run the position loop every N-th period (1..8)");
   app.add_option("--duration", duration_s, "override the scenario's duration [s]");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp&) {
-    std::cout << app.help();
-    return 0;
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "funnel-sim: " << funnelfc::sim::printable(e.what()) << " (see --help)\n";
-    return 2;
+  if (const std::optional<int> done = funnelfc::apps::parseCommandLine(app, argc, argv, "funnel-sim")) {
+    return *done;
   }
+
 
   try {
     const funnelfc::sim::Scenario scenario = funnelfc::sim::loadScenario(scenario_path);
@@ -138,26 +134,13 @@ int main(int argc, char** argv) {
       throw funnelfc::sim::ConfigError("--late-policy: value \"" + funnelfc::sim::printable(late_policy) +
                                        "\" is not allowed (expected \"skip\" or \"catch-up\")");
     }
-    if (rate_hz && funnelfc::task::periodUs(*rate_hz) == 0) {
-      throw funnelfc::sim::ConfigError("--rate-hz: value " + std::to_string(*rate_hz) +
-                                       " is not allowed (expected a rate in [250, 8000] Hz whose period is a whole "
-                                       "number of microseconds)");
-    }
-    if (position_divider && (*position_divider < 1 || *position_divider > funnelfc::task::kMaxPositionDivider)) {
-      throw funnelfc::sim::ConfigError("--position-divider: value " + std::to_string(*position_divider) +
-                                       " is not allowed (expected an integer in [1, 8])");
-    }
+    funnelfc::sim::setConfigOverrides(options, switching, rate_hz, position_divider);
     if (duration_s && !(*duration_s > 0.0 && *duration_s <= 1e6)) {
       throw funnelfc::sim::ConfigError("--duration: value " + funnelfc::sim::showNumber(*duration_s) +
                                        " is not allowed (expected a duration in (0, 1e6] s)");
     }
-    options.rate_hz = rate_hz;
-    options.position_divider = position_divider;
     options.duration_s = duration_s;
     options.write_csv = !no_csv;
-    if (!switching.empty()) {
-      options.switching = funnelfc::sim::parseSwitching(switching, "--switching");
-    }
     if (!quiet && isatty(STDERR_FILENO) != 0) {
       options.progress = [](double t, double total) {
         std::fprintf(stderr, "\r  %.1f / %.1f s (%.0f%%)", t, total, 100.0 * t / total);

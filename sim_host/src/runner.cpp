@@ -346,6 +346,25 @@ RunMetrics runLoop(const Scenario& sc, const RunOptions& opt, const task::TaskCo
 
 }  // namespace
 
+void setConfigOverrides(RunOptions& options, const std::string& switching, std::optional<std::uint32_t> rate_hz,
+                        std::optional<std::uint32_t> position_divider) {
+  if (!switching.empty()) {
+    options.switching = parseSwitching(switching, "--switching");
+  }
+  if (rate_hz && task::periodUs(*rate_hz) == 0) {
+    throw ConfigError("--rate-hz: value " + std::to_string(*rate_hz) +
+                      " is not allowed (expected a rate in [250, 8000] Hz whose period is a whole number of "
+                      "microseconds)");
+  }
+  if (position_divider && (*position_divider < 1 || *position_divider > task::kMaxPositionDivider)) {
+    throw ConfigError("--position-divider: value " + std::to_string(*position_divider) +
+                      " is not allowed (expected an integer in [1, " + std::to_string(task::kMaxPositionDivider) +
+                      "])");
+  }
+  options.rate_hz = rate_hz;
+  options.position_divider = position_divider;
+}
+
 task::TaskConfig effectiveConfig(const Scenario& sc, const RunOptions& opt) {
   task::TaskConfig cfg = sc.task;
   if (opt.switching) {

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <string>
 #include <stdexcept>
 
 #include "funnelfc/control/switching.hpp"
@@ -41,6 +42,11 @@ struct RunResult {
 
 /// Runs @p scenario with @p options; writes the run folder when out_dir is set.
 [[nodiscard]] RunResult runScenario(const Scenario& scenario, const RunOptions& options);
+
+/// Checks the command-line overrides of the configuration and puts them into @p options; throws ConfigError
+/// naming the flag (--switching, --rate-hz, --position-divider). Empty/absent values leave the option unset.
+void setConfigOverrides(RunOptions& options, const std::string& switching, std::optional<std::uint32_t> rate_hz,
+                        std::optional<std::uint32_t> position_divider);
 
 /// The task configuration a run uses: the scenario's, with the options' overrides.
 [[nodiscard]] task::TaskConfig effectiveConfig(const Scenario& scenario, const RunOptions& options);

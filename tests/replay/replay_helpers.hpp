@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "../common/cli_tool.hpp"
 #include "../sim/scenario_files.hpp"
 #include "funnelfc/hal/host/lockstep_board.hpp"
 #include "funnelfc/sim/flight_log.hpp"
@@ -144,54 +145,8 @@ inline void resealRecord(std::vector<std::uint8_t>& bytes, const LogLayout& layo
 inline constexpr int kMatchStatus = 0;
 inline constexpr int kMismatchStatus = 1;
 inline constexpr int kBadInputStatus = 2;
-inline constexpr const char* kTimeoutS = "120";  // a hang shows as status 124 instead of a stuck test
-
-struct CliResult {
-  int status = -1;  ///< exit status; 128 + signal when killed
-  std::string out;
-  std::string err;
-};
-
-/// One argument for /bin/sh, single-quoted.
-inline std::string quoted(const std::string& arg) {
-  std::string q(1, '\'');
-  for (const char c : arg) {
-    if (c == '\'') {
-      q.append("'\\''");
-    } else {
-      q.push_back(c);
-    }
-  }
-  q.push_back('\'');
-  return q;
-}
-
 inline std::size_t lineCount(const std::string& text) {
   return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
-}
-
-/// Runs @p exe with @p args; stdout and stderr captured in files of @p dir.
-inline CliResult runTool(const std::string& exe, const std::vector<std::string>& args,
-                         const std::filesystem::path& dir) {
-  const std::filesystem::path out = dir / "stdout.txt";
-  const std::filesystem::path err = dir / "stderr.txt";
-  std::string command = "timeout ";
-  command.append(kTimeoutS).append(" ").append(quoted(exe));
-  for (const std::string& a : args) {
-    command.append(" ").append(quoted(a));
-  }
-  command.append(" >").append(quoted(out.string())).append(" 2>").append(quoted(err.string()));
-  command.append(" </dev/null");
-  const int raw = std::system(command.c_str());
-  CliResult r;
-  if (WIFEXITED(raw)) {
-    r.status = WEXITSTATUS(raw);
-  } else if (WIFSIGNALED(raw)) {
-    r.status = 128 + WTERMSIG(raw);
-  }
-  r.out = readText(out);
-  r.err = readText(err);
-  return r;
 }
 
 }  // namespace funnelfc::test

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "../common/cli_tool.hpp"
 #include "scenario_files.hpp"
 
 namespace funnelfc::test {
@@ -22,28 +23,8 @@ using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
 constexpr int kBadInputStatus = 2;
-constexpr const char* kTimeoutS = "120";  // a hang shows as status 124 instead of a stuck test
 constexpr std::size_t kRowsPerSecond = 1000;
 
-struct CliResult {
-  int status = -1;  ///< exit status; 128 + signal when killed
-  std::string out;
-  std::string err;
-};
-
-/// One argument for /bin/sh, single-quoted (a line break inside stays part of the argument).
-std::string quoted(const std::string& arg) {
-  std::string q(1, '\'');
-  for (const char c : arg) {
-    if (c == '\'') {
-      q.append("'\\''");
-    } else {
-      q.push_back(c);
-    }
-  }
-  q.push_back('\'');
-  return q;
-}
 
 std::size_t lineCount(const std::string& text) {
   return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
@@ -70,27 +51,8 @@ class FunnelSimCli : public ScenarioFiles {
   FunnelSimCli() { scenario.set("[scenario]", "duration_s", "1.0"); }
 
   /// Runs funnel-sim with @p args, stdout and stderr captured in files of the test's folder.
-  CliResult run(const std::vector<std::string>& args) const {
-    const std::filesystem::path out = dir / "stdout.txt";
-    const std::filesystem::path err = dir / "stderr.txt";
-    std::string command = "timeout ";
-    command.append(kTimeoutS).append(" ").append(quoted(FUNNEL_SIM_EXE));
-    for (const std::string& a : args) {
-      command.append(" ").append(quoted(a));
-    }
-    command.append(" >").append(quoted(out.string())).append(" 2>").append(quoted(err.string()));
-    command.append(" </dev/null");
-    const int raw = std::system(command.c_str());
-    CliResult r;
-    if (WIFEXITED(raw)) {
-      r.status = WEXITSTATUS(raw);
-    } else if (WIFSIGNALED(raw)) {
-      r.status = 128 + WTERMSIG(raw);
-    }
-    r.out = readText(out);
-    r.err = readText(err);
-    return r;
-  }
+  CliResult run(const std::vector<std::string>& args) const { return runTool(FUNNEL_SIM_EXE, args, dir.path()); }
+
 
   /// The usual invocation on the test's scenario, quiet, into the run folder.
   CliResult runScenario(std::vector<std::string> extra = {}) {

@@ -32,4 +32,10 @@ if(FUNNELFC_BUILD_HOST)
   enable_testing()
   add_subdirectory(sim_host)
   add_subdirectory(tests)
+else()
+  # Firmware images for one board (FUNNELFC_BOARD), cross-compiled with cmake/arm-none-eabi.cmake: the same
+  # control libraries as above, the board's MCU HAL backend and the image's main (presets fw-<board>).
+  include(board_configs/${FUNNELFC_BOARD}/board.cmake)
+  add_subdirectory(hal/stm32)
+  add_subdirectory(firmware/app)
 endif()

@@ -21,6 +21,7 @@ add_subdirectory(closed_loop)
 add_subdirectory(replay)
 add_subdirectory(alloc)
 add_subdirectory(benchmarks)
+add_subdirectory(firmware)
 
 # The plotting tool, with Debian's python3 (matplotlib, numpy).
 add_test(NAME tools.plot_run COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_plot_run.py)

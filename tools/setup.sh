@@ -10,6 +10,7 @@ packages=(
   libtomlplusplus-dev libcli11-dev nlohmann-json3-dev zlib1g-dev
   python3 python3-matplotlib python3-numpy
   libfastrtps-dev libfastcdr-dev libasio-dev libtinyxml2-dev fastddsgen default-jre-headless
+  gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
 )
 
 missing=()

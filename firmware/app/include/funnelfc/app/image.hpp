@@ -1,0 +1,94 @@
+#pragma once
+/// @file
+/// What every firmware image of this build shares: the board it is built for (board_configs/<board>/board.hpp,
+/// found on the include path; exactly one per image), the vehicle generated from its TOML, the MCU HAL types
+/// instantiated for that board, and the board bundle the control task is templated on, as SITL's is.
+
+#include <array>
+#include <cstdint>
+
+#include "board.hpp"
+#include "funnelfc/app/onboard_model.hpp"
+#include "funnelfc/app/text.hpp"
+#include "funnelfc/generated/vehicle.hpp"
+#include "funnelfc/hal/concepts.hpp"
+#include "funnelfc/hal/stm32/clock_status.hpp"
+#include "funnelfc/hal/stm32/control_timer.hpp"
+#include "funnelfc/hal/stm32/pwm_motors.hpp"
+#include "funnelfc/hal/stm32/systick_clock.hpp"
+#include "funnelfc/hal/stm32/telemetry_queue.hpp"
+#include "funnelfc/hal/stm32/uart.hpp"
+#include "funnelfc/task/task_config.hpp"
+
+namespace funnelfc::app {
+
+namespace bsp = funnelfc::board::current;
+using Family = bsp::Family;
+
+using Clock = hal::stm32::SysTickClock<bsp::kSysTick>;
+using Motors = hal::stm32::PwmMotors<bsp::kMotors, Family>;
+using Telemetry = hal::stm32::TelemetryQueue<bsp::kTelemetryDepth, bsp::kTelemetryDecimation>;
+using Uart = hal::stm32::UartTx<bsp::kTelemetryUart, Family, bsp::kUartTxBytes>;
+using ControlTimer = hal::stm32::ControlTimer<bsp::kControlTimer, Family>;
+using CycleCounter = hal::stm32::CycleCounter<bsp::kCycleTimer, bsp::kCycleTimerClockHz, Family>;
+
+static_assert(bsp::kControlRateHz >= task::kMinRateHz && bsp::kControlRateHz <= task::kMaxRateHz &&
+                  1'000'000U % bsp::kControlRateHz == 0U,
+              "the board's control rate is outside what the control task supports (250..8000 Hz, whole-µs period)");
+
+/// The board bundle of an image (hal::Board): SysTick clock, the on-board model as sensors, PWM motors and the
+/// telemetry queue. The task is `task::ControlTask<McuBoard>`, the same template SITL instantiates.
+class McuBoard {
+ public:
+  Clock& clock() { return clock_; }
+  ModelSensors& sensors() { return sensors_; }
+  Motors& motors() { return motors_; }
+  Telemetry& telemetry() { return telemetry_; }
+
+ private:
+  Clock clock_{};
+  ModelSensors sensors_{};
+  Motors motors_{};
+  Telemetry telemetry_{};
+};
+
+static_assert(hal::Board<McuBoard>);
+
+/// The paper scenario's reference (SPEC §4, sim_host/scenarios/paper.toml): x = cos 0.5t, y = sin 0.5t,
+/// z = 1 + 0.1t, ψ = 0.2 sin 0.1t.
+[[nodiscard]] inline control::Trajectory paperReference() {
+  control::Trajectory t{};
+  t.axes[0] = {0.0F, 0.0F, 1.0F, 0.5F, 1.5707963267948966F};
+  t.axes[1] = {0.0F, 0.0F, 1.0F, 0.5F, 0.0F};
+  t.axes[2] = {1.0F, 0.1F, 0.0F, 0.0F, 0.0F};
+  t.axes[3] = {0.0F, 0.0F, 0.2F, 0.1F, 0.0F};
+  return t;
+}
+
+/// The rotor fault of the paper scenario: true efficiencies after the step.
+inline constexpr std::array<float, 4> kFaultEfficiency = {0.85F, 0.80F, 0.75F, 0.70F};
+
+using TextLine = Line<640>;
+
+/// The image's clock and UART (shared with the fault handler).
+Clock& clock();
+Uart& uart();
+McuBoard& mcuBoard();
+
+/// Clocks, SysTick, UART, cycle counter and motors; interrupts on. Returns how the clock tree came up.
+hal::stm32::ClockStatus startImage();
+
+/// Queues @p line plus a newline and drains what the UART takes.
+void print(std::string_view line);
+
+/// Prints "FUNNELFC BOOT ..." with the board, MCU, clocks and rate.
+void printBoot(const char* image, hal::stm32::ClockStatus status);
+
+/// Drains the UART, then ends: semihosting exit with @p pass on QEMU boards, an idle loop elsewhere.
+[[noreturn]] void finish(bool pass);
+
+/// SysTick and fault handlers for the vector table.
+void sysTickHandler();
+void faultHandler();
+
+}  // namespace funnelfc::app

@@ -1,0 +1,366 @@
+/// @file
+/// The benchmark image: the cost of one control step, counted on the target. It runs the flight image's closed
+/// loop (the control task from the control timer's interrupt against the on-board model) and, in the same
+/// interrupt and on the same inputs, measures with the board's cycle counter (a free-running 32-bit timer):
+///  - task_step: task::ControlTask::step (HAL reads and writes, checks, the chain, telemetry snapshot);
+///  - chain: control::ControlChain::update on a second chain fed the task's inputs (its output must equal the
+///    task's, checked every step);
+///  - the chain's parts through the public API of firmware/control, in ControlChain::update's order:
+///    position_loop (3 × ChannelLaw on the position channels, with the trajectory), attitude_reference
+///    (thrustAttitude, the roll/pitch command filters, the yaw reference), attitude_loop (3 × ChannelLaw on the
+///    attitude channels), mixer (Mixer::mix). Their mixer output must equal the chain's bit for bit, checked
+///    every step, so the parts measure what the chain does.
+/// Each measured section runs with interrupts masked; the counter's read overhead is calibrated and subtracted,
+/// and a block of 1000 NOPs checks the tick-to-instruction conversion.
+///
+/// Under QEMU (`-icount shift=0`) the netduinoplus2 timers count at 1 GHz of virtual time and virtual time moves
+/// 1 ns per instruction, so one tick is one instruction. Output, one line per part, then the result:
+///   FUNNELFC COST part=chain min=... mean=... max=... samples=2000 unit=ticks
+///   FUNNELFC RESULT PASS ... (tools/fw_cost.py turns these into fw_cost.json)
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
+#include "funnelfc/app/image.hpp"
+#include "funnelfc/control/attitude_reference.hpp"
+#include "funnelfc/control/channel_law.hpp"
+#include "funnelfc/control/command_filter.hpp"
+#include "funnelfc/control/control_chain.hpp"
+#include "funnelfc/control/mixer.hpp"
+#include "funnelfc/hal/stm32/cortex_m.hpp"
+#include "funnelfc/hal/stm32/startup.hpp"
+#include "funnelfc/task/control_task.hpp"
+
+namespace funnelfc::app {
+namespace {
+
+constexpr std::uint32_t kSteps = 2000;
+constexpr std::uint32_t kFaultStep = kSteps / 2;
+constexpr float kPeriodS = 1.0F / static_cast<float>(bsp::kControlRateHz);
+constexpr std::uint32_t kNopBlock = 1000;
+constexpr std::uint32_t kChainTargetInstructions = 4000;  // issue 5: whole chain on the Cortex-M4F
+
+/// min / mean / max of one measured section [ticks].
+struct CostStats {
+  std::uint32_t min = 0xFFFF'FFFFU;
+  std::uint32_t max = 0;
+  std::uint64_t total = 0;
+  std::uint32_t samples = 0;
+  void add(std::uint32_t ticks) {
+    min = ticks < min ? ticks : min;
+    max = ticks > max ? ticks : max;
+    total += ticks;
+    ++samples;
+  }
+  [[nodiscard]] std::uint32_t mean() const { return samples == 0 ? 0 : static_cast<std::uint32_t>(total / samples); }
+};
+
+std::uint32_t g_overhead = 0;  // ticks of two back-to-back counter reads
+
+/// Ticks spent in @p work, read overhead removed; interrupts masked throughout.
+template <class Work>
+std::uint32_t measure(Work&& work) {
+  const hal::stm32::cortex_m::InterruptLock lock;
+  const std::uint32_t start = CycleCounter::now();
+  work();
+  const std::uint32_t end = CycleCounter::now();
+  const std::uint32_t ticks = end - start;
+  return ticks > g_overhead ? ticks - g_overhead : 0U;
+}
+
+float clampAbs(float value, float limit) { return value > limit ? limit : (value < -limit ? -limit : value); }
+
+/// The chain's parts, driven through the public API of firmware/control exactly as ControlChain::update does.
+class ChainParts {
+ public:
+  void configure(const control::ControllerConfig& c) {
+    config_ = c;
+    for (std::size_t ch = 0; ch < laws_.size(); ++ch) {
+      laws_[ch].configure(c.gains[ch], c.settings);
+    }
+    for (control::CommandFilter& f : filters_) {
+      f.configure(c.filter_natural_frequency, c.filter_damping);
+    }
+    mixer_.configure(c.mixer);
+    tan_tilt_max_ = std::tan(c.limits.tilt_max_rad);
+    const control::VehicleModel& v = c.vehicle;
+    const Eigen::Vector3f& in = v.inertia;
+    drag_per_mass_ = v.linear_drag / v.mass_kg;
+    gyro_ = {(in.y() - in.z()) / in.x(), (in.z() - in.x()) / in.y(), (in.x() - in.y()) / in.z()};
+    angular_drag_ = v.angular_drag.cwiseQuotient(in);
+  }
+
+  bool start(float t, const control::VehicleState& s, const control::Trajectory& traj) {
+    for (int axis = 0; axis < 3; ++axis) {
+      const float e0 = s.position(axis) - traj.evaluate(axis, t).value;
+      if (laws_[static_cast<unsigned>(axis)].start(t, e0) != control::StartResult::Ok) {
+        return false;
+      }
+    }
+    positionLoop(t, s, traj);
+    const float yaw_ref = traj.evaluate(3, t).value;
+    const control::ThrustAttitude ta = thrustAttitude(yaw_ref);
+    filters_[0].reset(ta.roll_rad);
+    filters_[1].reset(ta.pitch_rad);
+    const std::array<float, 3> e0 = {s.attitude.x() - ta.roll_rad, s.attitude.y() - ta.pitch_rad,
+                                     control::wrapAngle(s.attitude.z() - yaw_ref)};
+    for (unsigned axis = 0; axis < 3; ++axis) {
+      if (laws_[3 + axis].start(t, e0[axis]) != control::StartResult::Ok) {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  /// Part 1: the position channels' laws and their limits.
+  void positionLoop(float t, const control::VehicleState& s, const control::Trajectory& traj) {
+    for (int axis = 0; axis < 3; ++axis) {
+      const auto u = static_cast<unsigned>(axis);
+      const control::AxisReference ref = traj.evaluate(axis, t);
+      const control::ChannelPlant plant{-drag_per_mass_(axis) * s.velocity(axis), 1.0F};
+      const float raw = laws_[u].update(t, s.position(axis) - ref.value, s.velocity(axis) - ref.rate, ref.accel,
+                                        plant, status_[u]);
+      accel_(axis) = clampAbs(raw, config_.limits.accel_max(axis));
+    }
+  }
+
+  /// Part 2: thrust and roll/pitch reference (eqs. (8)–(9)), command filters, yaw reference.
+  void attitudeReference(float t, float dt, const control::Trajectory& traj) {
+    yaw_ = traj.evaluate(3, t);
+    ta_ = thrustAttitude(yaw_.value);
+    roll_ = filters_[0].update(ta_.roll_rad, dt);
+    pitch_ = filters_[1].update(ta_.pitch_rad, dt);
+  }
+
+  /// Part 3: the attitude channels' laws with the model's drift and their limits.
+  void attitudeLoop(float t, const control::VehicleState& s) {
+    const Eigen::Vector3f& rate = s.attitude_rate;
+    const Eigen::Vector3f& inertia = config_.vehicle.inertia;
+    const std::array<float, 3> drift = {
+        rate.y() * rate.z() * gyro_.x() - angular_drag_.x() * rate.x(),
+        rate.x() * rate.z() * gyro_.y() - angular_drag_.y() * rate.y(),
+        rate.x() * rate.y() * gyro_.z() - angular_drag_.z() * rate.z(),
+    };
+    const std::array<control::AxisReference, 3> ref = {control::AxisReference{roll_.value, roll_.rate, roll_.accel},
+                                                       control::AxisReference{pitch_.value, pitch_.rate, pitch_.accel},
+                                                       yaw_};
+    for (int axis = 0; axis < 3; ++axis) {
+      const auto u = static_cast<unsigned>(axis);
+      float e = s.attitude(axis) - ref[u].value;
+      if (axis == 2) {
+        e = control::wrapAngle(e);
+      }
+      const control::ChannelPlant plant{drift[u], inertia(axis)};
+      const float raw =
+          laws_[3 + u].update(t, e, rate(axis) - ref[u].rate, ref[u].accel, plant, status_[3 + u]);
+      torque_(axis) = clampAbs(raw, config_.limits.torque_max(axis));
+    }
+  }
+
+  /// Part 4: the mixer.
+  void mix() { mixer_out_ = mixer_.mix(Eigen::Vector4f(ta_.thrust_n, torque_.x(), torque_.y(), torque_.z())); }
+
+  [[nodiscard]] const control::MixerOutput& mixerOutput() const { return mixer_out_; }
+
+ private:
+  control::ThrustAttitude thrustAttitude(float yaw_ref) const {
+    return control::thrustAttitude(accel_, yaw_ref, config_.vehicle.mass_kg, config_.vehicle.gravity, tan_tilt_max_,
+                                   config_.limits.min_vertical_accel);
+  }
+
+  control::ControllerConfig config_{};
+  std::array<control::ChannelLaw, 6> laws_{};
+  std::array<control::ChannelStatus, 6> status_{};
+  std::array<control::CommandFilter, 2> filters_{};
+  control::Mixer mixer_{};
+  float tan_tilt_max_ = 0.5F;
+  Eigen::Vector3f drag_per_mass_{0.0F, 0.0F, 0.0F};
+  Eigen::Vector3f gyro_{0.0F, 0.0F, 0.0F};
+  Eigen::Vector3f angular_drag_{0.0F, 0.0F, 0.0F};
+  Eigen::Vector3f accel_{0.0F, 0.0F, 0.0F};
+  Eigen::Vector3f torque_{0.0F, 0.0F, 0.0F};
+  control::AxisReference yaw_{};
+  control::ThrustAttitude ta_{};
+  control::FilteredCommand roll_{};
+  control::FilteredCommand pitch_{};
+  control::MixerOutput mixer_out_{};
+};
+
+enum Part : std::uint8_t { kTaskStep, kChain, kPositionLoop, kAttitudeReference, kAttitudeLoop, kMixer, kPartCount };
+constexpr std::array<const char*, kPartCount> kPartNames = {"task_step",        "chain",         "position_loop",
+                                                            "attitude_reference", "attitude_loop", "mixer"};
+
+task::ControlTask<McuBoard> g_task{mcuBoard()};
+control::ControlChain g_chain;
+ChainParts g_parts;
+task::TaskConfig g_config;
+std::array<CostStats, kPartCount> g_cost{};
+std::uint32_t g_steps = 0;
+std::uint32_t g_chain_mismatch = 0;
+std::uint32_t g_parts_mismatch = 0;
+volatile bool g_done = false;
+
+bool sameRotors(const control::MixerOutput& a, const control::MixerOutput& b) {
+  return std::memcmp(a.rotor_speed_rad_s.data(), b.rotor_speed_rad_s.data(), sizeof(a.rotor_speed_rad_s)) == 0 &&
+         std::memcmp(a.command.data(), b.command.data(), sizeof(a.command)) == 0;
+}
+
+void controlInterrupt() {
+  ControlTimer::acknowledge();
+  McuBoard& b = mcuBoard();
+  if (g_steps == kFaultStep) {
+    b.sensors().model().setEfficiency(kFaultEfficiency);
+  }
+  b.sensors().advance(b.motors().latest().rotor_speed_rad_s, kPeriodS, b.clock().nowNs() / 1000U);
+  g_cost[kTaskStep].add(measure([] { g_task.step(); }));
+
+  // The same inputs the task's chain had: its sample, its time and period.
+  hal::SensorSnapshot sample{};
+  (void)b.sensors().read(sample);
+  const control::VehicleState state = task::toVehicleState(sample);
+  const float t = g_task.snapshot().time_s;
+  const float dt = static_cast<float>(g_task.periodUs()) * 1e-6F;
+  const control::Trajectory& traj = g_config.trajectory;
+  control::ChainOutput out{};
+  control::ChainStatus status{};
+  g_cost[kChain].add(measure([&] { g_chain.update(t, dt, state, traj, out, status, true); }));
+  if (!sameRotors(out.mixer, g_task.chainOutput().mixer)) {
+    ++g_chain_mismatch;
+  }
+  g_cost[kPositionLoop].add(measure([&] { g_parts.positionLoop(t, state, traj); }));
+  g_cost[kAttitudeReference].add(measure([&] { g_parts.attitudeReference(t, dt, traj); }));
+  g_cost[kAttitudeLoop].add(measure([&] { g_parts.attitudeLoop(t, state); }));
+  g_cost[kMixer].add(measure([] { g_parts.mix(); }));
+  if (!sameRotors(g_parts.mixerOutput(), out.mixer)) {
+    ++g_parts_mismatch;
+  }
+  if (++g_steps >= kSteps) {
+    ControlTimer::stop();
+    g_done = true;
+  }
+}
+
+/// Read overhead: the least of back-to-back counter reads.
+std::uint32_t calibrateOverhead() {
+  std::uint32_t least = 0xFFFF'FFFFU;
+  for (int i = 0; i < 64; ++i) {
+    const hal::stm32::cortex_m::InterruptLock lock;
+    const std::uint32_t a = CycleCounter::now();
+    const std::uint32_t b = CycleCounter::now();
+    least = b - a < least ? b - a : least;
+  }
+  return least;
+}
+
+/// Ticks of kNopBlock NOPs, overhead removed: kNopBlock when one tick is one instruction.
+std::uint32_t measureNops() {
+  return measure([] { asm volatile(".rept 1000\n nop\n .endr" ::: "memory"); });
+}
+static_assert(kNopBlock == 1000, "the asm block above has 1000 NOPs");
+
+[[noreturn]] void failEarly(const char* what, unsigned code) {
+  TextLine line;
+  line.text("FUNNELFC RESULT FAIL image=bench board=").text(bsp::kName).text(" reason=").text(what).text(" code=").u(code);
+  print(line.view());
+  finish(false);
+}
+
+}  // namespace
+
+[[gnu::section(".isr_vector"), gnu::used]] constinit const auto kVectorTable =
+    hal::stm32::makeVectorTable<Family::kIrqCount>(
+        &faultHandler, &sysTickHandler,
+        std::array{hal::stm32::IrqHandler{static_cast<std::uint16_t>(ControlTimer::kIrq), &controlInterrupt}});
+
+}  // namespace funnelfc::app
+
+extern "C" [[noreturn]] void funnelfcAppMain() {
+  using namespace funnelfc;
+  using namespace funnelfc::app;
+  const hal::stm32::ClockStatus clock_status = startImage();
+  printBoot("bench", clock_status);
+  g_overhead = calibrateOverhead();
+  const std::uint32_t nops = measureNops();
+
+  g_config = vehicle::taskConfig(bsp::kControlRateHz);
+  g_config.trajectory = paperReference();
+  McuBoard& b = mcuBoard();
+  b.sensors().model().configure(g_config.controller);
+  b.sensors().model().reset(ModelState{});
+  b.sensors().advance(b.motors().latest().rotor_speed_rad_s, 0.0F, b.clock().nowNs() / 1000U);
+  if (const task::TaskError e = g_task.configure(g_config); e != task::TaskError::None) {
+    failEarly("configure", static_cast<unsigned>(e));
+  }
+  if (const task::TaskError e = g_task.arm(); e != task::TaskError::None) {
+    failEarly("arm", static_cast<unsigned>(e));
+  }
+  // The second chain and the parts start from the sample the task armed on, at controller time 0.
+  hal::SensorSnapshot sample{};
+  (void)b.sensors().read(sample);
+  g_chain.configure(g_config.controller);
+  g_parts.configure(g_config.controller);
+  if (g_chain.start(0.0F, task::toVehicleState(sample), g_config.trajectory).result != control::StartResult::Ok ||
+      !g_parts.start(0.0F, task::toVehicleState(sample), g_config.trajectory)) {
+    failEarly("start", 0);
+  }
+  ControlTimer::start();
+  while (!g_done) {
+    hal::TelemetrySnapshot dropped{};
+    while (b.telemetry().pop(dropped)) {
+    }
+    uart().drain();
+    hal::stm32::cortex_m::waitForInterrupt();
+  }
+
+  for (std::size_t p = 0; p < kPartCount; ++p) {
+    const CostStats& c = g_cost[p];
+    TextLine line;
+    line.text("FUNNELFC COST part=")
+        .text(kPartNames[p])
+        .text(" min=")
+        .u(c.min)
+        .text(" mean=")
+        .u(c.mean())
+        .text(" max=")
+        .u(c.max)
+        .text(" samples=")
+        .u(c.samples)
+        .text(" unit=ticks");
+    print(line.view());
+  }
+  const bool calibrated = nops == kNopBlock;
+  const bool within_target = g_cost[kChain].max <= kChainTargetInstructions;
+  const bool pass = g_steps == kSteps && g_chain_mismatch == 0 && g_parts_mismatch == 0 && calibrated &&
+                    g_task.mode() == hal::TaskMode::Armed;
+  TextLine line;
+  line.text("FUNNELFC RESULT ")
+      .text(pass ? "PASS" : "FAIL")
+      .text(" image=bench board=")
+      .text(bsp::kName)
+      .text(" steps=")
+      .u(g_steps)
+      .text(" cycle_timer_hz=")
+      .u(bsp::kCycleTimerClockHz)
+      .text(" read_overhead=")
+      .u(g_overhead)
+      .text(" nop1000=")
+      .u(nops)
+      .text(" chain_mismatch=")
+      .u(g_chain_mismatch)
+      .text(" parts_mismatch=")
+      .u(g_parts_mismatch)
+      .text(" mode=")
+      .text(g_task.mode() == hal::TaskMode::Armed ? "armed" : "not-armed")
+      .text(" chain_max=")
+      .u(g_cost[kChain].max)
+      .text(" chain_target=")
+      .u(kChainTargetInstructions)
+      .text(" within_target=")
+      .text(within_target ? "yes" : "no")
+      .text(" clock=")
+      .text(hal::stm32::clockStatusName(clock_status));
+  print(line.view());
+  finish(pass);
+}

@@ -1,0 +1,15 @@
+# cmake -DSOURCE_DIR=<repo> -DPRESET=<fw-preset> -P build_image.cmake
+#
+# Configures and builds a firmware image through its preset (nested cross build, build/<preset>), for the tests that
+# boot it. Incremental after the first run.
+find_program(ARM_GXX arm-none-eabi-g++)
+if(NOT ARM_GXX)
+  message(FATAL_ERROR "arm-none-eabi-g++ not found: install the cross toolchain (tools/setup.sh)")
+endif()
+foreach(step "--preset;${PRESET}" "--build;--preset;${PRESET}")
+  execute_process(COMMAND ${CMAKE_COMMAND} ${step} WORKING_DIRECTORY ${SOURCE_DIR} RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0)
+    string(REPLACE ";" " " shown "${step}")
+    message(FATAL_ERROR "cmake ${shown} failed (exit status ${rc})")
+  endif()
+endforeach()

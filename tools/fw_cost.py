@@ -1,0 +1,115 @@
+#!/usr/bin/env python3
+"""Cost of one control step on the target, in instructions: boots the benchmark image in QEMU with
+`-icount shift=0,sleep=off` and writes fw_cost.json.
+
+How a count is obtained: the benchmark image reads the board's cycle counter (a free-running 32-bit timer, TIM5)
+before and after each measured section, with interrupts masked. QEMU's STM32 timer model counts at a fixed 1 GHz
+of virtual time, and with -icount shift=0 virtual time advances exactly 1 ns per guest instruction, so one tick is
+one instruction. The image checks this itself: a block of 1000 NOPs must read 1000 ticks (after the 1-tick read
+overhead is subtracted), or the run fails. These are instruction counts, not cycles: on a real Cortex-M4F, loads,
+branches and VDIV take more than one cycle each.
+
+Usage: tools/fw_cost.py --elf build/fw-netduinoplus2/funnelfc-netduinoplus2-bench.elf --output fw_cost.json
+       [--build-info KEY=VALUE ...] [--require-target]
+"""
+
+import argparse
+import datetime
+import json
+import os
+import re
+import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import qemu_run  # noqa: E402
+
+COST = re.compile(r"^FUNNELFC COST part=(\S+) min=(\d+) mean=(\d+) max=(\d+) samples=(\d+) unit=ticks$")
+PARTS_DOC = {
+    "task_step": "task::ControlTask::step: HAL reads/writes, input checks, the chain, telemetry snapshot, loop stats",
+    "chain": "control::ControlChain::update: the whole control chain (position loop, attitude reference, "
+             "attitude loop, mixer)",
+    "position_loop": "3 x ChannelLaw::update on x, y, z with the trajectory and the acceleration limits",
+    "attitude_reference": "thrustAttitude (eqs. 8-9), the roll/pitch command filters, the yaw reference",
+    "attitude_loop": "3 x ChannelLaw::update on roll, pitch, yaw with the model drift and the torque limits",
+    "mixer": "Mixer::mix: allocation, rotor-range priority, normalized commands",
+}
+
+
+def main(argv):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--elf", required=True)
+    p.add_argument("--output", required=True)
+    p.add_argument("--machine", default="netduinoplus2")
+    p.add_argument("--timeout", type=float, default=60.0)
+    p.add_argument("--build-info", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--require-target", action="store_true", help="exit 1 when the chain's max exceeds the target")
+    a = p.parse_args(argv)
+    if not os.path.isfile(a.elf):
+        print(f"fw_cost: {a.elf}: no such image (build it: cmake --build --preset fw-netduinoplus2)", file=sys.stderr)
+        return 1
+
+    run_args = argparse.Namespace(qemu="qemu-system-arm", machine=a.machine, elf=a.elf, timeout=a.timeout)
+    with open(os.devnull, "w", encoding="utf-8") as quiet:
+        result, fields, status, lines = qemu_run.run_once(run_args, quiet)
+    parts = {}
+    for line in lines:
+        m = COST.match(line)
+        if m:
+            parts[m.group(1)] = {"min": int(m.group(2)), "mean": int(m.group(3)), "max": int(m.group(4)),
+                                 "samples": int(m.group(5)), "what": PARTS_DOC.get(m.group(1), "")}
+    problems = []
+    if result != "PASS":
+        problems.append(f"benchmark result {result or 'missing'} (reason: mismatch, calibration or mode; "
+                        f"fields {fields})")
+    if "chain" not in parts:
+        problems.append("no cost line for the chain")
+    nops = int(fields.get("nop1000", "0"))
+    if nops != 1000:
+        problems.append(f"calibration: 1000 NOPs read {nops} ticks, so a tick is not an instruction")
+    if problems:
+        for line in lines:
+            print(line)
+        for problem in problems:
+            print(f"fw_cost: {a.elf}: {problem}", file=sys.stderr)
+        return 1
+
+    qemu_version = subprocess.run(["qemu-system-arm", "--version"], capture_output=True, text=True).stdout
+    target = int(fields.get("chain_target", "4000"))
+    report = {
+        "board": fields.get("board"),
+        "image": os.path.basename(a.elf),
+        "unit": "instructions",
+        "method": (f"qemu-system-arm -M {a.machine} -icount shift=0,sleep=off: one instruction per ns of virtual "
+                   "time; cycle counter = TIM5 free-running at QEMU's 1 GHz timer clock, so 1 tick = 1 "
+                   "instruction (checked: 1000 NOPs = 1000 ticks); read overhead subtracted; interrupts masked "
+                   "during each section; inputs: the closed loop of the flight image (paper reference from rest, "
+                   "rotor fault at half time)"),
+        "qemu": qemu_version.splitlines()[0] if qemu_version else "unknown",
+        "steps": int(fields.get("steps", "0")),
+        "read_overhead_ticks": int(fields.get("read_overhead", "0")),
+        "calibration_nop1000_ticks": nops,
+        "checks": {"chain_equals_task_chain_every_step": fields.get("chain_mismatch") == "0",
+                   "parts_equal_chain_every_step": fields.get("parts_mismatch") == "0"},
+        "target": {"chain_max_instructions": target, "met": parts["chain"]["max"] <= target},
+        "parts": parts,
+        "build": dict(kv.split("=", 1) for kv in a.build_info if "=" in kv),
+        "generated": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+    }
+    with open(a.output, "w", encoding="utf-8") as f:
+        json.dump(report, f, indent=2)
+        f.write("\n")
+    print(f"fw_cost: {a.output}")
+    print(f"{'part':<20} {'min':>7} {'mean':>7} {'max':>7}   [instructions per step, {report['steps']} steps]")
+    for name, c in parts.items():
+        print(f"{name:<20} {c['min']:>7} {c['mean']:>7} {c['max']:>7}")
+    print(f"chain max {parts['chain']['max']} vs target {target}: {'met' if report['target']['met'] else 'NOT met'}")
+    if a.require_target and not report["target"]["met"]:
+        print(f"fw_cost: {a.elf}: the chain takes up to {parts['chain']['max']} instructions per step, over the "
+              f"target of {target}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

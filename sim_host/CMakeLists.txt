@@ -25,3 +25,4 @@ target_link_libraries(funnel-sim PRIVATE funnelfc_sim CLI11::CLI11 funnelfc_host
 # Bit-exact replay of a run's flight_log.bin through the control task.
 add_executable(funnel-replay apps/funnel_replay.cpp)
 target_link_libraries(funnel-replay PRIVATE funnelfc_sim CLI11::CLI11 funnelfc_host_flags)
+add_subdirectory(dds)

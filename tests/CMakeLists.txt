@@ -20,6 +20,7 @@ add_subdirectory(sim)
 add_subdirectory(closed_loop)
 add_subdirectory(replay)
 add_subdirectory(alloc)
+add_subdirectory(dds)
 add_subdirectory(benchmarks)
 add_subdirectory(firmware)
 

@@ -96,6 +96,7 @@ int main(int argc, char** argv) {
   bool no_faults = false;
   bool no_disturbances = false;
   bool no_csv = false;
+  bool no_flight_log = false;
   bool quiet = false;
   bool check = false;
   bool realtime = false;
@@ -109,6 +110,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-faults", no_faults, "run without the scenario's rotor faults");
   app.add_flag("--no-disturbances", no_disturbances, "run without the scenario's disturbances");
   app.add_flag("--no-csv", no_csv, "do not record telemetry.csv");
+  app.add_flag("--no-flight-log", no_flight_log, "do not record flight_log.bin (the input of funnel-replay)");
   app.add_flag("--quiet", quiet, "no progress and no summary");
   app.add_flag("--check", check, "exit 1 when a SPEC §4 criterion is not met");
   app.add_flag("--realtime", realtime, "pace the loop by CLOCK_MONOTONIC (absolute deadlines) instead of lockstep");
@@ -141,6 +143,7 @@ int main(int argc, char** argv) {
     }
     options.duration_s = duration_s;
     options.write_csv = !no_csv;
+    options.write_flight_log = !no_flight_log;
     if (!quiet && isatty(STDERR_FILENO) != 0) {
       options.progress = [](double t, double total) {
         std::fprintf(stderr, "\r  %.1f / %.1f s (%.0f%%)", t, total, 100.0 * t / total);

@@ -69,6 +69,8 @@ std::uint64_t fnvUpdate(std::uint64_t state, const std::uint8_t* bytes, std::siz
 class Encoder {
  public:
   explicit Encoder(std::vector<std::uint8_t>& out) : out_(out) {}
+  /// Room for @p bytes more without reallocating: the record path appends ~100 bytes a step.
+  void reserve(std::size_t bytes) { out_.reserve(out_.size() + bytes); }
   void u8(std::uint8_t v) { out_.push_back(v); }
   void u16(std::uint16_t v) { uint(v, 2); }
   void u32(std::uint32_t v) { uint(v, 4); }
@@ -93,8 +95,11 @@ class Encoder {
 
  private:
   void uint(std::uint64_t v, int bytes) {
+    const std::size_t at = out_.size();
+    out_.resize(at + static_cast<std::size_t>(bytes));
+    std::uint8_t* p = out_.data() + at;
     for (int i = 0; i < bytes; ++i) {
-      out_.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+      p[i] = static_cast<std::uint8_t>(v >> (8 * i));
     }
   }
   std::vector<std::uint8_t>& out_;
@@ -153,6 +158,7 @@ std::vector<std::uint8_t> encodeHeader(const FlightLogHeader& h) {
 /// The record without its CRC (kRecordPayloadBytes), appended to @p out.
 void encodePayload(const FlightLogRecord& r, std::vector<std::uint8_t>& out) {
   Encoder e(out);
+  e.reserve(kRecordBytes);
   e.u64(r.timestamp_us);
   e.u32(r.step);
   e.f32(r.time_s);

@@ -227,8 +227,10 @@ bool RunRecorder::publish(const hal::TelemetrySnapshot& snapshot) {
 }
 
 void RunRecorder::waitForRoom() {
+  // Lockstep only: the writer has its own core, so yield and go on as soon as one slot is free. A sleep would
+  // idle for its whole timer slack each time the writer is a row behind.
   while (!queue_.hasRoom()) {
-    std::this_thread::sleep_for(std::chrono::microseconds(50));
+    std::this_thread::yield();
   }
 }
 

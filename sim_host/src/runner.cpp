@@ -132,7 +132,7 @@ class Session {
     if (armed != task::TaskError::None) {
       throw RunError(startErrorLine(sc_, cfg_, armed, task_.startResult()));
     }
-    if (recorder_ != nullptr) {
+    if (recorder_ != nullptr && opt_.write_flight_log) {
       FlightLogHeader header;
       header.scenario = sc_.name;
       header.rate_hz = cfg_.rate_hz;
@@ -191,13 +191,10 @@ class Session {
     plant_.step(omega, t, period_s_, sc_.plant_substeps, env_);
   }
 
-  /// FNV-1a over the bit patterns of every control output (motor commands, wrench, mode), step by step.
+  /// FNV-1a over the bit patterns of every control output (motor commands, wrench, mode), a 32-bit word at a
+  /// time, step by step.
   void hashOutputs(const hal::TelemetrySnapshot& s) {
-    auto mix = [this](std::uint32_t word) {
-      for (int byte = 0; byte < 4; ++byte) {
-        output_hash_ = (output_hash_ ^ ((word >> (8 * byte)) & 0xFFU)) * 1099511628211ULL;
-      }
-    };
+    auto mix = [this](std::uint32_t word) { output_hash_ = (output_hash_ ^ word) * 1099511628211ULL; };
     for (std::size_t i = 0; i < hal::kMotorCount; ++i) {
       mix(std::bit_cast<std::uint32_t>(s.motors.rotor_speed_rad_s[i]));
       mix(std::bit_cast<std::uint32_t>(s.motors.normalized[i]));

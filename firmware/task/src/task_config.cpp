@@ -65,18 +65,18 @@ void recordLoop(hal::LoopStats& stats, std::uint64_t start_ns, std::uint64_t pre
   if (previous_start_ns != 0U && start_ns >= previous_start_ns) {
     const std::uint64_t interval = start_ns - previous_start_ns;
     const std::uint64_t deviation = interval > period_ns ? interval - period_ns : period_ns - interval;
-    const auto jitter_us = static_cast<std::uint32_t>(deviation / 1000U);
+    // Bins compared in ns, so the common case needs no 64-bit division (a library call on a Cortex-M).
     std::size_t bin = 0;
-    while (bin < hal::kJitterBinEdgesUs.size() && jitter_us >= hal::kJitterBinEdgesUs[bin]) {
+    while (bin < hal::kJitterBinEdgesUs.size() && deviation >= hal::kJitterBinEdgesUs[bin] * 1000ULL) {
       ++bin;
     }
     ++stats.jitter_histogram[bin];
-    if (jitter_us > stats.jitter_max_us) {
-      stats.jitter_max_us = jitter_us;
+    if (deviation >= (stats.jitter_max_us + 1ULL) * 1000ULL) {
+      stats.jitter_max_us = static_cast<std::uint32_t>(deviation / 1000U);
     }
     // A gap of n periods between two starts leaves n − 1 periods without a step (rounded to the nearest).
-    const std::uint64_t periods_elapsed = (interval + period_ns / 2U) / period_ns;
-    if (periods_elapsed > 1U) {
+    if (2U * interval >= 3ULL * period_ns) {
+      const std::uint64_t periods_elapsed = (interval + period_ns / 2U) / period_ns;
       stats.missed_deadlines += static_cast<std::uint32_t>(periods_elapsed - 1U);
     }
   }

@@ -69,7 +69,7 @@ struct RunMetrics {
   double wall_time_s = 0.0;
   double realtime_factor = 0.0;
   std::uint32_t position_divider = 1;
-  std::uint64_t control_output_hash = 0;   ///< FNV-1a of every step's motor commands, wrench and mode
+  std::uint64_t control_output_hash = 0;   ///< FNV-1a (per 32-bit word) of every step's motor commands, wrench, mode
   hal::LoopStats loop{};                   ///< the task's own loop statistics
   std::optional<RealtimeReport> realtime;  ///< set by real-time runs
 

@@ -32,6 +32,7 @@ struct RunOptions {
   std::optional<control::Switching> switching;     ///< override the configured switching function
   std::filesystem::path out_dir;                   ///< run folder: metrics.json, flight_log.bin, telemetry.csv
   bool write_csv = true;                           ///< record telemetry.csv (needs out_dir)
+  bool write_flight_log = true;                    ///< record flight_log.bin for funnel-replay (needs out_dir)
   std::function<void(double sim_s, double total_s)> progress;  ///< called about once a second of wall time
 };
 

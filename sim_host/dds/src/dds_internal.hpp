@@ -1,0 +1,80 @@
+#pragma once
+/// @file
+/// Fast DDS side of the module, private to sim_host/dds: QoS of every entity, profile loading, and the
+/// conversions between the plain records (types.hpp) and the types fastddsgen generates from idl/funnelfc.idl.
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <funnelfc_msgs/funnelfcPubSubTypes.h>
+
+#include "funnelfc/dds/types.hpp"
+
+namespace funnelfc::dds::detail {
+
+namespace fdds = eprosima::fastdds::dds;
+namespace msg = funnelfc_msgs::msg;
+
+/// What the control thread hands to the publisher thread: fixed size, trivially copyable.
+struct TelemetryItem {
+  hal::TelemetrySnapshot snapshot;
+  std::array<float, 4> efficiency;
+  std::uint64_t sequence;         ///< offered snapshots before this one
+  std::uint64_t enqueue_time_ns;  ///< CLOCK_MONOTONIC at publish()
+};
+
+/// Loads an XML profile file into the factory (once per file and process); throws std::runtime_error with one
+/// line when it cannot. An empty path loads nothing.
+void loadProfiles(const std::filesystem::path& file);
+
+/// Coded QoS of each entity (topics.hpp documents them).
+fdds::DataWriterQos telemetryWriterQos();
+fdds::DataReaderQos telemetryReaderQos(std::int32_t depth);
+fdds::DataWriterQos statusWriterQos();
+fdds::DataReaderQos statusReaderQos();
+fdds::DataWriterQos commandWriterQos();
+fdds::DataReaderQos commandReaderQos();
+
+/// @p profile's QoS when profiles were loaded and the file defines it; @p coded otherwise.
+fdds::DomainParticipantQos participantQos(bool use_profiles, const std::string& name);
+fdds::DataWriterQos writerQos(fdds::Publisher& publisher, bool use_profiles, const char* profile,
+                              const fdds::DataWriterQos& coded);
+fdds::DataReaderQos readerQos(fdds::Subscriber& subscriber, bool use_profiles, const char* profile,
+                              const fdds::DataReaderQos& coded);
+
+/// Creates a participant on @p domain_id with a publisher and a subscriber; throws std::runtime_error.
+struct Participant {
+  fdds::DomainParticipant* participant = nullptr;
+  fdds::Publisher* publisher = nullptr;
+  fdds::Subscriber* subscriber = nullptr;
+  fdds::Topic* telemetry = nullptr;
+  fdds::Topic* status = nullptr;
+  fdds::Topic* command = nullptr;
+};
+Participant createParticipant(std::uint32_t domain_id, const std::string& ns, const std::filesystem::path& profile_file,
+                              const std::string& name);
+/// Deletes everything the participant holds, then the participant; safe on a default Participant.
+void destroyParticipant(Participant& p);
+
+/// "RELIABLE TRANSIENT_LOCAL KEEP_LAST 1" after @p what.
+std::string describeQos(const char* what, const fdds::DataWriterQos& q);
+std::string describeQos(const char* what, const fdds::DataReaderQos& q);
+/// "participant transports SHM 4194304 B 4096 messages, UDPv4" (or "builtin").
+std::string describeTransports(const fdds::DomainParticipantQos& q);
+
+void toMessage(const TelemetryItem& item, std::uint16_t decimation, msg::Telemetry& out);
+void fromMessage(const msg::Telemetry& in, TelemetrySample& out);
+void toMessage(const StatusSample& in, msg::Status& out);
+void fromMessage(const msg::Status& in, StatusSample& out);
+void toMessage(const CommandRequest& in, msg::Command& out);
+void fromMessage(const msg::Command& in, CommandRequest& out);
+
+}  // namespace funnelfc::dds::detail

@@ -1,0 +1,22 @@
+# DDS edge (issue 4): command validation, publisher → subscriber loopback, funnel-telemetry against a fake vehicle
+# in another process, no allocation on the control thread, and the benchmarks.
+funnelfc_add_gtest(test_dds
+  SOURCES test_command_validator.cpp test_dds_loopback.cpp test_funnel_telemetry_cli.cpp
+  LIBS funnelfc_dds funnelfc_sim)
+target_compile_definitions(test_dds PRIVATE FUNNEL_TELEMETRY_EXE="$<TARGET_FILE:funnel-telemetry>"
+                                            FAKE_VEHICLE_EXE="$<TARGET_FILE:dds_fake_vehicle>")
+add_dependencies(test_dds funnel-telemetry dds_fake_vehicle)
+
+find_package(CLI11 REQUIRED)
+add_executable(dds_fake_vehicle fake_vehicle.cpp)
+target_link_libraries(dds_fake_vehicle PRIVATE funnelfc_dds funnelfc_sim CLI11::CLI11 funnelfc_host_flags)
+
+# Replaces the global operator new: a binary of its own.
+funnelfc_add_gtest(test_dds_alloc SOURCES test_publish_alloc.cpp LIBS funnelfc_dds)
+
+find_package(benchmark REQUIRED)
+add_executable(bench_dds bench_dds.cpp)
+target_link_libraries(bench_dds PRIVATE funnelfc_dds fastrtps benchmark::benchmark funnelfc_host_flags)
+# The benchmarks must keep running; this smoke test asserts nothing about time (EndToEnd/1000 paces 3 s).
+add_test(NAME bench_dds.smoke
+         COMMAND bench_dds --benchmark_filter=PublishEnqueue|EndToEnd/1000 --benchmark_min_time=0.01)

@@ -5,6 +5,10 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
 
+# One-line message text, shared by the host libraries (header only).
+add_library(funnelfc_text INTERFACE)
+target_include_directories(funnelfc_text INTERFACE text/include)
+
 add_library(funnelfc_sim STATIC
   src/config_reader.cpp
   src/environment.cpp
@@ -16,7 +20,7 @@ add_library(funnelfc_sim STATIC
   src/scenario.cpp)
 target_include_directories(funnelfc_sim PUBLIC include)
 target_link_libraries(funnelfc_sim
-  PUBLIC funnelfc_task funnelfc_hal_host tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads
+  PUBLIC funnelfc_task funnelfc_hal_host funnelfc_text tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE ZLIB::ZLIB funnelfc_host_flags)
 
 add_executable(funnel-sim apps/funnel_sim.cpp)

@@ -1,5 +1,7 @@
 #include "funnelfc/dds/command_validator.hpp"
 
+#include "funnelfc/text/printable.hpp"
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -9,29 +11,6 @@
 
 namespace funnelfc::dds {
 namespace {
-
-/// @p text with control characters escaped, so that a reason stays one line (as sim::printable does; the DDS
-/// library does not link funnelfc_sim, which will link it).
-std::string printable(std::string_view text) {
-  std::string out;
-  for (const char c : text) {
-    const auto u = static_cast<unsigned char>(c);
-    if (c == '\n') {
-      out += "\\n";
-    } else if (c == '\t') {
-      out += "\\t";
-    } else if (c == '\r') {
-      out += "\\r";
-    } else if (u < 0x20U || u == 0x7FU) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\x%02X", u);
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
 
 /// The shortest text that reads back as @p v: 0.5, -100, 1e+30, nan, inf.
 std::string show(float v) {
@@ -109,7 +88,7 @@ std::string stateError(CommandKind kind, const ControlState& s) {
 }
 
 std::string scenarioError(const std::string& path) {
-  const std::string field = "scenario_path: value \"" + printable(path) + "\" is not allowed";
+  const std::string field = "scenario_path: value \"" + text::printable(path) + "\" is not allowed";
   if (path.empty()) {
     return field + " (expected the path of an existing scenario file)";
   }

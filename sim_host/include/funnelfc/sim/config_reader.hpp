@@ -14,6 +14,8 @@
 
 #include <toml++/toml.h>
 
+#include "funnelfc/text/printable.hpp"
+
 namespace funnelfc::sim {
 
 /// A configuration that cannot be used; what() is the one line shown to the user.

@@ -21,7 +21,7 @@ add_library(funnelfc_sim STATIC
 target_include_directories(funnelfc_sim PUBLIC include)
 target_link_libraries(funnelfc_sim
   PUBLIC funnelfc_task funnelfc_hal_host funnelfc_text tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE ZLIB::ZLIB funnelfc_host_flags)
+  PRIVATE funnelfc_dds ZLIB::ZLIB funnelfc_host_flags)
 
 add_executable(funnel-sim apps/funnel_sim.cpp)
 target_link_libraries(funnel-sim PRIVATE funnelfc_sim CLI11::CLI11 funnelfc_host_flags)

@@ -97,6 +97,8 @@ int main(int argc, char** argv) {
   bool no_disturbances = false;
   bool no_csv = false;
   bool no_flight_log = false;
+  bool dds = false;
+  funnelfc::sim::DdsOptions dds_options;
   bool quiet = false;
   bool check = false;
   bool realtime = false;
@@ -118,6 +120,11 @@ int main(int argc, char** argv) {
   app.add_option("--rate-hz", rate_hz, "control rate [Hz], 250..8000 with a whole-microsecond period");
   app.add_option("--position-divider", position_divider, "run the position loop every N-th period (1..8)");
   app.add_option("--duration", duration_s, "override the scenario's duration [s]");
+  app.add_flag("--dds", dds, "publish telemetry and status on DDS (rt/<namespace>/telemetry, rt/<namespace>/status)");
+  app.add_option("--dds-domain", dds_options.domain_id, "DDS domain id (default 0)");
+  app.add_option("--dds-namespace", dds_options.ns, "vehicle namespace of the topics (default quad0)");
+  app.add_option("--dds-profile", dds_options.profile_file, "Fast DDS XML profile file overriding the QoS");
+  app.add_option("--dds-decimation", dds_options.decimation, "publish every N-th control step (default 1)");
   if (const std::optional<int> done = funnelfc::apps::parseCommandLine(app, argc, argv, "funnel-sim")) {
     return *done;
   }
@@ -142,6 +149,9 @@ int main(int argc, char** argv) {
                                        " is not allowed (expected a duration in (0, 1e6] s)");
     }
     options.duration_s = duration_s;
+    if (dds) {
+      options.dds = dds_options;
+    }
     options.write_csv = !no_csv;
     options.write_flight_log = !no_flight_log;
     if (!quiet && isatty(STDERR_FILENO) != 0) {

@@ -15,6 +15,7 @@
 #include <optional>
 #include <sstream>
 
+#include "funnelfc/dds/dds_publisher.hpp"
 #include "funnelfc/hal/host/lockstep_board.hpp"
 #include "funnelfc/hal/host/realtime_board.hpp"
 #include "funnelfc/sim/config_reader.hpp"
@@ -90,13 +91,52 @@ void writeJsonAtomically(const std::filesystem::path& path, const nlohmann::json
   std::filesystem::rename(tmp, path);
 }
 
+/// The task's telemetry sink in a run: the run recorder and the DDS publisher, each optional. The task sees the
+/// recorder's answer only, so its snapshot (and every control output) is the same with DDS on or off; the
+/// publisher counts its own drops.
+class RunSink {
+ public:
+  RunSink(RunRecorder* recorder, dds::DdsPublisher* bus) : recorder_(recorder), bus_(bus) {}
+  bool publish(const hal::TelemetrySnapshot& snapshot) {
+    const bool recorded = recorder_ == nullptr || recorder_->publish(snapshot);
+    if (bus_ != nullptr) {
+      bus_->publish(snapshot);
+    }
+    return recorded;
+  }
+  void annotate(const std::array<float, 4>& efficiency) {
+    if (recorder_ != nullptr) {
+      recorder_->annotate(efficiency);
+    }
+    if (bus_ != nullptr) {
+      bus_->annotate(efficiency);
+    }
+  }
+  /// Lockstep only: waits until both queues have room, so that neither drops.
+  void waitForRoom() {
+    if (recorder_ != nullptr) {
+      recorder_->waitForRoom();
+    }
+    if (bus_ != nullptr) {
+      bus_->waitForRoom();
+    }
+  }
+  [[nodiscard]] RunRecorder* recorder() const { return recorder_; }
+  [[nodiscard]] dds::DdsPublisher* bus() const { return bus_; }
+
+ private:
+  RunRecorder* recorder_;
+  dds::DdsPublisher* bus_;
+};
+static_assert(hal::TelemetrySink<RunSink>);
+
 /// One run's plant, environment, control task and metrics, shared by the lockstep and the real-time loop.
 template <class Board>
 class Session {
  public:
-  Session(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Board& board,
-          RunRecorder* recorder)
-      : sc_(sc), opt_(opt), cfg_(cfg), board_(board), recorder_(recorder), task_(board), plant_(sc.plant, sc.initial) {
+  Session(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Board& board, RunSink& sink)
+      : sc_(sc), opt_(opt), cfg_(cfg), board_(board), sink_(sink), recorder_(sink.recorder()), task_(board),
+        plant_(sc.plant, sc.initial) {
     if (opt.faults && !sc.faults.steps.empty()) {
       env_.efficiency = &sc.faults;
       onset_ = sc.faults.steps.front().time_s;
@@ -149,17 +189,32 @@ class Session {
   void controlPeriod(std::uint64_t k, std::uint64_t now_us) {
     const double t = time(k);
     board_.sensors().set(sampleFromPlant(plant_.state(), now_us));
-    if (recorder_ != nullptr) {
-      const RotorArray rho = env_.efficiency != nullptr ? env_.efficiency->evaluate(t) : RotorArray{1.0, 1.0, 1.0, 1.0};
-      recorder_->annotate({static_cast<float>(rho[0]), static_cast<float>(rho[1]), static_cast<float>(rho[2]),
-                           static_cast<float>(rho[3])});
+    const bool publishing = recorder_ != nullptr || sink_.bus() != nullptr;
+    const RotorArray rho = publishing && env_.efficiency != nullptr ? env_.efficiency->evaluate(t)
+                                                                    : RotorArray{1.0, 1.0, 1.0, 1.0};
+    if (publishing) {
+      sink_.annotate({static_cast<float>(rho[0]), static_cast<float>(rho[1]), static_cast<float>(rho[2]),
+                      static_cast<float>(rho[3])});
       if (!opt_.realtime) {
-        recorder_->waitForRoom();  // lockstep: the runner, never the task, waits so that no row is lost
+        sink_.waitForRoom();  // lockstep: the runner, never the task, waits so that no row is lost
       }
     }
     task_.step();
     metrics_->add(task_.snapshot(), t);
     hashOutputs(task_.snapshot());
+    if (sink_.bus() != nullptr) {
+      std::uint32_t faults = 0;
+      if (rho[0] < 1.0 || rho[1] < 1.0 || rho[2] < 1.0 || rho[3] < 1.0) {
+        faults |= dds::kFaultRotorEfficiency;
+      }
+      if (env_.disturbance != nullptr && onset_ >= 0.0 && t >= onset_) {
+        faults |= dds::kFaultDisturbance;
+      }
+      if (task_.mode() == hal::TaskMode::Failsafe) {
+        faults |= dds::kFaultFailsafe;
+      }
+      sink_.bus()->publishStatus(dds::makeStatusReport(task_.snapshot(), true, faults, 0));
+    }
     stepPlant(t);
     report(k);
   }
@@ -217,6 +272,7 @@ class Session {
   const RunOptions& opt_;
   const task::TaskConfig& cfg_;
   Board& board_;
+  RunSink& sink_;
   RunRecorder* recorder_;
   task::ControlTask<Board> task_;
   Plant plant_;
@@ -230,11 +286,9 @@ class Session {
   Clock::time_point next_report_ = Clock::now() + std::chrono::seconds(1);
 };
 
-template <class Sink>
-RunMetrics runLockstep(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Sink& sink,
-                       RunRecorder* recorder) {
-  hal::host::LockstepBoard<Sink> board(sink);
-  Session<hal::host::LockstepBoard<Sink>> session(sc, opt, cfg, board, recorder);
+RunMetrics runLockstep(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink) {
+  hal::host::LockstepBoard<RunSink> board(sink);
+  Session<hal::host::LockstepBoard<RunSink>> session(sc, opt, cfg, board, sink);
   board.clock().setUs(0);
   session.arm(0);
   for (std::uint64_t k = 0; k < session.steps(); ++k) {
@@ -283,11 +337,9 @@ class RealtimeEnvironment {
   std::vector<std::string> notes_;
 };
 
-template <class Sink>
-RunMetrics runRealtime(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Sink& sink,
-                       RunRecorder* recorder) {
-  hal::host::RealtimeBoard<Sink> board(sink);
-  Session<hal::host::RealtimeBoard<Sink>> session(sc, opt, cfg, board, recorder);
+RunMetrics runRealtime(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink) {
+  hal::host::RealtimeBoard<RunSink> board(sink);
+  Session<hal::host::RealtimeBoard<RunSink>> session(sc, opt, cfg, board, sink);
   const std::uint64_t steps = session.steps();
   std::vector<std::uint64_t> wake_latency_ns;  // allocated before the loop starts
   std::vector<std::uint64_t> start_ns;
@@ -335,10 +387,8 @@ RunMetrics runRealtime(const Scenario& sc, const RunOptions& opt, const task::Ta
   return m;
 }
 
-template <class Sink>
-RunMetrics runLoop(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Sink& sink,
-                   RunRecorder* recorder) {
-  return opt.realtime ? runRealtime(sc, opt, cfg, sink, recorder) : runLockstep(sc, opt, cfg, sink, recorder);
+RunMetrics runLoop(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink) {
+  return opt.realtime ? runRealtime(sc, opt, cfg, sink) : runLockstep(sc, opt, cfg, sink);
 }
 
 }  // namespace
@@ -418,15 +468,27 @@ RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
       throw RunError(e.what());
     }
   }
+  std::unique_ptr<dds::DdsPublisher> bus;
+  if (opt.dds) {
+    try {
+      bus = std::make_unique<dds::DdsPublisher>(opt.dds->domain_id, opt.dds->ns, opt.dds->profile_file,
+                                                opt.dds->decimation);
+    } catch (const std::runtime_error& e) {
+      throw RunError(std::string("--dds: ") + e.what());
+    }
+  }
+  RunSink sink(recorder.get(), bus.get());
+  result.metrics = runLoop(*scenario, opt, cfg, sink);
+  if (bus) {
+    bus->shutdown();
+    result.dds_published = bus->telemetryPublished();
+    result.dds_drops = bus->telemetryDrops();
+  }
   if (recorder) {
-    result.metrics = runLoop(*scenario, opt, cfg, *recorder, recorder.get());
     if (!recorder->close()) {
       throw RunError(opt.out_dir.string() + ": writing telemetry.csv or flight_log.bin failed");
     }
     result.csv_rows = recorder->rows();
-  } else {
-    hal::host::NullTelemetry sink;
-    result.metrics = runLoop(*scenario, opt, cfg, sink, nullptr);
   }
   RunMetrics& m = result.metrics;
   m.wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();

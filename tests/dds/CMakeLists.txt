@@ -1,7 +1,7 @@
 # DDS edge (issue 4): command validation, publisher → subscriber loopback, funnel-telemetry against a fake vehicle
 # in another process, no allocation on the control thread, and the benchmarks.
 funnelfc_add_gtest(test_dds
-  SOURCES test_command_validator.cpp test_dds_loopback.cpp test_funnel_telemetry_cli.cpp
+  SOURCES test_command_validator.cpp test_dds_loopback.cpp test_funnel_telemetry_cli.cpp test_runner_dds.cpp
   LIBS funnelfc_dds funnelfc_sim)
 target_compile_definitions(test_dds PRIVATE FUNNEL_TELEMETRY_EXE="$<TARGET_FILE:funnel-telemetry>"
                                             FAKE_VEHICLE_EXE="$<TARGET_FILE:dds_fake_vehicle>")

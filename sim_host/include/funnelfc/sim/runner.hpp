@@ -21,6 +21,14 @@ class RunError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Publishing a run on DDS (sim_host/dds): telemetry, status; topics rt/<ns>/...
+struct DdsOptions {
+  std::uint32_t domain_id = 0;
+  std::string ns = "quad0";
+  std::filesystem::path profile_file;  ///< Fast DDS XML profiles; empty: the coded QoS
+  std::uint32_t decimation = 1;        ///< publish every N-th control step
+};
+
 struct RunOptions {
   bool realtime = false;                           ///< pace by CLOCK_MONOTONIC instead of lockstep time
   task::LatePolicy late_policy = task::LatePolicy::Skip;  ///< real time: what to do with late ticks
@@ -33,12 +41,15 @@ struct RunOptions {
   std::filesystem::path out_dir;                   ///< run folder: metrics.json, flight_log.bin, telemetry.csv
   bool write_csv = true;                           ///< record telemetry.csv (needs out_dir)
   bool write_flight_log = true;                    ///< record flight_log.bin for funnel-replay (needs out_dir)
+  std::optional<DdsOptions> dds;                   ///< also publish telemetry and status on DDS
   std::function<void(double sim_s, double total_s)> progress;  ///< called about once a second of wall time
 };
 
 struct RunResult {
   RunMetrics metrics;
   std::uint64_t csv_rows = 0;
+  std::uint64_t dds_published = 0;  ///< telemetry samples written on DDS
+  std::uint64_t dds_drops = 0;      ///< snapshots the DDS queue refused
 };
 
 /// Runs @p scenario with @p options; writes the run folder when out_dir is set.

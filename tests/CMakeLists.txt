@@ -2,17 +2,22 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
-# funnelfc_add_gtest(<name> SOURCES <files...> LIBS <targets...>)
+# funnelfc_add_gtest(<name> SOURCES <files...> LIBS <targets...> [SERIAL])
+# SERIAL: ctest runs these tests alone (timing-sensitive tests across processes, e.g. DDS loss over loopback).
 # ctest names the tests "<prefix>.<Suite>.<Test>", with the binary's name less "test_" as prefix
 # (e.g. alloc.ControlTask...), so that `ctest -R alloc` selects one binary's tests.
 function(funnelfc_add_gtest name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock funnelfc_host_flags)
   target_compile_definitions(${name} PRIVATE FUNNELFC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              FUNNEL_SIM_EXE="$<TARGET_FILE:funnel-sim>")
   string(REGEX REPLACE "^test_" "" prefix "${name}")
-  gtest_discover_tests(${name} TEST_PREFIX "${prefix}." DISCOVERY_TIMEOUT 60)
+  if(ARG_SERIAL)
+    gtest_discover_tests(${name} TEST_PREFIX "${prefix}." DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE)
+  else()
+    gtest_discover_tests(${name} TEST_PREFIX "${prefix}." DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 add_subdirectory(control)

@@ -2,11 +2,12 @@
 # in another process, no allocation on the control thread, and the benchmarks.
 funnelfc_add_gtest(test_dds
   SOURCES test_command_validator.cpp test_dds_loopback.cpp test_funnel_telemetry_cli.cpp test_runner_dds.cpp
+          test_sim_to_telemetry.cpp
   LIBS funnelfc_dds funnelfc_sim
   SERIAL)  # loss and latency over loopback: not in parallel with other tests
 target_compile_definitions(test_dds PRIVATE FUNNEL_TELEMETRY_EXE="$<TARGET_FILE:funnel-telemetry>"
                                             FAKE_VEHICLE_EXE="$<TARGET_FILE:dds_fake_vehicle>")
-add_dependencies(test_dds funnel-telemetry dds_fake_vehicle)
+add_dependencies(test_dds funnel-telemetry dds_fake_vehicle funnel-sim)
 
 find_package(CLI11 REQUIRED)
 add_executable(dds_fake_vehicle fake_vehicle.cpp)

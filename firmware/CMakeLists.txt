@@ -16,3 +16,7 @@ target_link_libraries(funnelfc_control PUBLIC Eigen3::Eigen PRIVATE funnelfc_fir
 add_library(funnelfc_task STATIC task/src/pacer.cpp task/src/task_config.cpp)
 target_include_directories(funnelfc_task PUBLIC task/include)
 target_link_libraries(funnelfc_task PUBLIC funnelfc_control funnelfc_hal PRIVATE funnelfc_firmware_flags)
+
+# The PIL wire protocol (frames, CRC-32, streaming decoder): shared by the firmware image and the host.
+add_library(funnelfc_protocol INTERFACE)
+target_include_directories(funnelfc_protocol INTERFACE protocol/include)

@@ -3,7 +3,6 @@ find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
-find_package(ZLIB REQUIRED)
 
 # One-line message text, shared by the host libraries (header only).
 add_library(funnelfc_text INTERFACE)
@@ -21,7 +20,7 @@ add_library(funnelfc_sim STATIC
 target_include_directories(funnelfc_sim PUBLIC include)
 target_link_libraries(funnelfc_sim
   PUBLIC funnelfc_task funnelfc_hal_host funnelfc_text tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE funnelfc_dds ZLIB::ZLIB funnelfc_host_flags)
+  PRIVATE funnelfc_dds funnelfc_protocol funnelfc_host_flags)
 
 add_executable(funnel-sim apps/funnel_sim.cpp)
 target_link_libraries(funnel-sim PRIVATE funnelfc_sim CLI11::CLI11 funnelfc_host_flags)

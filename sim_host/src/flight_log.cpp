@@ -1,8 +1,7 @@
 #include "funnelfc/sim/flight_log.hpp"
 
-#include <zlib.h>
-
 #include <algorithm>
+#include <cassert>
 #include <bit>
 #include <cstring>
 #include <fstream>
@@ -10,6 +9,7 @@
 #include <system_error>
 
 #include "funnelfc/hal/host/lockstep_board.hpp"
+#include "funnelfc/protocol/crc32.hpp"
 #include "funnelfc/sim/config_reader.hpp"
 #include "funnelfc/sim/scenario.hpp"
 #include "funnelfc/task/control_task.hpp"
@@ -42,10 +42,10 @@ constexpr std::uint32_t kCrcInit = 0xFFFFFFFFU;
 constexpr std::uint8_t kMaxMode = static_cast<std::uint8_t>(hal::TaskMode::Failsafe);
 constexpr std::uint8_t kMaxReason = static_cast<std::uint8_t>(hal::FailsafeReason::OutputNonFinite);
 
-/// Running CRC-32 (IEEE, zlib's): start with kCrcInit, finish with ^ kCrcInit. zlib keeps its state
-/// finalized, hence the complements.
+/// Running CRC-32 (IEEE, as zlib's): start with kCrcInit, finish with ^ kCrcInit. The table-driven one of the
+/// wire protocol: on ~100-byte records it is several times faster than zlib's, which is tuned for long buffers.
 std::uint32_t crcUpdate(std::uint32_t state, const std::uint8_t* bytes, std::size_t size) {
-  return ~static_cast<std::uint32_t>(::crc32(~state, bytes, static_cast<uInt>(size)));
+  return protocol::crc32Update(state, bytes, size);
 }
 
 /// FNV-1a over 64-bit little-endian words (then the remaining bytes one by one): the per-record hash runs on
@@ -130,7 +130,34 @@ class Fingerprint {
   std::uint64_t state_ = kFnvOffset;
 };
 
-void writeSample(Encoder& e, const hal::SensorSnapshot& s) {
+/// Little-endian encoder into a fixed-size record: the per-step path, with no size checks or growth per field.
+class RecordEncoder {
+ public:
+  explicit RecordEncoder(std::uint8_t* out) : p_(out) {}
+  void u8(std::uint8_t v) { *p_++ = v; }
+  void u16(std::uint16_t v) { uint(v, 2); }
+  void u32(std::uint32_t v) { uint(v, 4); }
+  void u64(std::uint64_t v) { uint(v, 8); }
+  void f32(float v) { u32(std::bit_cast<std::uint32_t>(v)); }
+  template <std::size_t N>
+  void f32s(const std::array<float, N>& v) {
+    for (const float x : v) {
+      f32(x);
+    }
+  }
+  [[nodiscard]] const std::uint8_t* end() const { return p_; }
+
+ private:
+  void uint(std::uint64_t v, int bytes) {
+    for (int i = 0; i < bytes; ++i) {
+      *p_++ = static_cast<std::uint8_t>(v >> (8 * i));
+    }
+  }
+  std::uint8_t* p_;
+};
+
+template <typename E>
+void writeSample(E& e, const hal::SensorSnapshot& s) {
   e.u64(s.timestamp_us);
   e.f32s(s.position_m);
   e.f32s(s.velocity_m_s);
@@ -155,10 +182,9 @@ std::vector<std::uint8_t> encodeHeader(const FlightLogHeader& h) {
   return out;
 }
 
-/// The record without its CRC (kRecordPayloadBytes), appended to @p out.
-void encodePayload(const FlightLogRecord& r, std::vector<std::uint8_t>& out) {
-  Encoder e(out);
-  e.reserve(kRecordBytes);
+/// The record without its CRC: kRecordPayloadBytes written at @p out.
+void encodePayload(const FlightLogRecord& r, std::uint8_t* out) {
+  RecordEncoder e(out);
   e.u64(r.timestamp_us);
   e.u32(r.step);
   e.f32(r.time_s);
@@ -168,6 +194,14 @@ void encodePayload(const FlightLogRecord& r, std::vector<std::uint8_t>& out) {
   writeSample(e, r.sample);
   e.f32s(r.motors.rotor_speed_rad_s);
   e.f32s(r.motors.normalized);
+  assert(e.end() == out + kRecordPayloadBytes);
+}
+
+/// The record without its CRC, appended to @p out.
+void encodePayload(const FlightLogRecord& r, std::vector<std::uint8_t>& out) {
+  const std::size_t at = out.size();
+  out.resize(at + kRecordPayloadBytes);
+  encodePayload(r, out.data() + at);
 }
 
 std::vector<std::uint8_t> encodeTrailer(std::uint64_t count, std::uint32_t header_crc, std::uint32_t records_crc) {
@@ -624,12 +658,13 @@ bool FlightLogWriter::append(const FlightLogRecord& record) {
   // Encoded in place at the end of the buffer: no allocation per step (the buffer's capacity covers a record
   // more than the flush threshold).
   const std::size_t at = buffer_.size();
-  encodePayload(record, buffer_);
-  const std::uint8_t* payload = buffer_.data() + at;
-  const std::uint32_t crc = crcUpdate(kCrcInit, payload, kRecordPayloadBytes) ^ kCrcInit;
-  hash_ = fnvUpdate(hash_, payload, kRecordPayloadBytes);
-  Encoder(buffer_).u32(crc);
-  records_crc_state_ = crcUpdate(records_crc_state_, buffer_.data() + buffer_.size() - 4, 4);
+  buffer_.resize(at + kRecordBytes);
+  std::uint8_t* bytes = buffer_.data() + at;
+  encodePayload(record, bytes);
+  const std::uint32_t crc = crcUpdate(kCrcInit, bytes, kRecordPayloadBytes) ^ kCrcInit;
+  hash_ = fnvUpdate(hash_, bytes, kRecordPayloadBytes);
+  RecordEncoder(bytes + kRecordPayloadBytes).u32(crc);
+  records_crc_state_ = crcUpdate(records_crc_state_, bytes + kRecordPayloadBytes, 4);
   ++count_;
   return buffer_.size() < kWriteBufferBytes || flush();
 }

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+#include <type_traits>
 #include <vector>
 
 #include "funnelfc/sim/scenario.hpp"
@@ -72,10 +73,12 @@ char* formatFloat(char* p, float value) {
   kPairs.write(digits + 2, hi % 100U);
   kPairs.write(digits + 4, lo / 100U);
   kPairs.write(digits + 6, lo % 100U);
-  int last = kDigits - 1;
-  while (last > 0 && digits[last] == '0') {
-    --last;
-  }
+  // The last significant digit, without a loop: the eight digits read as one little-endian word have their
+  // trailing '0's in the top bytes; digits[0] is never '0' (n ≥ 10^7).
+  std::uint64_t word = 0;
+  std::memcpy(&word, digits, 8);
+  const std::uint64_t nonzero = word ^ 0x3030303030303030ULL;  // a byte is zero where the digit is '0'
+  const int last = (63 - std::countl_zero(nonzero)) / 8;
   if (e10 >= 0 && e10 < kDigits) {  // ddd.ddd
     const int whole = e10 + 1;
     std::memcpy(p, digits, 8);
@@ -104,21 +107,15 @@ char* formatFloat(char* p, float value) {
   return p + 1;
 }
 
-namespace {
-
 /// Collects a row's cells, each formatted into its own slot (formatFloat may write up to 20 bytes), then joins them: the cells do not depend on
-/// one another, so their digit arithmetic overlaps instead of waiting on the previous cell's length.
+/// one another, so their digit arithmetic overlaps instead of waiting on the previous cell's length. A cell
+/// whose value has the same bits as in the previous row keeps its text: many columns (references, funnel
+/// widths after they settle, efficiencies, flags) hold still for long stretches of a run.
 class RowWriter {
  public:
-  void value(float v) {
-    lengths_[count_] = static_cast<std::uint8_t>(formatFloat(cells_[count_], v) - cells_[count_]);
-    ++count_;
-  }
-  void value(std::uint64_t v) {
-    lengths_[count_] = static_cast<std::uint8_t>(std::to_chars(cells_[count_], cells_[count_] + kCell, v).ptr -
-                                                 cells_[count_]);
-    ++count_;
-  }
+  void begin() { count_ = 0; }
+  void value(float v) { value(static_cast<std::uint64_t>(std::bit_cast<std::uint32_t>(v)) | kFloatTag, v); }
+  void value(std::uint64_t v) { value(v, v); }
   template <std::size_t N>
   void values(const std::array<float, N>& a) {
     for (const float v : a) {
@@ -126,7 +123,7 @@ class RowWriter {
     }
   }
   /// Joins the cells with ',' and ends the line; @p out holds at least kMaxCsvRowChars.
-  std::size_t join(char* out) const {
+  std::size_t join(char* out) {
     char* p = out;
     for (std::size_t i = 0; i < count_; ++i) {
       std::memcpy(p, cells_[i], kCell);  // whole slot; the tail is overwritten by what follows
@@ -134,36 +131,43 @@ class RowWriter {
       *p++ = ',';
     }
     p[-1] = '\n';
+    primed_ = count_;
     return static_cast<std::size_t>(p - out);
   }
 
  private:
   static constexpr std::size_t kCell = 24;
   static constexpr std::size_t kMaxCells = 64;
+  static constexpr std::uint64_t kFloatTag = std::uint64_t{1} << 63U;  // a float's key never equals an integer's
   static_assert(kMaxCells * (kCell + 1) <= kMaxCsvRowChars);
-  char cells_[kMaxCells][kCell];
-  std::uint8_t lengths_[kMaxCells];
-  std::size_t count_ = 0;
-};
 
-}  // namespace
-
-std::string csvHeader() {
-  std::string h = "t_s,mode,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad,x_ref,y_ref,z_ref,roll_ref,pitch_ref,yaw_ref";
-  for (const char* prefix : {"e_", "delta_", "xi_", "s_"}) {
-    for (const char* ch : kChannelNames) {
-      h += std::string(",") + prefix + ch;
+  template <typename T>
+  void value(std::uint64_t key, T v) {
+    const std::size_t i = count_++;
+    if (i < primed_ && keys_[i] == key) {
+      return;
+    }
+    keys_[i] = key;
+    char* cell = cells_[i];
+    if constexpr (std::is_same_v<T, float>) {
+      lengths_[i] = static_cast<std::uint8_t>(formatFloat(cell, v) - cell);
+    } else {
+      lengths_[i] = static_cast<std::uint8_t>(std::to_chars(cell, cell + kCell, v).ptr - cell);
     }
   }
-  h += ",u1x,u1y,u1z,thrust_n,torque_roll_nm,torque_pitch_nm,torque_yaw_nm";
-  h += ",omega1,omega2,omega3,omega4,motor1,motor2,motor3,motor4,rho1,rho2,rho3,rho4";
-  h += ",funnel_events,funnel_event,saturated\n";
-  return h;
-}
 
-std::size_t formatCsvRow(const RecordRow& row, char* out, std::size_t capacity) {
+  char cells_[kMaxCells][kCell];
+  std::uint64_t keys_[kMaxCells];
+  std::uint8_t lengths_[kMaxCells];
+  std::size_t count_ = 0;
+  std::size_t primed_ = 0;  // cells [0, primed_) hold the previous row's text
+};
+
+namespace {
+
+void writeRow(RowWriter& w, const RecordRow& row) {
   const hal::TelemetrySnapshot& s = row.snapshot;
-  RowWriter w;
+  w.begin();
   w.value(s.time_s);
   w.value(static_cast<std::uint64_t>(s.mode));
   w.values(s.position_m);
@@ -182,7 +186,36 @@ std::size_t formatCsvRow(const RecordRow& row, char* out, std::size_t capacity) 
   w.value(static_cast<std::uint64_t>(s.funnel_events));
   w.value(static_cast<std::uint64_t>(s.funnel_event_mask));
   w.value(static_cast<std::uint64_t>(s.saturated));
-  return capacity >= kMaxCsvRowChars ? w.join(out) : 0;
+}
+
+}  // namespace
+
+std::string csvHeader() {
+  std::string h = "t_s,mode,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad,x_ref,y_ref,z_ref,roll_ref,pitch_ref,yaw_ref";
+  for (const char* prefix : {"e_", "delta_", "xi_", "s_"}) {
+    for (const char* ch : kChannelNames) {
+      h += std::string(",") + prefix + ch;
+    }
+  }
+  h += ",u1x,u1y,u1z,thrust_n,torque_roll_nm,torque_pitch_nm,torque_yaw_nm";
+  h += ",omega1,omega2,omega3,omega4,motor1,motor2,motor3,motor4,rho1,rho2,rho3,rho4";
+  h += ",funnel_events,funnel_event,saturated\n";
+  return h;
+}
+
+CsvRowFormatter::CsvRowFormatter() : writer_(std::make_unique<RowWriter>()) {}
+CsvRowFormatter::~CsvRowFormatter() = default;
+
+std::size_t CsvRowFormatter::format(const RecordRow& row, char* out, std::size_t capacity) {
+  if (capacity < kMaxCsvRowChars) {
+    return 0;
+  }
+  writeRow(*writer_, row);
+  return writer_->join(out);
+}
+
+std::size_t formatCsvRow(const RecordRow& row, char* out, std::size_t capacity) {
+  return CsvRowFormatter().format(row, out, capacity);
 }
 
 RunRecorder::RunRecorder(const std::filesystem::path& dir, bool write_csv)
@@ -239,6 +272,7 @@ void RunRecorder::writerLoop() {
   std::vector<char> buffer(kFlushAt + kMaxCsvRowChars);
   std::size_t used = 0;
   RecordRow row{};
+  CsvRowFormatter csv;
   auto flush = [&] {
     if (file_ != nullptr && used > 0 && std::fwrite(buffer.data(), 1, used, file_) != used) {
       io_error_.store(true);
@@ -248,7 +282,7 @@ void RunRecorder::writerLoop() {
   for (;;) {
     if (queue_.tryPop(row)) {
       if (file_ != nullptr) {
-        used += formatCsvRow(row, buffer.data() + used, kMaxCsvRowChars);
+        used += csv.format(row, buffer.data() + used, kMaxCsvRowChars);
         if (used >= kFlushAt) {
           flush();
         }

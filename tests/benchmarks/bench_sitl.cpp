@@ -2,6 +2,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+
 #include <filesystem>
 
 #include "funnelfc/control/control_chain.hpp"
@@ -67,7 +69,9 @@ void BM_PlantPeriod(benchmark::State& state) {
 }
 BENCHMARK(BM_PlantPeriod);
 
-/// One telemetry.csv row, formatted from a snapshot of the paper run.
+/// One telemetry.csv row in a stream (CsvRowFormatter, as the recorder formats), worst case: every value of the
+/// row differs from the previous row's, so no cell is reused. In the paper run about a quarter of the cells hold
+/// still from one row to the next and cost nothing; the closed-loop benchmark below shows the real mix.
 void BM_CsvRow(benchmark::State& state) {
   funnelfc::sim::RecordRow row{};
   row.snapshot.time_s = 41.237F;
@@ -83,10 +87,38 @@ void BM_CsvRow(benchmark::State& state) {
   row.snapshot.motors.rotor_speed_rad_s = {1034.5F, 1012.25F, 1075.125F, 1101.0625F};
   row.snapshot.motors.normalized = {0.7389F, 0.723F, 0.7679F, 0.7864F};
   row.efficiency = {0.85F, 0.8F, 0.75F, 0.7F};
+  // Two rows whose every cell differs (each float one ulp apart, every counter and flag changed), alternated.
+  funnelfc::sim::RecordRow other = row;
+  auto nudge = [](auto& values) {
+    for (float& v : values) {
+      v = std::nextafter(v, 1e30F);
+    }
+  };
+  other.snapshot.time_s = std::nextafter(row.snapshot.time_s, 1e30F);
+  other.snapshot.mode = funnelfc::hal::TaskMode::Failsafe;
+  nudge(other.snapshot.position_m);
+  nudge(other.snapshot.attitude_rad);
+  nudge(other.snapshot.reference);
+  nudge(other.snapshot.error);
+  nudge(other.snapshot.delta);
+  nudge(other.snapshot.xi);
+  nudge(other.snapshot.surface);
+  nudge(other.snapshot.accel_cmd_m_s2);
+  other.snapshot.thrust_n = std::nextafter(row.snapshot.thrust_n, 1e30F);
+  nudge(other.snapshot.torque_nm);
+  nudge(other.snapshot.motors.rotor_speed_rad_s);
+  nudge(other.snapshot.motors.normalized);
+  nudge(other.efficiency);
+  other.snapshot.funnel_events = 1;
+  other.snapshot.funnel_event_mask = 1;
+  other.snapshot.saturated = 1;
+  funnelfc::sim::CsvRowFormatter csv;
   char buffer[funnelfc::sim::kMaxCsvRowChars];
+  bool flip = false;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(funnelfc::sim::formatCsvRow(row, buffer, sizeof buffer));
+    benchmark::DoNotOptimize(csv.format(flip ? other : row, buffer, sizeof buffer));
     benchmark::ClobberMemory();
+    flip = !flip;
   }
 }
 BENCHMARK(BM_CsvRow);

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <thread>
 
@@ -28,16 +29,37 @@ struct RecordRow {
 /// of room, which may be scribbled past the end. The relative rounding error is at most 5e-8, float's own precision; an exact round trip of every float
 /// would need 9 digits, so bit-exact comparisons use the binary snapshots, not the CSV text.
 char* formatFloat(char* out, float value);
-/// Formats @p row as one CSV line (with '\n') into @p out; returns the characters written.
-std::size_t formatCsvRow(const RecordRow& row, char* out, std::size_t capacity);
 inline constexpr std::size_t kMaxCsvRowChars = 2048;
+
+class RowWriter;
+
+/// Formats rows of one CSV stream. It keeps the previous row's cells and formats again only the values whose
+/// bits changed, so a stream costs less than its rows formatted one by one; the text is the same.
+class CsvRowFormatter {
+ public:
+  CsvRowFormatter();
+  ~CsvRowFormatter();
+  CsvRowFormatter(const CsvRowFormatter&) = delete;
+  CsvRowFormatter& operator=(const CsvRowFormatter&) = delete;
+  /// Formats @p row as one CSV line (with '\n') into @p out; returns the characters written, 0 when
+  /// @p capacity is below kMaxCsvRowChars.
+  std::size_t format(const RecordRow& row, char* out, std::size_t capacity);
+
+ private:
+  std::unique_ptr<RowWriter> writer_;
+};
+
+/// Formats @p row alone as one CSV line (with '\n') into @p out; returns the characters written.
+std::size_t formatCsvRow(const RecordRow& row, char* out, std::size_t capacity);
 
 /// Telemetry sink of a run folder: publish() never blocks; a writer thread drains the queue into telemetry.csv
 /// (optional) and flight_log.bin (the binary log that funnel-replay reads). Each file is written as
 /// `<name>.partial` and renamed by close().
 class RunRecorder {
  public:
-  static constexpr std::size_t kQueueCapacity = 8192;
+  /// 2048 rows (about 0.8 MB): 2 s at 1 kHz, 0.25 s at 8 kHz of writer stall before a row is dropped, and small
+  /// enough to stay in cache between the task and the writer.
+  static constexpr std::size_t kQueueCapacity = 2048;
 
   /// Records into @p dir; throws std::runtime_error with one line when a file cannot be created.
   RunRecorder(const std::filesystem::path& dir, bool write_csv);

@@ -30,11 +30,11 @@ class SpscQueue {
     }
     std::memcpy(slots_[head & kMask].bytes, &value, sizeof(T));
     head_.store(head + 1, std::memory_order_release);
-    // The next slot's lines were last read by the consumer's core: ask for them now, so the ownership
-    // transfer overlaps the producer's next period instead of stalling its next push.
+    // The next slot's lines were last read by the consumer's core: ask for them now, for writing, so the
+    // ownership transfer overlaps the producer's next period instead of stalling its next push.
     const unsigned char* next = slots_[(head + 1) & kMask].bytes;
     for (std::size_t offset = 0; offset < sizeof(T); offset += kLine) {
-      __builtin_prefetch(next + offset, 1);
+      prefetchForWrite(next + offset);
     }
     return true;
   }
@@ -70,6 +70,17 @@ class SpscQueue {
   static constexpr std::size_t capacity() { return Capacity; }
 
  private:
+  /// PREFETCHW on x86-64: the line arrives owned (exclusive), not shared. GCC's __builtin_prefetch(p, 1) emits
+  /// it only when the target flags name the feature, and a shared line still costs an invalidation round trip
+  /// at the store. Elsewhere the builtin's write hint.
+  static void prefetchForWrite(const unsigned char* p) {
+#if defined(__x86_64__)
+    asm volatile("prefetchw %0" : : "m"(*p));
+#else
+    __builtin_prefetch(p, 1);
+#endif
+  }
+
   static constexpr std::size_t kMask = Capacity - 1;
   static constexpr std::size_t kLine = 64;
   alignas(kLine) std::atomic<std::size_t> head_{0};

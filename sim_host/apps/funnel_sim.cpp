@@ -99,6 +99,8 @@ int main(int argc, char** argv) {
   bool no_flight_log = false;
   bool dds = false;
   funnelfc::sim::DdsOptions dds_options;
+  bool await_arm = false;
+  std::optional<double> await_timeout_s;
   bool quiet = false;
   bool check = false;
   bool realtime = false;
@@ -125,6 +127,10 @@ int main(int argc, char** argv) {
   app.add_option("--dds-namespace", dds_options.ns, "vehicle namespace of the topics (default quad0)");
   app.add_option("--dds-profile", dds_options.profile_file, "Fast DDS XML profile file overriding the QoS");
   app.add_option("--dds-decimation", dds_options.decimation, "publish every N-th control step (default 1)");
+  app.add_flag("--await-arm", await_arm,
+               "with --dds: start disarmed, wait for ARM on rt/<namespace>/command (SET_SCENARIO may come first), "
+               "then hold the starting point until START");
+  app.add_option("--await-timeout", await_timeout_s, "give up waiting for ARM after this many seconds (default: never)");
   if (const std::optional<int> done = funnelfc::apps::parseCommandLine(app, argc, argv, "funnel-sim")) {
     return *done;
   }
@@ -151,6 +157,17 @@ int main(int argc, char** argv) {
     options.duration_s = duration_s;
     if (dds) {
       options.dds = dds_options;
+    }
+    options.await_arm = await_arm;
+    if (await_timeout_s) {
+      if (!(*await_timeout_s > 0.0 && *await_timeout_s <= 1e6)) {
+        throw funnelfc::sim::ConfigError("--await-timeout: value " + funnelfc::sim::showNumber(*await_timeout_s) +
+                                         " is not allowed (expected a time in (0, 1e6] s)");
+      }
+      if (!await_arm) {
+        throw funnelfc::sim::ConfigError("--await-timeout: only with --await-arm");
+      }
+      options.await_timeout_s = *await_timeout_s;
     }
     options.write_csv = !no_csv;
     options.write_flight_log = !no_flight_log;

@@ -14,6 +14,7 @@
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <thread>
 
 #include "funnelfc/dds/dds_publisher.hpp"
 #include "funnelfc/hal/host/lockstep_board.hpp"
@@ -91,6 +92,12 @@ void writeJsonAtomically(const std::filesystem::path& path, const nlohmann::json
   std::filesystem::rename(tmp, path);
 }
 
+/// What the commands before the run decided (await mode).
+struct PreRunCommands {
+  std::uint32_t last_applied = 0;  ///< sequence of the last command carried out (the ARM)
+  bool hold_until_start = false;   ///< armed by command: the mission starts with START
+};
+
 /// The task's telemetry sink in a run: the run recorder and the DDS publisher, each optional. The task sees the
 /// recorder's answer only, so its snapshot (and every control output) is the same with DDS on or off; the
 /// publisher counts its own drops.
@@ -134,9 +141,12 @@ static_assert(hal::TelemetrySink<RunSink>);
 template <class Board>
 class Session {
  public:
-  Session(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Board& board, RunSink& sink)
-      : sc_(sc), opt_(opt), cfg_(cfg), board_(board), sink_(sink), recorder_(sink.recorder()), task_(board),
-        plant_(sc.plant, sc.initial) {
+  /// @p commands: what came before the run on DDS (the ARM that started it, in await mode).
+  Session(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Board& board, RunSink& sink,
+          const PreRunCommands& commands)
+      : sc_(sc), opt_(opt), cfg_(cfg), board_(board), sink_(sink), recorder_(sink.recorder()), bus_(sink.bus()),
+        task_(board), plant_(sc.plant, sc.initial), mission_(cfg.trajectory), last_applied_(commands.last_applied),
+        running_(!commands.hold_until_start) {
     if (opt.faults && !sc.faults.steps.empty()) {
       env_.efficiency = &sc.faults;
       onset_ = sc.faults.steps.front().time_s;
@@ -168,6 +178,9 @@ class Session {
   /// Samples the plant at @p now_us and arms the task.
   void arm(std::uint64_t now_us) {
     board_.sensors().set(sampleFromPlant(plant_.state(), now_us));
+    if (!running_) {  // armed by command: hold the mission's starting point until START
+      task_.setTrajectory(holdReference(mission_, 0.0F));
+    }
     const task::TaskError armed = task_.arm();
     if (armed != task::TaskError::None) {
       throw RunError(startErrorLine(sc_, cfg_, armed, task_.startResult()));
@@ -188,6 +201,9 @@ class Session {
   /// Plant period @p k with a control step at clock time @p now_us.
   void controlPeriod(std::uint64_t k, std::uint64_t now_us) {
     const double t = time(k);
+    if (bus_ != nullptr) {
+      applyCommands(now_us);
+    }
     board_.sensors().set(sampleFromPlant(plant_.state(), now_us));
     const bool publishing = recorder_ != nullptr || sink_.bus() != nullptr;
     const RotorArray rho = publishing && env_.efficiency != nullptr ? env_.efficiency->evaluate(t)
@@ -202,7 +218,7 @@ class Session {
     task_.step();
     metrics_->add(task_.snapshot(), t);
     hashOutputs(task_.snapshot());
-    if (sink_.bus() != nullptr) {
+    if (bus_ != nullptr) {
       std::uint32_t faults = 0;
       if (rho[0] < 1.0 || rho[1] < 1.0 || rho[2] < 1.0 || rho[3] < 1.0) {
         faults |= dds::kFaultRotorEfficiency;
@@ -213,7 +229,7 @@ class Session {
       if (task_.mode() == hal::TaskMode::Failsafe) {
         faults |= dds::kFaultFailsafe;
       }
-      sink_.bus()->publishStatus(dds::makeStatusReport(task_.snapshot(), true, faults, 0));
+      bus_->publishStatus(dds::makeStatusReport(task_.snapshot(), running_, faults, last_applied_));
     }
     stepPlant(t);
     report(k);
@@ -234,10 +250,117 @@ class Session {
   }
 
   [[nodiscard]] std::uint64_t steps() const { return steps_; }
+  /// A DISARM command ended the run.
+  [[nodiscard]] bool ended() const { return ended_; }
   [[nodiscard]] std::uint32_t periodUs() const { return period_us_; }
 
  private:
   [[nodiscard]] double time(std::uint64_t k) const { return static_cast<double>(k * period_us_) * 1e-6; }
+
+  /// Carries out the commands DDS accepted, before this period's step (docs/design.md, "Commands"):
+  ///  - STOP: hold the reference where it is now; the mission's clock stops;
+  ///  - SET_SETPOINT: a smooth move (control::smoothMove) from the reference to the setpoint, then hold it;
+  ///    the mission's clock stops;
+  ///  - START: a smooth move back to where the mission stopped, then the mission goes on from there;
+  ///  - DISARM: motors stopped, and the run ends after this period;
+  ///  - ARM, SET_SCENARIO: the run is armed already; reported as not applied.
+  /// A funnel that a reference change puts at its guard is re-widened without a funnel event.
+  void applyCommands(std::uint64_t now_us) {
+    const float t_s = static_cast<float>(now_us - task_.armedAtUs()) * 1e-6F;  // the next step's time_s
+    if (moving_ && t_s >= move_end_s_) {
+      task_.setTrajectory(after_move_);
+      moving_ = false;
+    }
+    dds::Command c;
+    while (bus_->pollCommand(c)) {
+      switch (c.kind) {
+        case dds::CommandKind::Stop:
+          pause(t_s);
+          task_.setTrajectory(holdAt(referenceAt(t_s)));
+          break;
+        case dds::CommandKind::SetSetpoint: {
+          pause(t_s);
+          const std::array<float, 4> from = referenceAt(t_s);
+          std::array<float, 4> to = {c.position_m[0], c.position_m[1], c.position_m[2], c.yaw_rad};
+          to[3] = from[3] + control::wrapAngle(to[3] - from[3]);  // the short way round
+          move(from, to, t_s, holdAt(to));
+          break;
+        }
+        case dds::CommandKind::Start:
+          if (!running_) {
+            const float mission_s = paused_at_s_ - mission_delay_s_;  // where the mission's clock stopped
+            const std::array<float, 4> from = referenceAt(t_s);
+            const std::array<float, 4> to = valuesAt(mission_, mission_s);
+            const float end_s = t_s + moveDuration(from, to);
+            mission_delay_s_ = end_s - mission_s;
+            move(from, to, t_s, control::delayed(mission_, mission_delay_s_));
+            running_ = true;
+          }
+          break;
+        case dds::CommandKind::Disarm:
+          task_.disarm();
+          running_ = false;
+          ended_ = true;
+          break;
+        case dds::CommandKind::Arm:
+        case dds::CommandKind::SetScenario:
+          bus_->reportNotApplied(c.sequence, "command " + std::to_string(c.sequence) + " (" +
+                                                 dds::commandKindName(c.kind) +
+                                                 "): not applied (the run is armed already)");
+          break;
+      }
+      last_applied_ = c.sequence;
+    }
+  }
+
+  /// The mission's clock stops at @p t_s (if it runs); a move under way is dropped.
+  void pause(float t_s) {
+    if (running_) {
+      paused_at_s_ = t_s;
+      running_ = false;
+    }
+    moving_ = false;
+  }
+
+  /// From @p from to @p to starting at @p t0_s, then @p after. No move when they are (nearly) the same.
+  void move(const std::array<float, 4>& from, const std::array<float, 4>& to, float t0_s,
+            const control::Trajectory& after) {
+    const float duration_s = moveDuration(from, to);
+    if (duration_s <= 0.0F) {
+      task_.setTrajectory(after);
+      return;
+    }
+    task_.setTrajectory(control::smoothMove(from, to, t0_s, duration_s));
+    after_move_ = after;
+    move_end_s_ = t0_s + duration_s;
+    moving_ = true;
+  }
+
+  /// Long enough that the move's peak speed 2|Δ|/T stays within kMoveSpeed and kMoveYawRate, at least
+  /// kMinMove; 0 when there is nothing to move.
+  static float moveDuration(const std::array<float, 4>& from, const std::array<float, 4>& to) {
+    const float distance_m = std::hypot(to[0] - from[0], to[1] - from[1], to[2] - from[2]);
+    const float turn_rad = std::fabs(to[3] - from[3]);
+    if (distance_m < kMoveEpsilon && turn_rad < kMoveEpsilon) {
+      return 0.0F;
+    }
+    return std::max({kMinMoveS, 2.0F * distance_m / kMoveSpeedMS, 2.0F * turn_rad / kMoveYawRateRadS});
+  }
+
+  [[nodiscard]] std::array<float, 4> referenceAt(float t_s) const { return valuesAt(task_.trajectory(), t_s); }
+  static std::array<float, 4> valuesAt(const control::Trajectory& trajectory, float t_s) {
+    return {trajectory.evaluate(0, t_s).value, trajectory.evaluate(1, t_s).value, trajectory.evaluate(2, t_s).value,
+            trajectory.evaluate(3, t_s).value};
+  }
+  static control::Trajectory holdAt(const std::array<float, 4>& p) { return control::holdAt(p[0], p[1], p[2], p[3]); }
+  static control::Trajectory holdReference(const control::Trajectory& trajectory, float t_s) {
+    return holdAt(valuesAt(trajectory, t_s));
+  }
+
+  static constexpr float kMoveSpeedMS = 0.5F;      // peak speed of a commanded move [m/s] (the paper's path speed)
+  static constexpr float kMoveYawRateRadS = 0.5F;  // peak yaw rate of a commanded move [rad/s]
+  static constexpr float kMinMoveS = 1.0F;         // shortest move [s]
+  static constexpr float kMoveEpsilon = 1e-4F;     // closer than this [m, rad]: no move
 
   void stepPlant(double t) {
     const hal::MotorCommand& cmd = board_.motors().latest();
@@ -274,8 +397,18 @@ class Session {
   Board& board_;
   RunSink& sink_;
   RunRecorder* recorder_;
+  dds::DdsPublisher* bus_;
   task::ControlTask<Board> task_;
   Plant plant_;
+  control::Trajectory mission_;  // the scenario's reference, with the mission clock from 0
+  std::uint32_t last_applied_ = 0;
+  bool running_ = true;          // the mission's clock runs (START applied, no STOP or setpoint since)
+  bool ended_ = false;
+  float paused_at_s_ = 0.0F;     // controller time at which the mission's clock stopped
+  float mission_delay_s_ = 0.0F; // the task follows delayed(mission_, this) while the mission runs
+  bool moving_ = false;          // a commanded move is under way
+  float move_end_s_ = 0.0F;
+  control::Trajectory after_move_{};
   PlantEnvironment env_{};
   double onset_ = -1.0;
   std::uint32_t period_us_ = 1000;
@@ -286,12 +419,13 @@ class Session {
   Clock::time_point next_report_ = Clock::now() + std::chrono::seconds(1);
 };
 
-RunMetrics runLockstep(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink) {
+RunMetrics runLockstep(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink,
+                       const PreRunCommands& commands) {
   hal::host::LockstepBoard<RunSink> board(sink);
-  Session<hal::host::LockstepBoard<RunSink>> session(sc, opt, cfg, board, sink);
+  Session<hal::host::LockstepBoard<RunSink>> session(sc, opt, cfg, board, sink, commands);
   board.clock().setUs(0);
   session.arm(0);
-  for (std::uint64_t k = 0; k < session.steps(); ++k) {
+  for (std::uint64_t k = 0; k < session.steps() && !session.ended(); ++k) {
     const std::uint64_t now_us = k * session.periodUs();
     board.clock().setUs(now_us);
     session.controlPeriod(k, now_us);
@@ -337,9 +471,10 @@ class RealtimeEnvironment {
   std::vector<std::string> notes_;
 };
 
-RunMetrics runRealtime(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink) {
+RunMetrics runRealtime(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink,
+                       const PreRunCommands& commands) {
   hal::host::RealtimeBoard<RunSink> board(sink);
-  Session<hal::host::RealtimeBoard<RunSink>> session(sc, opt, cfg, board, sink);
+  Session<hal::host::RealtimeBoard<RunSink>> session(sc, opt, cfg, board, sink, commands);
   const std::uint64_t steps = session.steps();
   std::vector<std::uint64_t> wake_latency_ns;  // allocated before the loop starts
   std::vector<std::uint64_t> start_ns;
@@ -353,13 +488,13 @@ RunMetrics runRealtime(const Scenario& sc, const RunOptions& opt, const task::Ta
   task::Pacer pacer;
   pacer.start(t0, period_ns, opt.late_policy);
   std::uint64_t k = 0;
-  while (k < steps) {
+  while (k < steps && !session.ended()) {
     const std::uint64_t deadline = pacer.deadline();
     hal::host::MonotonicClock::sleepUntilNs(deadline);
     const std::uint64_t woke = board.clock().nowNs();
     wake_latency_ns.push_back(woke - deadline);
     const task::PacerTick tick = pacer.due(woke);
-    for (std::uint32_t i = 0; i < tick.run && k < steps; ++i, ++k) {
+    for (std::uint32_t i = 0; i < tick.run && k < steps && !session.ended(); ++i, ++k) {
       const std::uint64_t now = board.clock().nowNs();
       start_ns.push_back(now);
       session.controlPeriod(k, now / 1000U);
@@ -387,8 +522,49 @@ RunMetrics runRealtime(const Scenario& sc, const RunOptions& opt, const task::Ta
   return m;
 }
 
-RunMetrics runLoop(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink) {
-  return opt.realtime ? runRealtime(sc, opt, cfg, sink) : runLockstep(sc, opt, cfg, sink);
+RunMetrics runLoop(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink,
+                   const PreRunCommands& commands) {
+  return opt.realtime ? runRealtime(sc, opt, cfg, sink, commands) : runLockstep(sc, opt, cfg, sink, commands);
+}
+
+/// Await mode: publishes a disarmed status and carries out commands until ARM. SET_SCENARIO replaces
+/// @p scenario (a file that does not load is reported as not applied, with the loader's line); DISARM changes
+/// nothing; START, STOP and SET_SETPOINT are refused by the rules while disarmed.
+PreRunCommands awaitArm(dds::DdsPublisher& bus, const RunOptions& opt, Scenario& scenario) {
+  PreRunCommands pre;
+  pre.hold_until_start = true;
+  const auto begin = Clock::now();
+  dds::StatusReport idle{};
+  idle.mode = hal::TaskMode::Disarmed;
+  for (;;) {
+    dds::Command c;
+    bool armed = false;
+    while (!armed && bus.pollCommand(c)) {
+      if (c.kind == dds::CommandKind::Arm) {
+        armed = true;
+      } else if (c.kind == dds::CommandKind::SetScenario) {
+        try {
+          scenario = loadScenario(std::filesystem::path(std::string(c.scenarioPath())));
+        } catch (const ConfigError& e) {
+          bus.reportNotApplied(c.sequence, "command " + std::to_string(c.sequence) + " (SET_SCENARIO): " + e.what());
+        }
+      } else if (c.kind != dds::CommandKind::Disarm) {
+        bus.reportNotApplied(c.sequence, "command " + std::to_string(c.sequence) + " (" +
+                                             dds::commandKindName(c.kind) + "): not applied (disarmed)");
+      }
+      pre.last_applied = c.sequence;
+    }
+    if (armed) {
+      return pre;
+    }
+    idle.last_applied_sequence = pre.last_applied;
+    bus.publishStatus(idle);
+    const double waited_s = std::chrono::duration<double>(Clock::now() - begin).count();
+    if (opt.await_timeout_s > 0.0 && waited_s >= opt.await_timeout_s) {
+      throw RunError("--await-timeout: no ARM command within " + show(opt.await_timeout_s) + " s");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
 }
 
 }  // namespace
@@ -437,14 +613,9 @@ hal::SensorSnapshot sampleFromPlant(const PlantState& state, std::uint64_t times
 }
 
 RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
-  const Scenario* scenario = &sc;
-  Scenario adjusted;
-  if (opt.duration_s) {
-    adjusted = sc;
-    adjusted.duration_s = *opt.duration_s;
-    scenario = &adjusted;
+  if (opt.await_arm && !opt.dds) {
+    throw RunError("--await-arm: needs --dds (the ARM command arrives on DDS)");
   }
-  task::TaskConfig cfg = effectiveConfig(sc, opt);
   if (!opt.out_dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(opt.out_dir, ec);
@@ -458,6 +629,32 @@ RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
       std::filesystem::remove(opt.out_dir / name, ec);
     }
   }
+  std::unique_ptr<dds::DdsPublisher> bus;
+  if (opt.dds) {
+    try {
+      bus = std::make_unique<dds::DdsPublisher>(opt.dds->domain_id, opt.dds->ns, opt.dds->profile_file,
+                                                opt.dds->decimation);
+    } catch (const std::runtime_error& e) {
+      throw RunError(std::string("--dds: ") + e.what());
+    }
+  }
+  // The scenario flown: a SET_SCENARIO before ARM may replace the one given.
+  std::optional<Scenario> replaced;
+  PreRunCommands pre;
+  if (opt.await_arm) {
+    Scenario loaded = sc;
+    pre = awaitArm(*bus, opt, loaded);
+    replaced = std::move(loaded);
+  }
+  const Scenario& flown = replaced ? *replaced : sc;
+  const Scenario* scenario = &flown;
+  Scenario adjusted;
+  if (opt.duration_s) {
+    adjusted = flown;
+    adjusted.duration_s = *opt.duration_s;
+    scenario = &adjusted;
+  }
+  task::TaskConfig cfg = effectiveConfig(flown, opt);
   const auto t0 = Clock::now();
   RunResult result;
   std::unique_ptr<RunRecorder> recorder;  // on the heap: its queue is megabytes
@@ -468,17 +665,8 @@ RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
       throw RunError(e.what());
     }
   }
-  std::unique_ptr<dds::DdsPublisher> bus;
-  if (opt.dds) {
-    try {
-      bus = std::make_unique<dds::DdsPublisher>(opt.dds->domain_id, opt.dds->ns, opt.dds->profile_file,
-                                                opt.dds->decimation);
-    } catch (const std::runtime_error& e) {
-      throw RunError(std::string("--dds: ") + e.what());
-    }
-  }
   RunSink sink(recorder.get(), bus.get());
-  result.metrics = runLoop(*scenario, opt, cfg, sink);
+  result.metrics = runLoop(*scenario, opt, cfg, sink, pre);
   if (bus) {
     bus->shutdown();
     result.dds_published = bus->telemetryPublished();
@@ -493,7 +681,7 @@ RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
   RunMetrics& m = result.metrics;
   m.wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
   m.realtime_factor = m.wall_time_s > 0.0 ? scenario->duration_s / m.wall_time_s : 0.0;
-  m.scenario = sc.name;
+  m.scenario = flown.name;
   m.switching = switchingName(cfg.controller.settings.switching);
   m.duration_s = scenario->duration_s;
   m.position_divider = cfg.position_divider;

@@ -240,5 +240,55 @@ TEST_F(ControlTaskTest, RefusedSnapshotsAreCountedNotBlocking) {
   EXPECT_EQ(board.telemetry_.published.back().telemetry_drops, 3U);
 }
 
+
+TEST_F(ControlTaskTest, ANewReferenceStartsNewFunnelsFromTheErrorsAgainstItWithoutAFunnelEvent) {
+  // GIVEN a task that has flown long enough for its funnels to have narrowed, the vehicle held where it is
+  for (int k = 0; k < 5000; ++k) {
+    period();
+  }
+  const hal::TelemetrySnapshot before = task.snapshot();
+  const float narrow_x = before.delta[control::kX];
+  // WHEN the reference jumps 3 m away in x (far outside the narrowed funnel)
+  const float x_target = board.sensors_.sample.position_m[0] + 3.0F;
+  task.setTrajectory(control::holdAt(x_target, 0.0F, 1.0F, 0.0F));
+  period();
+  // THEN the step starts a funnel around the new error instead of counting an event, and the motors stay sane
+  const hal::TelemetrySnapshot& s = task.snapshot();
+  EXPECT_EQ(s.funnel_events, before.funnel_events);
+  EXPECT_EQ(s.funnel_event_mask, 0U);
+  EXPECT_FLOAT_EQ(s.reference[control::kX], x_target);
+  EXPECT_GT(s.delta[control::kX], std::fabs(s.error[control::kX]));  // inside the new funnel
+  EXPECT_GT(s.delta[control::kX], narrow_x);
+  EXPECT_TRUE(finiteAndSafe(board.motors_.written.back()));
+  // and only that step: the next one keeps the new funnel shrinking from there
+  const float delta_after = s.delta[control::kX];
+  period();
+  EXPECT_LT(task.snapshot().delta[control::kX], delta_after);
+}
+
+TEST_F(ControlTaskTest, ANewReferenceKeepsTheFunnelEventsCountedSoFar) {
+  // GIVEN a funnel event (a position jump the funnel cannot hold)
+  period();
+  board.sensors_.sample.position_m[0] += 5.0F;
+  period();
+  const std::uint32_t events = task.snapshot().funnel_events;
+  ASSERT_GT(events, 0U);
+  // WHEN the reference changes THEN the count since arming stays
+  task.setTrajectory(control::holdAt(0.0F, 0.0F, 1.0F, 0.0F));
+  period();
+  EXPECT_GE(task.snapshot().funnel_events, events);
+}
+
+TEST_F(ControlTaskTest, ANewReferenceWhileInFailsafeChangesNothingUntilRearmed) {
+  period();
+  board.sensors_.sample.position_m[0] = kNaN;
+  period();
+  ASSERT_EQ(task.mode(), hal::TaskMode::Failsafe);
+  task.setTrajectory(control::holdAt(1.0F, 1.0F, 1.0F, 0.0F));
+  period();
+  EXPECT_EQ(task.mode(), hal::TaskMode::Failsafe);
+  EXPECT_EQ(board.motors_.written.back().normalized, hal::MotorCommand{}.normalized);
+}
+
 }  // namespace
 }  // namespace funnelfc::task

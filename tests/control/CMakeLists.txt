@@ -10,4 +10,5 @@ funnelfc_add_gtest(test_control
     test_attitude_reference.cpp
     test_mixer.cpp
     test_control_chain.cpp
+    test_trajectory.cpp
   LIBS funnelfc_control)

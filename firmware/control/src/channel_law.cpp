@@ -12,15 +12,17 @@ void ChannelLaw::configure(const ChannelGains& gains, const ChannelSettings& set
   events_ = 0;
 }
 
-StartResult ChannelLaw::start(float t_s, float e0) {
-  events_ = 0;
+StartResult ChannelLaw::start(float t_s, float e0, bool restart) {
+  if (!restart) {
+    events_ = 0;
+  }
   if (!std::isfinite(e0)) {
     return StartResult::NonFiniteError;
   }
   FunnelParams params = gains_.funnel;
   const float magnitude = std::fabs(e0);
   if (params.delta0 <= magnitude) {
-    if (!settings_.widen_initial_funnel) {
+    if (!settings_.widen_initial_funnel && !restart) {
       return StartResult::InitialErrorOutsideFunnel;
     }
     params.delta0 = 1.2F * magnitude;  // SPEC §3: the documented remedy δ0 = max(δ0, 1.2·|e(0)|)

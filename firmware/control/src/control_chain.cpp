@@ -54,10 +54,11 @@ void ControlChain::configure(const ControllerConfig& config) {
   angular_drag_per_inertia_ = v.angular_drag.cwiseQuotient(in);
 }
 
-ChainStartResult ControlChain::start(float t_s, const VehicleState& state, const Trajectory& trajectory) {
+ChainStartResult ControlChain::start(float t_s, const VehicleState& state, const Trajectory& trajectory,
+                                     bool restart) {
   ChainStartResult result{};
   auto startChannel = [&](Channel channel, float e0) -> bool {
-    result = {laws_[channel].start(t_s, e0), channel, e0};
+    result = {laws_[channel].start(t_s, e0, restart), channel, e0};
     return result.result == StartResult::Ok;
   };
 

@@ -1,6 +1,7 @@
 #include "funnelfc/control/trajectory.hpp"
 
 #include <cmath>
+#include <numbers>
 
 namespace funnelfc::control {
 
@@ -13,6 +14,40 @@ AxisReference Trajectory::evaluate(int axis, float t_s) const {
   const float s = a.amplitude * std::sin(angle);
   const float c = a.amplitude * std::cos(angle);
   return {a.offset + a.slope * t_s + s, a.slope + a.omega * c, -a.omega * a.omega * s};
+}
+
+Trajectory holdAt(float x_m, float y_m, float z_m, float yaw_rad) {
+  Trajectory t{};
+  t.axes[0].offset = x_m;
+  t.axes[1].offset = y_m;
+  t.axes[2].offset = z_m;
+  t.axes[3].offset = yaw_rad;
+  return t;
+}
+
+Trajectory smoothMove(const std::array<float, 4>& from, const std::array<float, 4>& to, float t0_s,
+                      float duration_s) {
+  constexpr float kTwoPi = 2.0F * std::numbers::pi_v<float>;
+  Trajectory t{};
+  for (std::size_t i = 0; i < t.axes.size(); ++i) {
+    const float delta = to[i] - from[i];
+    AxisTrajectory& a = t.axes[i];
+    a.slope = delta / duration_s;
+    a.offset = from[i] - a.slope * t0_s;
+    a.omega = kTwoPi / duration_s;
+    a.phase = -a.omega * t0_s;
+    a.amplitude = -delta / kTwoPi;
+  }
+  return t;
+}
+
+Trajectory delayed(const Trajectory& trajectory, float delay_s) {
+  Trajectory out = trajectory;
+  for (AxisTrajectory& a : out.axes) {
+    a.offset -= a.slope * delay_s;  // offset + slope·(t − d) = (offset − slope·d) + slope·t
+    a.phase -= a.omega * delay_s;   // sin(ω(t − d) + φ) = sin(ωt + (φ − ωd))
+  }
+  return out;
 }
 
 }  // namespace funnelfc::control

@@ -232,6 +232,14 @@ bool DdsPublisher::publishStatus(const StatusReport& report) { return impl_->sta
 
 bool DdsPublisher::pollCommand(Command& out) { return impl_->command_queue.tryPop(out); }
 
+void DdsPublisher::reportNotApplied(std::uint32_t sequence, std::string reason) {
+  {
+    const std::lock_guard lock(impl_->mutex);
+    impl_->validator.reject(sequence, std::move(reason));
+  }
+  impl_->command_event.store(true, std::memory_order_release);
+}
+
 void DdsPublisher::start() {
   Impl& m = *impl_;
   if (m.started || m.shut) {

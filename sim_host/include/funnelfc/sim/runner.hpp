@@ -41,7 +41,11 @@ struct RunOptions {
   std::filesystem::path out_dir;                   ///< run folder: metrics.json, flight_log.bin, telemetry.csv
   bool write_csv = true;                           ///< record telemetry.csv (needs out_dir)
   bool write_flight_log = true;                    ///< record flight_log.bin for funnel-replay (needs out_dir)
-  std::optional<DdsOptions> dds;                   ///< also publish telemetry and status on DDS
+  std::optional<DdsOptions> dds;                   ///< also publish telemetry and status on DDS, take commands
+  /// With dds: start disarmed and wait for an ARM command (SET_SCENARIO may change the scenario first); after
+  /// ARM hold the reference's starting point until START. Without it the run is armed and started at once.
+  bool await_arm = false;
+  double await_timeout_s = 0.0;                    ///< give up waiting for ARM after this [s]; 0: wait for ever
   std::function<void(double sim_s, double total_s)> progress;  ///< called about once a second of wall time
 };
 

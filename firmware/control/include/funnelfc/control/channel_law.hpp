@@ -64,7 +64,9 @@ class ChannelLaw {
   void configure(const ChannelGains& gains, const ChannelSettings& settings);
 
   /// Starts the funnel at @p t_s with the initial error @p e0; refuses δ0 ≤ |e0| unless widening is on.
-  [[nodiscard]] StartResult start(float t_s, float e0);
+  /// With @p restart (in flight, after the reference changed) it widens as needed instead of refusing, and
+  /// keeps the funnel-event count.
+  [[nodiscard]] StartResult start(float t_s, float e0, bool restart = false);
 
   /// Computes U for error @p e, rate @p e_dot and reference acceleration @p ref_accel at @p t_s.
   /// On a funnel event the funnel is re-widened from the current error (counted in the status).

@@ -30,4 +30,15 @@ struct Trajectory {
   [[nodiscard]] AxisReference evaluate(int axis, float t_s) const;
 };
 
+/// A constant reference: hold x, y, z [m] and yaw [rad] (rates and accelerations zero).
+[[nodiscard]] Trajectory holdAt(float x_m, float y_m, float z_m, float yaw_rad);
+/// A smooth move from @p from to @p to (x, y, z [m], yaw [rad]) over [t0_s, t0_s + duration_s]:
+/// v = from + Δ·(τ − sin(2πτ)/(2π)), τ = (t − t0)/T. Velocity and acceleration are zero at both ends, the
+/// peak speed is 2|Δ|/T. Valid on that interval only: afterwards the caller switches to a hold at @p to.
+[[nodiscard]] Trajectory smoothMove(const std::array<float, 4>& from, const std::array<float, 4>& to, float t0_s,
+                                    float duration_s);
+/// @p trajectory held back by @p delay_s: the result at t equals @p trajectory at t − delay_s (offsets and
+/// phases absorb the delay, so evaluation costs the same).
+[[nodiscard]] Trajectory delayed(const Trajectory& trajectory, float delay_s);
+
 }  // namespace funnelfc::control

@@ -61,6 +61,7 @@ class ControlTask {
     }
     start_us_ = board_.clock().nowNs() / 1000U;
     start_result_ = chain_.start(0.0F, toVehicleState(sample), config_.trajectory);
+    restart_funnels_ = false;
     if (start_result_.result != control::StartResult::Ok) {
       return TaskError::InitialErrorOutsideFunnel;
     }
@@ -73,6 +74,16 @@ class ControlTask {
 
   /// Any mode → Disarmed: motors stopped from the next step on.
   void disarm() { snapshot_.mode = hal::TaskMode::Disarmed; }
+
+  /// Replaces the reference from the next step on (a hold, a move to a setpoint, a resumed mission), evaluated
+  /// at the controller's time since arming. That step starts new funnels from the errors against the new
+  /// reference, as arm() does (δ0, widened to 1.2·|e| where the error reaches it): a new reference is a new
+  /// task with its own prescribed performance, and its first errors are not funnel events.
+  void setTrajectory(const control::Trajectory& trajectory) {
+    config_.trajectory = trajectory;
+    restart_funnels_ = true;
+  }
+  [[nodiscard]] const control::Trajectory& trajectory() const { return config_.trajectory; }
 
   /// One control period. Call at the configured rate.
   void step() {
@@ -128,6 +139,10 @@ class ControlTask {
     }
     // The position loop may run every N-th period; between, its outputs are held (docs/design.md).
     const bool position_due = snapshot_.step % config_.position_divider == 0U;
+    if (restart_funnels_) {  // cannot fail: the sample is finite, and every funnel is widened as needed
+      (void)chain_.start(snapshot_.time_s, toVehicleState(sample), config_.trajectory, true);
+      restart_funnels_ = false;
+    }
     chain_.update(snapshot_.time_s, period_s_, toVehicleState(sample), config_.trajectory, output_, status_,
                   position_due);
     if (!output_.wrench.allFinite() || output_.mixer.invalid_input) {
@@ -175,6 +190,7 @@ class ControlTask {
   std::uint32_t period_us_ = 1000;
   std::uint32_t stale_timeout_us_ = 1000;
   float period_s_ = 1e-3F;
+  bool restart_funnels_ = false;  // setTrajectory(): new funnels at the next armed step
 };
 
 }  // namespace funnelfc::task

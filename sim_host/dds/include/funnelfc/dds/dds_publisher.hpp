@@ -79,7 +79,13 @@ class DdsPublisher {
   /// in StatusReport::last_applied_sequence.
   bool pollCommand(Command& out);
 
-  // Any thread.
+  // Any thread (not the real-time path: it takes the validator's lock).
+
+  /// A command taken from pollCommand() that the vehicle could not carry out (a SET_SCENARIO file that does not
+  /// parse, a command that no longer applies): counted as rejected with @p reason (one line) and answered on
+  /// status, as a rejection by the rules is.
+  void reportNotApplied(std::uint32_t sequence, std::string reason);
+
 
   /// Starts the publisher thread when the config said start_thread = false; no effect otherwise.
   void start();

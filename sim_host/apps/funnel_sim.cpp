@@ -127,6 +127,8 @@ int main(int argc, char** argv) {
   app.add_option("--dds-namespace", dds_options.ns, "vehicle namespace of the topics (default quad0)");
   app.add_option("--dds-profile", dds_options.profile_file, "Fast DDS XML profile file overriding the QoS");
   app.add_option("--dds-decimation", dds_options.decimation, "publish every N-th control step (default 1)");
+  app.add_option("--dds-wait-reader", dds_options.wait_reader_s,
+                 "before arming, wait up to this many seconds for a telemetry subscriber (default 0: do not wait)");
   app.add_flag("--await-arm", await_arm,
                "with --dds: start disarmed, wait for ARM on rt/<namespace>/command (SET_SCENARIO may come first), "
                "then hold the starting point until START");
@@ -155,6 +157,10 @@ int main(int argc, char** argv) {
                                        " is not allowed (expected a duration in (0, 1e6] s)");
     }
     options.duration_s = duration_s;
+    if (!(dds_options.wait_reader_s >= 0.0 && dds_options.wait_reader_s <= 3600.0)) {
+      throw funnelfc::sim::ConfigError("--dds-wait-reader: value " + funnelfc::sim::showNumber(dds_options.wait_reader_s) +
+                                       " is not allowed (expected a time in [0, 3600] s)");
+    }
     if (dds) {
       options.dds = dds_options;
     }
@@ -183,6 +189,11 @@ int main(int argc, char** argv) {
     }
     if (!quiet) {
       printSummary(scenario, result.metrics, out_dir);
+      if (options.dds) {
+        std::printf("  dds: %llu telemetry samples published, %llu dropped by the queue, %d reader(s) matched at arming\n",
+                    static_cast<unsigned long long>(result.dds_published),
+                    static_cast<unsigned long long>(result.dds_drops), result.dds_readers_at_start);
+      }
     }
     return check && !result.metrics.spec4Failures().empty() ? 1 : 0;
   } catch (const std::exception& e) {  // ConfigError, RunError and anything else: one line, exit 2

@@ -638,6 +638,13 @@ RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
       throw RunError(std::string("--dds: ") + e.what());
     }
   }
+  if (bus && opt.dds->wait_reader_s > 0.0) {
+    const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                          std::chrono::duration<double>(opt.dds->wait_reader_s));
+    while (bus->telemetryReaders() == 0 && Clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
   // The scenario flown: a SET_SCENARIO before ARM may replace the one given.
   std::optional<Scenario> replaced;
   PreRunCommands pre;
@@ -666,6 +673,7 @@ RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
     }
   }
   RunSink sink(recorder.get(), bus.get());
+  result.dds_readers_at_start = bus ? bus->telemetryReaders() : 0;
   result.metrics = runLoop(*scenario, opt, cfg, sink, pre);
   if (bus) {
     bus->shutdown();

@@ -33,19 +33,20 @@ TEST(SimToTelemetry, RecorderInAnotherProcessGetsTheRunnersRowsForTheSameSteps) 
   const std::string ns = dds::testNamespace();
   const std::filesystem::path recorded = dir / "recorded.csv";
   const std::filesystem::path run = dir / "run";
-  // The recorder starts first and stops 3 s after the run's last sample; the run lasts 3 s at 1 kHz.
+  // The recorder starts first and stops 3 s after the run's last sample; the run lasts 10 s at 1 kHz and arms
+  // once the recorder's reader has matched (samples written before that would be lost to it).
   std::string shell = "(timeout 60 " + quoted(FUNNEL_TELEMETRY_EXE) + " record --out " + quoted(recorded.string()) +
-                      " --domain " + domain + " --namespace " + quoted(ns) + " --duration 9 --quiet >" +
+                      " --domain " + domain + " --namespace " + quoted(ns) + " --duration 16 --quiet >" +
                       quoted((dir / "recorder.out").string()) + " 2>&1 & sleep 1.5; timeout 60 " +
                       quoted(FUNNEL_SIM_EXE) + " --scenario " +
                       quoted(std::string(FUNNELFC_SOURCE_DIR) + "/sim_host/scenarios/paper.toml") +
-                      " --realtime --duration 3 --dds --dds-domain " + domain + " --dds-namespace " + quoted(ns) +
+                      " --realtime --duration 10 --dds --dds-wait-reader 10 --dds-domain " + domain + " --dds-namespace " + quoted(ns) +
                       " --out " + quoted(run.string()) + " --quiet; status=$?; wait; exit $status)";
   ASSERT_EQ(std::system(shell.c_str()), 0) << fileText(dir / "recorder.out");
 
   const std::vector<std::string> got = lines(fileText(recorded));
   const std::vector<std::string> sent = lines(fileText(run / "telemetry.csv"));
-  ASSERT_GT(sent.size(), 2'000U);  // header + ~3000 steps (a few periods may be skipped in real time)
+  ASSERT_GT(sent.size(), 9'000U);  // header + ~10000 steps (a few periods may be skipped in real time)
   ASSERT_FALSE(got.empty()) << fileText(dir / "recorder.out");
   EXPECT_EQ(got.front(), sent.front());  // the same columns
   // Every recorded row is the runner's row of that step, byte for byte.

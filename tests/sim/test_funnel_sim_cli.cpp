@@ -128,6 +128,24 @@ TEST_F(FunnelSimCli, UnknownSwitchingFlagValueIsRefusedWithStatusTwoAndOneLine) 
   EXPECT_THAT(r.err, AllOf(HasSubstr("--switching"), HasSubstr("\"bangbang\""), HasSubstr("\"tanh\"")));
 }
 
+TEST_F(FunnelSimCli, AwaitArmWithoutDdsIsRefusedWithStatusTwoAndOneLine) {
+  const CliResult r = runScenario({"--await-arm"});
+  expectRefusedOnOneLine(r);
+  EXPECT_THAT(r.err, AllOf(HasSubstr("--await-arm"), HasSubstr("--dds")));
+}
+
+TEST_F(FunnelSimCli, NonPositiveAwaitTimeoutIsRefusedWithStatusTwoAndOneLine) {
+  const CliResult r = runScenario({"--dds", "--await-arm", "--await-timeout", "-3"});
+  expectRefusedOnOneLine(r);
+  EXPECT_THAT(r.err, AllOf(HasSubstr("--await-timeout"), HasSubstr("-3"), HasSubstr("(0, 1e6]")));
+}
+
+TEST_F(FunnelSimCli, AwaitTimeoutWithoutAwaitArmIsRefusedWithStatusTwoAndOneLine) {
+  const CliResult r = runScenario({"--await-timeout", "5"});
+  expectRefusedOnOneLine(r);
+  EXPECT_THAT(r.err, AllOf(HasSubstr("--await-timeout"), HasSubstr("--await-arm")));
+}
+
 TEST_F(FunnelSimCli, SwitchingFlagValueWithALineBreakIsStillReportedOnOneLine) {
   const CliResult r = runScenario({"--switching", "si\ngn"});
   expectRefusedOnOneLine(r);

@@ -27,6 +27,9 @@ struct DdsOptions {
   std::string ns = "quad0";
   std::filesystem::path profile_file;  ///< Fast DDS XML profiles; empty: the coded QoS
   std::uint32_t decimation = 1;        ///< publish every N-th control step
+  /// Before arming, wait up to this long for a telemetry reader to match [s] (0: do not wait). Samples written
+  /// before a reader matches are lost to it; discovery takes tens to hundreds of milliseconds.
+  double wait_reader_s = 0.0;
 };
 
 struct RunOptions {
@@ -54,6 +57,7 @@ struct RunResult {
   std::uint64_t csv_rows = 0;
   std::uint64_t dds_published = 0;  ///< telemetry samples written on DDS
   std::uint64_t dds_drops = 0;      ///< snapshots the DDS queue refused
+  int dds_readers_at_start = 0;     ///< telemetry readers matched when the run armed
 };
 
 /// Runs @p scenario with @p options; writes the run folder when out_dir is set.

@@ -18,5 +18,6 @@ target_include_directories(funnelfc_task PUBLIC task/include)
 target_link_libraries(funnelfc_task PUBLIC funnelfc_control funnelfc_hal PRIVATE funnelfc_firmware_flags)
 
 # The PIL wire protocol (frames, CRC-32, streaming decoder): shared by the firmware image and the host.
-add_library(funnelfc_protocol INTERFACE)
-target_include_directories(funnelfc_protocol INTERFACE protocol/include)
+add_library(funnelfc_protocol STATIC protocol/src/wire.cpp)
+target_include_directories(funnelfc_protocol PUBLIC protocol/include)
+target_link_libraries(funnelfc_protocol PUBLIC funnelfc_hal PRIVATE funnelfc_firmware_flags)

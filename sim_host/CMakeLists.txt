@@ -29,3 +29,7 @@ target_link_libraries(funnel-sim PRIVATE funnelfc_sim CLI11::CLI11 funnelfc_host
 add_executable(funnel-replay apps/funnel_replay.cpp)
 target_link_libraries(funnel-replay PRIVATE funnelfc_sim CLI11::CLI11 funnelfc_host_flags)
 add_subdirectory(dds)
+
+# A firmware→host PIL capture (MOTOR and TELEMETRY frames) decoded into telemetry.csv.
+add_executable(funnel-pil-decode apps/funnel_pil_decode.cpp)
+target_link_libraries(funnel-pil-decode PRIVATE funnelfc_sim funnelfc_protocol CLI11::CLI11 funnelfc_host_flags)

@@ -28,6 +28,7 @@ add_subdirectory(alloc)
 add_subdirectory(dds)
 add_subdirectory(benchmarks)
 add_subdirectory(firmware)
+add_subdirectory(protocol)
 
 # The plotting tool, with Debian's python3 (matplotlib, numpy).
 add_test(NAME tools.plot_run COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_plot_run.py)

@@ -1,0 +1,370 @@
+#pragma once
+/// @file
+/// The processor-in-the-loop (PIL) wire protocol, version 1: the frames the host simulator and the firmware image
+/// exchange over a UART in lockstep, their encoder, and a streaming decoder. Firmware code: no heap, no
+/// exceptions, fixed sizes; shared by the image and the host.
+///
+/// Per control period the host sends one SENSOR frame; the firmware answers with one MOTOR frame and one
+/// TELEMETRY frame that carry the SENSOR frame's sequence number.
+///
+/// Frame = header | payload | crc. Every integer is little-endian, every float is its IEEE-754 bit pattern as a
+/// little-endian u32 (NaN payloads and −0 survive), written field by field: no struct is copied to the wire.
+///
+///     offset  field            type   value
+///          0  sync             2 × u8 0xA5 0x5A
+///          2  version          u8     kProtocolVersion = 1
+///          3  type             u8     1 SENSOR (host → firmware), 2 MOTOR, 3 TELEMETRY (firmware → host)
+///          4  sequence         u32    SENSOR: the host's period counter, 1 for the first period, +1 per frame.
+///                                     MOTOR and TELEMETRY: the sequence of the SENSOR frame they answer.
+///          8  payload_length   u16    the fixed payload size of the type (anything else is a rejected frame)
+///         10  payload          payload_length bytes, below
+///     10 + n  crc              u32    CRC-32 (crc32.hpp) of bytes [2, 10 + n): version through payload
+///
+/// SENSOR payload, 76 bytes (frame 90):
+///      0 command u8 (SensorCommand), 1 reserved 3 × u8, 4 timestamp_us u64 (the period's clock time, also the
+///      sample's timestamp), 12 position_m 3 × f32, 24 velocity_m_s 3 × f32, 36 attitude_rad 3 × f32,
+///     48 attitude_rate_rad_s 3 × f32, 60 efficiency 4 × f32 (the plant's true rotor efficiencies; the firmware
+///     only echoes them into TELEMETRY)
+/// MOTOR payload, 52 bytes (frame 66):
+///      0 mode u8 (hal::TaskMode), 1 failsafe_reason u8 (hal::FailsafeReason), 2 saturated u8, 3 reserved u8,
+///      4 step u32, 8 rotor_speed_rad_s 4 × f32, 24 normalized 4 × f32, 40 rx_frames_ok u32,
+///     44 rx_frames_rejected u32, 48 rx_bytes_discarded u32 (the firmware receiver's counters)
+/// TELEMETRY payload, 300 bytes (frame 314):
+///      0 timestamp_us u64, 8 step u32, 12 time_s f32, 16 mode u8, 17 failsafe_reason u8, 18 saturated u8,
+///     19 funnel_event_mask u8, 20 tilt_limited u8, 21 reserved 3 × u8, 24 position_m 3 × f32,
+///     36 velocity_m_s 3 × f32, 48 attitude_rad 3 × f32, 60 attitude_rate_rad_s 3 × f32, 72 sample_timestamp_us
+///     u64, 80 reference 6 × f32, 104 error 6 × f32, 128 delta 6 × f32, 152 xi 6 × f32, 176 surface 6 × f32,
+///    200 accel_cmd_m_s2 3 × f32, 212 thrust_n f32, 216 torque_nm 3 × f32, 228 rotor_speed_rad_s 4 × f32,
+///    244 normalized 4 × f32, 260 efficiency 4 × f32, 276 funnel_events u32, 280 saturated_steps u32,
+///    284 telemetry_drops u32, 288 exec_max_ns u32, 292 exec_last_ns u32, 296 overruns u32
+///
+/// Reserved bytes are sent as zero and ignored on receipt. Field values (command, mode, failsafe_reason) are
+/// delivered as received: the decoder checks the framing, the receiver checks the meaning.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <type_traits>
+
+#include "funnelfc/hal/types.hpp"
+
+namespace funnelfc::protocol {
+
+inline constexpr std::uint8_t kSyncByte0 = 0xA5;
+inline constexpr std::uint8_t kSyncByte1 = 0x5A;
+inline constexpr std::uint8_t kProtocolVersion = 1;
+
+/// What a frame carries; the value is the `type` byte.
+enum class FrameType : std::uint8_t { Sensor = 1, Motor = 2, Telemetry = 3 };
+inline constexpr std::size_t kFrameTypeCount = 3;
+
+/// What the host asks of the firmware in a SENSOR frame.
+enum class SensorCommand : std::uint8_t {
+  Step = 0,    ///< run one control period with this sample
+  Arm = 1,     ///< arm the task from this sample and answer with the armed state
+  Disarm = 2,  ///< disarm the task
+};
+
+inline constexpr std::size_t kHeaderBytes = 10;  ///< sync, version, type, sequence, payload_length
+inline constexpr std::size_t kCrcBytes = 4;
+inline constexpr std::size_t kFrameOverheadBytes = kHeaderBytes + kCrcBytes;
+
+inline constexpr std::size_t kSensorPayloadBytes = 76;
+inline constexpr std::size_t kMotorPayloadBytes = 52;
+inline constexpr std::size_t kTelemetryPayloadBytes = 300;
+
+inline constexpr std::size_t kSensorFrameBytes = kFrameOverheadBytes + kSensorPayloadBytes;        // 90
+inline constexpr std::size_t kMotorFrameBytes = kFrameOverheadBytes + kMotorPayloadBytes;          // 66
+inline constexpr std::size_t kTelemetryFrameBytes = kFrameOverheadBytes + kTelemetryPayloadBytes;  // 314
+inline constexpr std::size_t kMaxFrameBytes = kTelemetryFrameBytes;  ///< the longest frame of any type
+inline constexpr std::size_t kMinFrameBytes = kMotorFrameBytes;      ///< the shortest frame of any type
+
+static_assert(kSensorFrameBytes == 90 && kMotorFrameBytes == 66 && kTelemetryFrameBytes == 314);
+static_assert(kMaxFrameBytes >= kSensorFrameBytes && kMaxFrameBytes >= kMotorFrameBytes);
+static_assert(kMinFrameBytes <= kSensorFrameBytes && kMinFrameBytes <= kTelemetryFrameBytes);
+
+/// Payload size [bytes] of @p type; 0 for a value that is no frame type.
+constexpr std::size_t payloadBytes(FrameType type) {
+  switch (type) {
+    case FrameType::Sensor:
+      return kSensorPayloadBytes;
+    case FrameType::Motor:
+      return kMotorPayloadBytes;
+    case FrameType::Telemetry:
+      return kTelemetryPayloadBytes;
+  }
+  return 0;
+}
+
+/// Frame size [bytes] of @p type, header and CRC included; 0 for a value that is no frame type.
+constexpr std::size_t frameBytes(FrameType type) {
+  const std::size_t payload = payloadBytes(type);
+  return payload == 0 ? 0 : kFrameOverheadBytes + payload;
+}
+
+// --- Frames ------------------------------------------------------------------------------------------------------
+
+/// SENSOR (host → firmware): one period's command, clock time and sample.
+struct SensorFrame {
+  SensorCommand command = SensorCommand::Step;
+  hal::SensorSnapshot sample{};                      ///< sample.timestamp_us is the period's clock time [µs]
+  std::array<float, hal::kMotorCount> efficiency{};  ///< the plant's true rotor efficiencies, echoed in TELEMETRY
+};
+
+/// What the firmware's receiver has counted since it started (FrameDecoder::counters()).
+struct ReceiverCounters {
+  std::uint32_t frames_ok = 0;        ///< SENSOR frames delivered to the control task
+  std::uint32_t frames_rejected = 0;  ///< frames refused: framing errors, truncated, out of order
+  std::uint32_t bytes_discarded = 0;  ///< bytes that were part of no delivered frame
+};
+
+/// MOTOR (firmware → host): the motor command of one period.
+struct MotorFrame {
+  hal::TaskMode mode = hal::TaskMode::Disarmed;
+  hal::FailsafeReason failsafe_reason = hal::FailsafeReason::None;
+  std::uint8_t saturated = 0;  ///< the mixer limited this period's request
+  std::uint32_t step = 0;      ///< control periods run since arming
+  hal::MotorCommand motors{};
+  ReceiverCounters receiver{};
+};
+
+/// TELEMETRY (firmware → host): what telemetry.csv and the flight log need of one period's snapshot.
+/// The fields are those of hal::TelemetrySnapshot with the same names and units.
+struct TelemetryFrame {
+  std::uint64_t timestamp_us = 0;  ///< clock time of the period [µs]
+  std::uint32_t step = 0;          ///< control periods run since arming
+  float time_s = 0.0F;             ///< controller time since arming [s]
+  hal::TaskMode mode = hal::TaskMode::Disarmed;
+  hal::FailsafeReason failsafe_reason = hal::FailsafeReason::None;
+  std::uint8_t saturated = 0;
+  std::uint8_t funnel_event_mask = 0;
+  std::uint8_t tilt_limited = 0;
+  std::array<float, 3> position_m{};           ///< [m]
+  std::array<float, 3> velocity_m_s{};         ///< [m/s]
+  std::array<float, 3> attitude_rad{};         ///< [rad]
+  std::array<float, 3> attitude_rate_rad_s{};  ///< [rad/s]
+  std::uint64_t sample_timestamp_us = 0;       ///< timestamp of the sensor sample used [µs]
+  std::array<float, hal::kChannelCount> reference{};
+  std::array<float, hal::kChannelCount> error{};
+  std::array<float, hal::kChannelCount> delta{};
+  std::array<float, hal::kChannelCount> xi{};
+  std::array<float, hal::kChannelCount> surface{};
+  std::array<float, 3> accel_cmd_m_s2{};  ///< [m/s²]
+  float thrust_n = 0.0F;                  ///< [N]
+  std::array<float, 3> torque_nm{};       ///< [N·m]
+  hal::MotorCommand motors{};
+  std::array<float, hal::kMotorCount> efficiency{};  ///< echoed from the SENSOR frame of the period
+  std::uint32_t funnel_events = 0;
+  std::uint32_t saturated_steps = 0;
+  std::uint32_t telemetry_drops = 0;
+  std::uint32_t exec_max_ns = 0;   ///< hal::LoopStats::exec_max_ns [ns]
+  std::uint32_t exec_last_ns = 0;  ///< execution time the sender reports for the last step [ns]
+  std::uint32_t overruns = 0;      ///< hal::LoopStats::overruns
+};
+
+static_assert(std::is_trivially_copyable_v<SensorFrame>);
+static_assert(std::is_trivially_copyable_v<MotorFrame>);
+static_assert(std::is_trivially_copyable_v<TelemetryFrame>);
+
+/// The MOTOR answer to a period: mode, failsafe reason, saturation, step and motors of @p snapshot.
+[[nodiscard]] MotorFrame toMotorFrame(const hal::TelemetrySnapshot& snapshot, const ReceiverCounters& receiver);
+/// The TELEMETRY frame of @p snapshot, with the period's @p efficiency and @p exec_last_ns [ns].
+[[nodiscard]] TelemetryFrame toTelemetryFrame(const hal::TelemetrySnapshot& snapshot,
+                                              const std::array<float, hal::kMotorCount>& efficiency,
+                                              std::uint32_t exec_last_ns);
+/// The snapshot a TELEMETRY frame describes; what the frame does not carry (most of LoopStats) is zero.
+[[nodiscard]] hal::TelemetrySnapshot toTelemetrySnapshot(const TelemetryFrame& frame);
+
+// --- Encoder -----------------------------------------------------------------------------------------------------
+
+/// Encodes @p frame with @p sequence into @p out. Returns the bytes written (kSensorFrameBytes), or 0 when
+/// @p out is shorter than that; a buffer of kMaxFrameBytes always fits.
+[[nodiscard]] std::size_t encode(const SensorFrame& frame, std::uint32_t sequence, std::span<std::uint8_t> out);
+/// Encodes @p frame; returns kMotorFrameBytes, or 0 when @p out is too short.
+[[nodiscard]] std::size_t encode(const MotorFrame& frame, std::uint32_t sequence, std::span<std::uint8_t> out);
+/// Encodes @p frame; returns kTelemetryFrameBytes, or 0 when @p out is too short.
+[[nodiscard]] std::size_t encode(const TelemetryFrame& frame, std::uint32_t sequence, std::span<std::uint8_t> out);
+
+// --- Decoder -----------------------------------------------------------------------------------------------------
+
+/// The sequence number of a delivered frame against the one expected for its type.
+enum class SequenceCheck : std::uint8_t {
+  InOrder = 0,    ///< the expected one: 1 for the first frame of a type, then the previous + the type's step
+  Duplicate = 1,  ///< the same as the previous frame of its type
+  Gap = 2,        ///< later than expected: frames were lost (FrameInfo::missing says how many)
+  Reordered = 3,  ///< earlier than expected and not a duplicate (or more than 2³¹ ahead)
+};
+
+inline constexpr std::uint32_t kFirstSequence = 1;
+
+/// Which frames a FrameDecoder takes and how it treats their sequence numbers.
+struct DecoderConfig {
+  bool accept_sensor = true;  ///< a frame of a type not accepted is rejected as a type error
+  bool accept_motor = true;
+  bool accept_telemetry = true;
+  std::uint32_t sensor_step = 1;  ///< expected sequence increment per frame of the type (0 is taken as 1)
+  std::uint32_t motor_step = 1;
+  std::uint32_t telemetry_step = 1;
+  /// false: every valid frame is delivered with its SequenceCheck (the caller decides); the next frame of the type
+  /// is expected after the first frame, an InOrder or a Gap one (not after a Duplicate or Reordered one).
+  /// true: only InOrder frames are delivered, and only they move the expectation on; any other is withheld and
+  /// counted (out_of_order and sequence_rejected).
+  bool reject_out_of_order = false;
+};
+
+/// The firmware's receiver: SENSOR frames only, and only in sequence, so that a lost, repeated or late frame
+/// never reaches the control chain.
+inline constexpr DecoderConfig kFirmwareReceiver{
+    .accept_sensor = true, .accept_motor = false, .accept_telemetry = false, .reject_out_of_order = true};
+/// The host's receiver: MOTOR and TELEMETRY frames, sequence reported per frame.
+inline constexpr DecoderConfig kHostReceiver{
+    .accept_sensor = false, .accept_motor = true, .accept_telemetry = true, .reject_out_of_order = false};
+
+/// What a FrameDecoder has counted since it was made. Counters wrap modulo 2³².
+///
+/// Every sync pattern (0xA5 0x5A) that does not lie inside a delivered frame starts a *candidate*, and every
+/// candidate that is not delivered is counted exactly once, under the first check it fails: version, type,
+/// payload_length, CRC. A candidate that passed the header checks but cannot be a frame is counted in
+/// `truncated` instead of `crc_errors` when a new sync pattern appeared where its bytes were still expected: its
+/// CRC failed and another sync pattern begins within its span (after its own), or a frame that began inside its
+/// span was delivered first (it is abandoned), or the stream ended (flush()) before its last byte. A frame cut
+/// inside its header is counted by the header check the next frame's bytes then fail (cut after one byte: not at
+/// all). frames_ok and the sequence counters count at delivery; the rejections and bytes_discarded once the bytes
+/// are settled (FrameDecoder).
+struct DecoderCounters {
+  std::uint32_t frames_ok = 0;       ///< frames delivered
+  std::uint32_t crc_errors = 0;      ///< candidates whose CRC failed, with no other sync pattern inside
+  std::uint32_t version_errors = 0;  ///< candidates whose version is not kProtocolVersion
+  std::uint32_t type_errors = 0;     ///< unknown type, or a type the decoder does not accept
+  std::uint32_t length_errors = 0;   ///< payload_length other than the type's size (a huge one included)
+  std::uint32_t truncated = 0;       ///< candidates cut short by a new sync pattern or the end of the stream
+  std::uint32_t out_of_order = 0;    ///< valid frames with an unexpected sequence = duplicates + reordered + gaps
+  std::uint32_t duplicates = 0;
+  std::uint32_t reordered = 0;
+  std::uint32_t gaps = 0;
+  std::uint32_t missing_sequences = 0;  ///< frames the gaps skipped, summed
+  std::uint32_t sequence_rejected = 0;  ///< out-of-order frames withheld (reject_out_of_order only)
+  std::uint32_t bytes_discarded = 0;    ///< bytes that are part of no delivered frame: garbage, rejected frames
+
+  /// Frames refused: every framing error, truncated candidates, and withheld out-of-order frames.
+  [[nodiscard]] constexpr std::uint32_t rejected() const {
+    return crc_errors + version_errors + type_errors + length_errors + truncated + sequence_rejected;
+  }
+};
+
+/// The firmware's receiver counters for its MOTOR frames.
+[[nodiscard]] constexpr ReceiverCounters toReceiverCounters(const DecoderCounters& counters) {
+  return {counters.frames_ok, counters.rejected(), counters.bytes_discarded};
+}
+
+/// The delivered frame's header and its sequence check.
+struct FrameInfo {
+  FrameType type = FrameType::Sensor;
+  std::uint32_t sequence = 0;
+  SequenceCheck sequence_check = SequenceCheck::InOrder;
+  std::uint32_t missing = 0;  ///< Gap: (sequence − expected) / step, the frames lost before this one; else 0
+};
+
+/// Streaming decoder of one receive direction, fed byte by byte (from a UART interrupt or a capture file).
+///
+/// A frame is delivered by the push() of its last byte, never later: the decoder keeps the last kMaxFrameBytes + 1
+/// bytes and, for each accepted type, a rolling CRC-32 of the window a frame of that type ending at the newest
+/// byte would cover, so it checks every possible frame end in O(1) per byte, without waiting for a candidate
+/// that a length field or a truncation made wrong. Garbage, truncated and corrupt frames cost only the bytes
+/// they occupy: the next valid frame is found wherever it starts. Frames never overlap: a frame that starts
+/// inside a delivered frame is not considered. (If a valid frame lies entirely inside another valid frame's
+/// payload, the inner one ends first and is delivered; the outer one is abandoned.)
+///
+/// Rejections and bytes_discarded are settled once no later frame can contain the bytes and every candidate
+/// starting at them is judged: as many bytes after they arrived as the longest accepted frame has, or at flush().
+/// Until then they are pending (pendingBytes()). After flush(), every byte pushed is in a delivered frame or in
+/// bytes_discarded.
+///
+/// Work per push() is bounded by a constant (no loop over the buffer; flush() settles at most kMaxFrameBytes
+/// pending bytes at once), memory is fixed (1344 bytes on Cortex-M4), nothing is allocated.
+class FrameDecoder {
+ public:
+  explicit FrameDecoder(const DecoderConfig& config = DecoderConfig{});
+
+  /// Takes one byte. True when it completed a frame that is delivered: frame(), frameBytes() and
+  /// sensorFrame()/motorFrame()/telemetryFrame() describe it until the next push.
+  bool push(std::uint8_t byte);
+  /// Takes bytes from the front of @p bytes until one completes a delivered frame (true; @p bytes is left with
+  /// the rest) or none is left (false; @p bytes is empty).
+  bool push(std::span<const std::uint8_t>& bytes);
+  /// End of stream: settles every pending byte and candidate (an incomplete frame counts as truncated). The
+  /// decoder then starts afresh on the next byte; counters and sequence state are kept.
+  void flush();
+  /// Forgets the previous sequence of every type: the next frame of each type is expected to be kFirstSequence.
+  void resetSequence();
+
+  /// The last delivered frame.
+  [[nodiscard]] const FrameInfo& frame() const { return frame_; }
+  /// The bytes of the frame the last push() delivered; empty after any other push().
+  [[nodiscard]] std::span<const std::uint8_t> frameBytes() const;
+  /// The payload of the frame the last push() delivered, when it is a frame of that type.
+  [[nodiscard]] std::optional<SensorFrame> sensorFrame() const;
+  [[nodiscard]] std::optional<MotorFrame> motorFrame() const;
+  [[nodiscard]] std::optional<TelemetryFrame> telemetryFrame() const;
+
+  [[nodiscard]] const DecoderCounters& counters() const { return counters_; }
+  /// Bytes taken but not yet settled (at most the longest accepted frame).
+  [[nodiscard]] std::uint64_t pendingBytes() const { return count_ - settled_; }
+  [[nodiscard]] const DecoderConfig& config() const { return config_; }
+
+ private:
+  struct Span {  // a delivered or withheld frame, positions [start, end]
+    std::uint64_t start = 0;
+    std::uint64_t end = 0;
+    bool withheld = false;
+  };
+  // Bytes kept: a candidate of the longest type is judged one byte after its end (a sync pattern may begin on its
+  // last byte), and its first byte is settled then.
+  static constexpr std::size_t kHistoryBytes = kMaxFrameBytes + 1;
+  // At most this many frames can end within the settling window, plus one that starts before it and the newest.
+  static constexpr std::size_t kSpanCapacity = 8;
+  static_assert(kMaxFrameBytes / kMinFrameBytes + 2 <= kSpanCapacity);
+
+  [[nodiscard]] std::size_t slot(std::uint64_t position) const;
+  [[nodiscard]] std::uint8_t at(std::uint64_t position) const { return ring_[slot(position)]; }
+  [[nodiscard]] std::uint32_t littleEndianAt(std::uint64_t position, std::size_t bytes) const;
+  [[nodiscard]] bool accepts(std::uint8_t type) const;
+  [[nodiscard]] std::uint8_t headerVerdict(std::uint64_t start, std::uint64_t available) const;
+  void registerCandidate(std::uint64_t start);
+  bool checkEnd(std::size_t type_index, std::uint64_t end);
+  bool deliver(std::size_t type_index, std::uint64_t start, std::uint64_t end);
+  [[nodiscard]] SequenceCheck checkSequence(std::size_t type_index, std::uint32_t sequence, std::uint32_t& missing);
+  void settle(std::uint64_t position, bool final);
+
+  DecoderConfig config_;
+  std::array<bool, kFrameTypeCount> accepted_{};
+  std::array<std::uint32_t, kFrameTypeCount> step_{};
+  std::uint64_t window_ = 0;  // longest accepted frame [bytes]: a byte this old is settled
+
+  // The last kHistoryBytes bytes, each stored twice (slot and slot + kHistoryBytes) so that any frame in the
+  // window is contiguous; status_ holds the candidate verdict of the position in that slot.
+  std::array<std::uint8_t, 2 * kHistoryBytes> ring_{};
+  std::array<std::uint8_t, kHistoryBytes> status_{};
+  std::size_t newest_slot_ = kHistoryBytes - 1;
+  std::uint64_t count_ = 0;          // bytes taken; the newest is at position count_ − 1
+  std::uint64_t next_free_ = 0;      // first position a frame may start at (after the last delivered frame)
+  std::uint64_t settled_ = 0;        // positions below are settled
+  std::uint64_t last_sync_end_ = 0;  // position of the 0x5A of the newest sync pattern; 0 = none
+  std::array<std::uint32_t, kFrameTypeCount> rolling_crc_{};  // raw CRC register of each type's window
+
+  std::array<Span, kSpanCapacity> spans_{};
+  std::size_t span_first_ = 0;
+  std::size_t span_count_ = 0;
+
+  std::array<std::uint32_t, kFrameTypeCount> last_sequence_{};
+  std::array<bool, kFrameTypeCount> has_sequence_{};
+
+  FrameInfo frame_{};
+  std::uint64_t frame_start_ = 0;
+  std::size_t frame_size_ = 0;  // 0 unless the last push delivered a frame
+  DecoderCounters counters_{};
+};
+
+}  // namespace funnelfc::protocol

@@ -1,0 +1,237 @@
+// funnel-pil-decode from the command line: a capture built from known snapshots (with a corrupt frame, a cut
+// frame, garbage and a frame of the wrong direction) decodes into exactly the SITL runner's CSV rows of the intact
+// TELEMETRY frames, and the summary reports each rejection. No TELEMETRY frame: exit 1. Bad input: one line on
+// stderr, exit 2, no CSV.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <set>
+#include <string>
+
+#include "../common/cli_tool.hpp"
+#include "../sim/scenario_files.hpp"
+#include "funnelfc/sim/recorder.hpp"
+#include "protocol_test_support.hpp"
+
+namespace funnelfc::test {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+
+constexpr int kDecodedStatus = 0;
+constexpr int kNoTelemetryStatus = 1;
+constexpr int kBadInputStatus = 2;
+constexpr std::uint32_t kPeriods = 50;
+constexpr std::uint32_t kFlippedPeriod = 10;  // its TELEMETRY frame has one payload bit flipped
+constexpr std::uint32_t kCutPeriod = 20;      // its TELEMETRY frame ends after kCutBytes
+constexpr std::size_t kCutBytes = 100;
+constexpr std::uint32_t kGarbagePeriod = 30;  // sync-free garbage after its frames
+constexpr std::size_t kGarbageBytes = 57;
+
+std::size_t lineCount(const std::string& text) {
+  return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
+}
+
+/// One period of a short armed flight, with −0 and a NaN payload in places (the CSV prints them as such).
+hal::TelemetrySnapshot snapshotOf(std::uint32_t period) {
+  const auto k = static_cast<float>(period);
+  hal::TelemetrySnapshot s{};
+  s.timestamp_us = 1000ULL * period;
+  s.step = period;
+  s.time_s = 1e-3F * k;
+  s.mode = hal::TaskMode::Armed;
+  s.sample_timestamp_us = 1000ULL * period;
+  s.position_m = {0.01F * k, -0.02F * k, 1.0F + 0.001F * k};
+  s.attitude_rad = {1e-4F * k, -2e-4F * k, 0.0F};
+  s.reference = {0.0F, 0.0F, 1.0F, 0.0F, 0.0F, 0.0F};
+  for (std::size_t c = 0; c < hal::kChannelCount; ++c) {
+    s.error[c] = 0.001F * k - 0.0001F * static_cast<float>(c);
+    s.delta[c] = 2.0F - 0.01F * k;
+    s.xi[c] = 0.5F * s.error[c];
+    s.surface[c] = 0.25F * s.error[c];
+  }
+  s.accel_cmd_m_s2 = {0.1F, -0.1F, 9.81F};
+  s.thrust_n = 7.848F + 0.001F * k;
+  s.torque_nm = {0.001F, -0.002F, 0.0F};
+  s.motors.rotor_speed_rad_s = {700.0F + k, 701.0F + k, 702.0F + k, 703.0F + k};
+  s.motors.normalized = {0.5F, 0.5F, 0.5F, 0.5F};
+  s.funnel_events = period / 7;
+  s.funnel_event_mask = static_cast<std::uint8_t>(period % 3 == 0 ? 1 : 0);
+  s.saturated = static_cast<std::uint8_t>(period % 5 == 0 ? 1 : 0);
+  if (period == 3) {
+    s.position_m[1] = fromBits(kNegativeZero);
+    s.xi[4] = fromBits(kQuietNanWithPayload);
+  }
+  return s;
+}
+
+std::array<float, 4> efficiencyOf(std::uint32_t period) { return {1.0F, period > 25 ? 0.7F : 1.0F, 1.0F, 1.0F}; }
+
+std::string csvRow(std::uint32_t period) {
+  std::array<char, sim::kMaxCsvRowChars> text{};
+  const std::size_t n =
+      sim::formatCsvRow(sim::RecordRow{snapshotOf(period), efficiencyOf(period)}, text.data(), text.size());
+  return {text.data(), n};
+}
+
+class FunnelPilDecodeCli : public ::testing::Test {
+ protected:
+  CliResult run(const std::vector<std::string>& args) const { return runTool(FUNNEL_PIL_DECODE_EXE, args, dir.path()); }
+  CliResult decode(const Bytes& capture) {
+    writeText(capturePath(), std::string_view(reinterpret_cast<const char*>(capture.data()), capture.size()));
+    return run({"--in", capturePath().string(), "--out", csvPath().string()});
+  }
+  [[nodiscard]] std::filesystem::path capturePath() const { return dir / "uart_capture.bin"; }
+  [[nodiscard]] std::filesystem::path csvPath() const { return dir / "telemetry.csv"; }
+  [[nodiscard]] bool noCsv() const {
+    return !std::filesystem::exists(csvPath()) && !std::filesystem::exists(dir / "telemetry.csv.partial");
+  }
+
+  /// SPEC §6 for the command line: status 2, one line on stderr naming the tool, no CSV.
+  void expectRefusedOnOneLine(const CliResult& r) const {
+    EXPECT_EQ(r.status, kBadInputStatus) << r.err;
+    EXPECT_EQ(lineCount(r.err), 1U) << "stderr: [" << r.err << "]";
+    EXPECT_THAT(r.err, StartsWith("funnel-pil-decode: "));
+    EXPECT_TRUE(noCsv());
+  }
+
+  TempDir dir;
+};
+
+/// MOTOR and TELEMETRY frames of every period, interleaved as the firmware sends them, with the corruption
+/// described at the top; also returns what the decoder should discard.
+Bytes firmwareCapture(std::size_t* discarded) {
+  std::mt19937_64 rng(0x5EED'C11'0001ULL);
+  Bytes capture;
+  *discarded = 0;
+  for (std::uint32_t p = 1; p <= kPeriods; ++p) {
+    const hal::TelemetrySnapshot s = snapshotOf(p);
+    append(capture, encoded(protocol::toMotorFrame(s, {p, 0, 0}), p));
+    Bytes t = encoded(protocol::toTelemetryFrame(s, efficiencyOf(p), 1234), p);
+    if (p == kFlippedPeriod) {
+      t[protocol::kHeaderBytes + 40] ^= 0x10U;
+      *discarded += t.size();
+    } else if (p == kCutPeriod) {
+      t.resize(kCutBytes);
+      *discarded += t.size();
+    }
+    append(capture, t);
+    if (p == kGarbagePeriod) {
+      for (std::size_t i = 0; i < kGarbageBytes; ++i) {
+        capture.push_back(static_cast<std::uint8_t>(rng() % 0xA0));  // no 0xA5: no sync pattern
+      }
+      *discarded += kGarbageBytes;
+      // A SENSOR frame: the wrong direction for this capture.
+      const Bytes sensor = encoded(protocol::SensorFrame{}, p);
+      append(capture, sensor);
+      *discarded += sensor.size();
+    }
+  }
+  return capture;
+}
+
+TEST_F(FunnelPilDecodeCli, CsvHoldsTheRunnersRowsOfEveryIntactTelemetryFrameAndTheSummaryTheRejections) {
+  std::size_t discarded = 0;
+  const Bytes capture = firmwareCapture(&discarded);
+  const CliResult r = decode(capture);
+  ASSERT_EQ(r.status, kDecodedStatus) << r.err;
+  EXPECT_EQ(r.err, "");
+
+  std::string expected = sim::csvHeader();
+  for (std::uint32_t p = 1; p <= kPeriods; ++p) {
+    if (p != kFlippedPeriod && p != kCutPeriod) {
+      expected += csvRow(p);
+    }
+  }
+  EXPECT_EQ(readText(csvPath()), expected);
+  EXPECT_FALSE(std::filesystem::exists(dir / "telemetry.csv.partial"));
+
+  EXPECT_EQ(lineCount(r.out), 1U) << r.out;
+  EXPECT_THAT(r.out,
+              AllOf(StartsWith("funnel-pil-decode: 48 telemetry rows, 50 motor frames;"), HasSubstr("frames ok 98,"),
+                    HasSubstr("rejected 3 (crc 1, version 0, type 1, length 0, "
+                              "truncated 1)"),
+                    HasSubstr("out of order 2 (duplicate 0, reordered 0, gap 2, missing 2)"),
+                    HasSubstr("bytes discarded " + std::to_string(discarded) + "\n")));
+}
+
+TEST_F(FunnelPilDecodeCli, CaptureWithoutTelemetryFramesExitsOneWithAHeaderOnlyCsv) {
+  Bytes capture;
+  for (std::uint32_t p = 1; p <= 5; ++p) {
+    append(capture, encoded(protocol::toMotorFrame(snapshotOf(p), {}), p));
+  }
+  capture.push_back(0x00);
+  const CliResult r = decode(capture);
+  EXPECT_EQ(r.status, kNoTelemetryStatus) << r.err;
+  EXPECT_EQ(readText(csvPath()), sim::csvHeader());
+  EXPECT_THAT(r.out, AllOf(StartsWith("funnel-pil-decode: 0 telemetry rows, 5 motor frames;"),
+                           HasSubstr("bytes discarded 1\n")));
+}
+
+TEST_F(FunnelPilDecodeCli, EmptyCaptureExitsOne) {
+  const CliResult r = decode({});
+  EXPECT_EQ(r.status, kNoTelemetryStatus) << r.err;
+  EXPECT_EQ(readText(csvPath()), sim::csvHeader());
+}
+
+TEST_F(FunnelPilDecodeCli, MissingCaptureIsRefusedWithStatusTwoAndOneLine) {
+  const std::string missing = (dir / "no_such_capture.bin").string();
+  const CliResult r = run({"--in", missing, "--out", csvPath().string()});
+  expectRefusedOnOneLine(r);
+  EXPECT_THAT(r.err, AllOf(HasSubstr("--in '" + missing + "'"), HasSubstr("cannot open for reading"),
+                           HasSubstr("expected a readable capture file")));
+}
+
+TEST_F(FunnelPilDecodeCli, DirectoryAsCaptureIsRefusedWithStatusTwoAndOneLine) {
+  const CliResult r = run({"--in", dir.path().string(), "--out", csvPath().string()});
+  expectRefusedOnOneLine(r);
+  EXPECT_THAT(r.err, AllOf(HasSubstr("--in '"), HasSubstr("is a directory")));
+}
+
+TEST_F(FunnelPilDecodeCli, UnwritableOutputIsRefusedWithStatusTwoAndOneLine) {
+  writeText(capturePath(), "");
+  const std::string out = (dir / "no_such_folder" / "telemetry.csv").string();
+  const CliResult r = run({"--in", capturePath().string(), "--out", out});
+  EXPECT_EQ(r.status, kBadInputStatus);
+  EXPECT_EQ(lineCount(r.err), 1U) << r.err;
+  EXPECT_THAT(r.err, AllOf(StartsWith("funnel-pil-decode: --out '" + out + "'"), HasSubstr("cannot create"),
+                           HasSubstr("expected a writable path")));
+}
+
+TEST_F(FunnelPilDecodeCli, OutputOverTheCaptureIsRefusedAndTheCaptureKept) {
+  const std::string capture = "not a capture";
+  writeText(capturePath(), capture);
+  const CliResult r = run({"--in", capturePath().string(), "--out", capturePath().string()});
+  EXPECT_EQ(r.status, kBadInputStatus);
+  EXPECT_EQ(lineCount(r.err), 1U) << r.err;
+  EXPECT_THAT(r.err, AllOf(StartsWith("funnel-pil-decode: --out '"), HasSubstr("is the capture itself")));
+  EXPECT_EQ(readText(capturePath()), capture);
+}
+
+TEST_F(FunnelPilDecodeCli, UnknownFlagIsRefusedWithStatusTwoAndOneLine) {
+  writeText(capturePath(), "");
+  const CliResult r = run({"--in", capturePath().string(), "--out", csvPath().string(), "--baud", "115200"});
+  expectRefusedOnOneLine(r);
+  EXPECT_THAT(r.err, AllOf(HasSubstr("--baud"), HasSubstr("(see --help)")));
+}
+
+TEST_F(FunnelPilDecodeCli, MissingOutputFlagIsRefusedWithStatusTwoAndOneLine) {
+  writeText(capturePath(), "");
+  const CliResult r = run({"--in", capturePath().string()});
+  expectRefusedOnOneLine(r);
+  EXPECT_THAT(r.err, HasSubstr("--out"));
+}
+
+TEST_F(FunnelPilDecodeCli, HelpStatesTheExitStatus) {
+  const CliResult r = run({"--help"});
+  EXPECT_EQ(r.status, 0);
+  EXPECT_THAT(r.out, AllOf(HasSubstr("--in"), HasSubstr("--out"), HasSubstr("Exit status: 0"),
+                           HasSubstr("1 no valid TELEMETRY frame"), HasSubstr("2 bad input")));
+}
+
+}  // namespace
+}  // namespace funnelfc::test

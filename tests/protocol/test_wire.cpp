@@ -1,0 +1,391 @@
+// The PIL frames: sizes and byte layout as documented in wire.hpp, bit-exact round trips (NaN payloads and −0
+// included), and the conversions from and to the HAL records.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <array>
+#include <random>
+#include <string>
+
+#include "funnelfc/sim/recorder.hpp"
+#include "protocol_test_support.hpp"
+
+namespace funnelfc::test {
+namespace {
+
+constexpr std::uint64_t kSeed = 0x5EED'0000'F4A3ULL;
+constexpr int kRandomRoundTrips = 200;
+constexpr std::uint32_t kSequence = 0x04030201U;
+constexpr std::uint64_t kTimestampUs = 0x0807060504030201ULL;
+
+template <std::size_t N>
+std::array<std::uint32_t, N> bitsOf(const std::array<float, N>& v) {
+  std::array<std::uint32_t, N> b{};
+  for (std::size_t i = 0; i < N; ++i) {
+    b[i] = bits(v[i]);
+  }
+  return b;
+}
+
+// Field by field, floats as bit patterns: a field that the wire drops or swaps shows here.
+void expectSameBits(const protocol::SensorFrame& a, const protocol::SensorFrame& b) {
+  EXPECT_EQ(a.command, b.command);
+  EXPECT_EQ(a.sample.timestamp_us, b.sample.timestamp_us);
+  EXPECT_EQ(bitsOf(a.sample.position_m), bitsOf(b.sample.position_m));
+  EXPECT_EQ(bitsOf(a.sample.velocity_m_s), bitsOf(b.sample.velocity_m_s));
+  EXPECT_EQ(bitsOf(a.sample.attitude_rad), bitsOf(b.sample.attitude_rad));
+  EXPECT_EQ(bitsOf(a.sample.attitude_rate_rad_s), bitsOf(b.sample.attitude_rate_rad_s));
+  EXPECT_EQ(bitsOf(a.efficiency), bitsOf(b.efficiency));
+}
+
+void expectSameBits(const protocol::MotorFrame& a, const protocol::MotorFrame& b) {
+  EXPECT_EQ(a.mode, b.mode);
+  EXPECT_EQ(a.failsafe_reason, b.failsafe_reason);
+  EXPECT_EQ(a.saturated, b.saturated);
+  EXPECT_EQ(a.step, b.step);
+  EXPECT_EQ(bitsOf(a.motors.rotor_speed_rad_s), bitsOf(b.motors.rotor_speed_rad_s));
+  EXPECT_EQ(bitsOf(a.motors.normalized), bitsOf(b.motors.normalized));
+  EXPECT_EQ(a.receiver.frames_ok, b.receiver.frames_ok);
+  EXPECT_EQ(a.receiver.frames_rejected, b.receiver.frames_rejected);
+  EXPECT_EQ(a.receiver.bytes_discarded, b.receiver.bytes_discarded);
+}
+
+void expectSameBits(const protocol::TelemetryFrame& a, const protocol::TelemetryFrame& b) {
+  EXPECT_EQ(a.timestamp_us, b.timestamp_us);
+  EXPECT_EQ(a.step, b.step);
+  EXPECT_EQ(bits(a.time_s), bits(b.time_s));
+  EXPECT_EQ(a.mode, b.mode);
+  EXPECT_EQ(a.failsafe_reason, b.failsafe_reason);
+  EXPECT_EQ(a.saturated, b.saturated);
+  EXPECT_EQ(a.funnel_event_mask, b.funnel_event_mask);
+  EXPECT_EQ(a.tilt_limited, b.tilt_limited);
+  EXPECT_EQ(bitsOf(a.position_m), bitsOf(b.position_m));
+  EXPECT_EQ(bitsOf(a.velocity_m_s), bitsOf(b.velocity_m_s));
+  EXPECT_EQ(bitsOf(a.attitude_rad), bitsOf(b.attitude_rad));
+  EXPECT_EQ(bitsOf(a.attitude_rate_rad_s), bitsOf(b.attitude_rate_rad_s));
+  EXPECT_EQ(a.sample_timestamp_us, b.sample_timestamp_us);
+  EXPECT_EQ(bitsOf(a.reference), bitsOf(b.reference));
+  EXPECT_EQ(bitsOf(a.error), bitsOf(b.error));
+  EXPECT_EQ(bitsOf(a.delta), bitsOf(b.delta));
+  EXPECT_EQ(bitsOf(a.xi), bitsOf(b.xi));
+  EXPECT_EQ(bitsOf(a.surface), bitsOf(b.surface));
+  EXPECT_EQ(bitsOf(a.accel_cmd_m_s2), bitsOf(b.accel_cmd_m_s2));
+  EXPECT_EQ(bits(a.thrust_n), bits(b.thrust_n));
+  EXPECT_EQ(bitsOf(a.torque_nm), bitsOf(b.torque_nm));
+  EXPECT_EQ(bitsOf(a.motors.rotor_speed_rad_s), bitsOf(b.motors.rotor_speed_rad_s));
+  EXPECT_EQ(bitsOf(a.motors.normalized), bitsOf(b.motors.normalized));
+  EXPECT_EQ(bitsOf(a.efficiency), bitsOf(b.efficiency));
+  EXPECT_EQ(a.funnel_events, b.funnel_events);
+  EXPECT_EQ(a.saturated_steps, b.saturated_steps);
+  EXPECT_EQ(a.telemetry_drops, b.telemetry_drops);
+  EXPECT_EQ(a.exec_max_ns, b.exec_max_ns);
+  EXPECT_EQ(a.exec_last_ns, b.exec_last_ns);
+  EXPECT_EQ(a.overruns, b.overruns);
+}
+
+/// The one frame a decoder makes of @p bytes (fails the test unless exactly one is delivered, on the last byte).
+template <typename Frame>
+Frame decodeOne(const Bytes& bytes, protocol::FrameInfo* info = nullptr) {
+  protocol::FrameDecoder decoder;
+  std::optional<Frame> frame;
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
+    const bool delivered = decoder.push(bytes[i]);
+    EXPECT_EQ(delivered, i + 1 == bytes.size()) << "byte " << i;
+    if (delivered) {
+      if constexpr (std::is_same_v<Frame, protocol::SensorFrame>) {
+        frame = decoder.sensorFrame();
+      } else if constexpr (std::is_same_v<Frame, protocol::MotorFrame>) {
+        frame = decoder.motorFrame();
+      } else {
+        frame = decoder.telemetryFrame();
+      }
+      if (info != nullptr) {
+        *info = decoder.frame();
+      }
+    }
+  }
+  EXPECT_TRUE(frame.has_value());
+  return frame.value_or(Frame{});
+}
+
+std::uint64_t le64(const std::uint8_t* p) { return le32(p) | static_cast<std::uint64_t>(le32(p + 4)) << 32U; }
+
+// --- Sizes and layout --------------------------------------------------------------------------------------------
+
+TEST(WireFrames, SizesAreAsDocumented) {
+  EXPECT_EQ(protocol::kSensorFrameBytes, 90U);
+  EXPECT_EQ(protocol::kMotorFrameBytes, 66U);
+  EXPECT_EQ(protocol::kTelemetryFrameBytes, 314U);
+  EXPECT_EQ(protocol::kMaxFrameBytes, 314U);
+  EXPECT_EQ(encoded(protocol::SensorFrame{}, 1).size(), protocol::kSensorFrameBytes);
+  EXPECT_EQ(encoded(protocol::MotorFrame{}, 1).size(), protocol::kMotorFrameBytes);
+  EXPECT_EQ(encoded(protocol::TelemetryFrame{}, 1).size(), protocol::kTelemetryFrameBytes);
+  EXPECT_EQ(protocol::frameBytes(protocol::FrameType::Telemetry), protocol::kTelemetryFrameBytes);
+  EXPECT_EQ(protocol::frameBytes(static_cast<protocol::FrameType>(9)), 0U);
+}
+
+TEST(WireFrames, HeaderIsSyncVersionTypeSequenceAndLengthInLittleEndian) {
+  const Bytes f = encoded(protocol::MotorFrame{}, kSequence);
+  const Bytes expected_header = {0xA5, 0x5A, 0x01, 0x02, 0x01, 0x02, 0x03, 0x04, 52, 0x00};
+  EXPECT_EQ(Bytes(f.begin(), f.begin() + 10), expected_header);
+  EXPECT_EQ(encoded(protocol::SensorFrame{}, 1)[3], 1U);
+  EXPECT_EQ(encoded(protocol::TelemetryFrame{}, 1)[3], 3U);
+  const Bytes t = encoded(protocol::TelemetryFrame{}, 1);
+  EXPECT_EQ(t[8] | t[9] << 8U, 300);
+}
+
+TEST(WireFrames, CrcIsZlibsCrc32FromVersionThroughPayloadInLittleEndian) {
+  std::mt19937_64 rng(kSeed);
+  const Bytes f = encoded(randomTelemetryFrame(rng), kSequence);
+  EXPECT_EQ(le32(&f[f.size() - 4]), zlibCrc(&f[2], f.size() - 6));
+}
+
+TEST(WireFrames, SensorPayloadFieldsSitAtTheDocumentedOffsets) {
+  protocol::SensorFrame s;
+  s.command = protocol::SensorCommand::Arm;
+  s.sample.timestamp_us = kTimestampUs;
+  s.sample.position_m = {1.0F, 2.0F, 3.0F};
+  s.sample.attitude_rate_rad_s[2] = -4.5F;
+  s.efficiency = {0.5F, 0.6F, 0.7F, 0.8F};
+  const Bytes f = encoded(s, kSequence);
+  const std::uint8_t* p = &f[protocol::kHeaderBytes];
+  EXPECT_EQ(p[0], 1U);
+  EXPECT_EQ(Bytes(p + 1, p + 4), Bytes(3, 0));  // reserved
+  EXPECT_EQ(le64(p + 4), kTimestampUs);
+  EXPECT_EQ(le32(p + 12), bits(1.0F));
+  EXPECT_EQ(le32(p + 20), bits(3.0F));
+  EXPECT_EQ(le32(p + 56), bits(-4.5F));
+  EXPECT_EQ(le32(p + 60), bits(0.5F));
+  EXPECT_EQ(le32(p + 72), bits(0.8F));
+}
+
+TEST(WireFrames, MotorPayloadFieldsSitAtTheDocumentedOffsets) {
+  protocol::MotorFrame m;
+  m.mode = hal::TaskMode::Failsafe;
+  m.failsafe_reason = hal::FailsafeReason::SensorStale;
+  m.saturated = 1;
+  m.step = 77;
+  m.motors.rotor_speed_rad_s = {100.0F, 200.0F, 300.0F, 400.0F};
+  m.motors.normalized = {0.1F, 0.2F, 0.3F, 0.4F};
+  m.receiver = {11, 22, 33};
+  const Bytes f = encoded(m, kSequence);
+  const std::uint8_t* p = &f[protocol::kHeaderBytes];
+  EXPECT_EQ(p[0], 2U);
+  EXPECT_EQ(p[1], 4U);
+  EXPECT_EQ(p[2], 1U);
+  EXPECT_EQ(p[3], 0U);
+  EXPECT_EQ(le32(p + 4), 77U);
+  EXPECT_EQ(le32(p + 8), bits(100.0F));
+  EXPECT_EQ(le32(p + 20), bits(400.0F));
+  EXPECT_EQ(le32(p + 24), bits(0.1F));
+  EXPECT_EQ(le32(p + 36), bits(0.4F));
+  EXPECT_EQ(le32(p + 40), 11U);
+  EXPECT_EQ(le32(p + 44), 22U);
+  EXPECT_EQ(le32(p + 48), 33U);
+}
+
+TEST(WireFrames, TelemetryPayloadFieldsSitAtTheDocumentedOffsets) {
+  protocol::TelemetryFrame t;
+  t.timestamp_us = kTimestampUs;
+  t.step = 5;
+  t.time_s = 0.25F;
+  t.mode = hal::TaskMode::Armed;
+  t.funnel_event_mask = 0x21;
+  t.tilt_limited = 1;
+  t.attitude_rate_rad_s[2] = 9.0F;
+  t.sample_timestamp_us = kTimestampUs + 1;
+  t.reference[0] = 1.5F;
+  t.surface[5] = -2.5F;
+  t.thrust_n = 7.75F;
+  t.motors.normalized[3] = 0.875F;
+  t.efficiency[3] = 0.625F;
+  t.funnel_events = 6;
+  t.telemetry_drops = 8;
+  t.exec_max_ns = 9000;
+  t.exec_last_ns = 4000;
+  t.overruns = 3;
+  const Bytes f = encoded(t, kSequence);
+  const std::uint8_t* p = &f[protocol::kHeaderBytes];
+  EXPECT_EQ(le64(p + 0), kTimestampUs);
+  EXPECT_EQ(le32(p + 8), 5U);
+  EXPECT_EQ(le32(p + 12), bits(0.25F));
+  EXPECT_EQ(p[16], 1U);
+  EXPECT_EQ(p[19], 0x21U);
+  EXPECT_EQ(p[20], 1U);
+  EXPECT_EQ(Bytes(p + 21, p + 24), Bytes(3, 0));  // reserved
+  EXPECT_EQ(le32(p + 68), bits(9.0F));
+  EXPECT_EQ(le64(p + 72), kTimestampUs + 1);
+  EXPECT_EQ(le32(p + 80), bits(1.5F));
+  EXPECT_EQ(le32(p + 196), bits(-2.5F));
+  EXPECT_EQ(le32(p + 212), bits(7.75F));
+  EXPECT_EQ(le32(p + 256), bits(0.875F));
+  EXPECT_EQ(le32(p + 272), bits(0.625F));
+  EXPECT_EQ(le32(p + 276), 6U);
+  EXPECT_EQ(le32(p + 284), 8U);
+  EXPECT_EQ(le32(p + 288), 9000U);
+  EXPECT_EQ(le32(p + 292), 4000U);
+  EXPECT_EQ(le32(p + 296), 3U);
+}
+
+TEST(WireFrames, EncodeRefusesABufferShorterThanTheFrameAndWritesNothing) {
+  std::array<std::uint8_t, protocol::kTelemetryFrameBytes - 1> short_buffer{};
+  EXPECT_EQ(protocol::encode(protocol::TelemetryFrame{}, 1, short_buffer), 0U);
+  EXPECT_EQ(std::count(short_buffer.begin(), short_buffer.end(), 0), static_cast<std::ptrdiff_t>(short_buffer.size()));
+  std::array<std::uint8_t, protocol::kSensorFrameBytes> exact{};
+  EXPECT_EQ(protocol::encode(protocol::SensorFrame{}, 1, exact), protocol::kSensorFrameBytes);
+}
+
+// --- Round trips -------------------------------------------------------------------------------------------------
+
+TEST(WireFrames, SensorFrameSurvivesTheWireBitForBitWithNanPayloadsAndNegativeZero) {
+  protocol::SensorFrame s;
+  s.command = protocol::SensorCommand::Disarm;
+  s.sample.timestamp_us = std::numeric_limits<std::uint64_t>::max();
+  s.sample.position_m = {fromBits(kQuietNanWithPayload), fromBits(kNegativeZero), fromBits(kSignallingNan)};
+  s.sample.velocity_m_s = {std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
+                           std::numeric_limits<float>::denorm_min()};
+  s.sample.attitude_rad = {std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest(), 1e-30F};
+  s.efficiency = {1.0F, 0.5F, fromBits(kNegativeZero), fromBits(kQuietNanWithPayload)};
+  protocol::FrameInfo info;
+  const protocol::SensorFrame back = decodeOne<protocol::SensorFrame>(encoded(s, kSequence), &info);
+  expectSameBits(s, back);
+  EXPECT_EQ(bits(back.sample.position_m[0]), kQuietNanWithPayload);
+  EXPECT_EQ(bits(back.sample.position_m[1]), kNegativeZero);
+  EXPECT_EQ(bits(back.sample.position_m[2]), kSignallingNan);
+  EXPECT_EQ(info.type, protocol::FrameType::Sensor);
+  EXPECT_EQ(info.sequence, kSequence);
+}
+
+TEST(WireFrames, MotorFrameSurvivesTheWireBitForBitWithNanPayloadsAndNegativeZero) {
+  protocol::MotorFrame m;
+  m.mode = hal::TaskMode::Armed;
+  m.motors.rotor_speed_rad_s = {fromBits(kNegativeZero), fromBits(kQuietNanWithPayload), 1400.0F, 0.0F};
+  m.motors.normalized = {fromBits(kSignallingNan), 1.0F, 0.5F, fromBits(kNegativeZero)};
+  m.receiver = {std::numeric_limits<std::uint32_t>::max(), 1, 2};
+  const protocol::MotorFrame back = decodeOne<protocol::MotorFrame>(encoded(m, kSequence));
+  expectSameBits(m, back);
+  EXPECT_EQ(bits(back.motors.rotor_speed_rad_s[1]), kQuietNanWithPayload);
+}
+
+TEST(WireFrames, TelemetryFrameSurvivesTheWireBitForBitWithNanPayloadsAndNegativeZero) {
+  std::mt19937_64 rng(kSeed);
+  protocol::TelemetryFrame t = randomTelemetryFrame(rng);
+  t.xi[2] = fromBits(kQuietNanWithPayload);
+  t.error[0] = fromBits(kNegativeZero);
+  t.thrust_n = fromBits(kSignallingNan);
+  const protocol::TelemetryFrame back = decodeOne<protocol::TelemetryFrame>(encoded(t, kSequence));
+  expectSameBits(t, back);
+  EXPECT_EQ(bits(back.xi[2]), kQuietNanWithPayload);
+  EXPECT_EQ(bits(back.error[0]), kNegativeZero);
+}
+
+TEST(WireFrames, RandomFramesOfEveryTypeSurviveTheWireBitForBit) {
+  std::mt19937_64 rng(kSeed + 1);
+  for (int k = 0; k < kRandomRoundTrips; ++k) {
+    const auto sequence = static_cast<std::uint32_t>(rng());
+    const protocol::SensorFrame s = randomSensorFrame(rng);
+    const protocol::MotorFrame m = randomMotorFrame(rng);
+    const protocol::TelemetryFrame t = randomTelemetryFrame(rng);
+    expectSameBits(s, decodeOne<protocol::SensorFrame>(encoded(s, sequence)));
+    expectSameBits(m, decodeOne<protocol::MotorFrame>(encoded(m, sequence)));
+    expectSameBits(t, decodeOne<protocol::TelemetryFrame>(encoded(t, sequence)));
+    // Re-encoding the decoded frame gives the same bytes.
+    EXPECT_EQ(encoded(decodeOne<protocol::TelemetryFrame>(encoded(t, sequence)), sequence), encoded(t, sequence));
+    if (HasFailure()) {
+      FAIL() << "round trip " << k;
+    }
+  }
+}
+
+TEST(WireFrames, ReservedBytesAreIgnoredOnReceipt) {
+  std::mt19937_64 rng(kSeed + 2);
+  const protocol::SensorFrame s = randomSensorFrame(rng);
+  Bytes f = encoded(s, 1);
+  f[protocol::kHeaderBytes + 1] = 0xEE;  // reserved, then the CRC made right again
+  fixCrc(f.data(), f.size());
+  expectSameBits(s, decodeOne<protocol::SensorFrame>(f));
+}
+
+// --- Conversions -------------------------------------------------------------------------------------------------
+
+hal::TelemetrySnapshot awkwardSnapshot() {
+  std::mt19937_64 rng(kSeed + 3);
+  const protocol::TelemetryFrame t = randomTelemetryFrame(rng);
+  hal::TelemetrySnapshot s = protocol::toTelemetrySnapshot(t);
+  s.position_m[1] = fromBits(kNegativeZero);
+  s.surface[4] = fromBits(kQuietNanWithPayload);
+  s.loop.periods = 12345;  // not on the wire
+  s.loop.exec_min_ns = 100;
+  s.loop.exec_max_ns = 4321;
+  s.loop.overruns = 2;
+  return s;
+}
+
+TEST(WireConversions, TelemetrySnapshotKeepsEveryCsvColumnThroughTheWire) {
+  const hal::TelemetrySnapshot s = awkwardSnapshot();
+  const std::array<float, 4> efficiency = {1.0F, 0.75F, fromBits(kNegativeZero), 0.5F};
+  const Bytes f = encoded(protocol::toTelemetryFrame(s, efficiency, 999), 7);
+  const protocol::TelemetryFrame back = decodeOne<protocol::TelemetryFrame>(f);
+  EXPECT_EQ(back.exec_last_ns, 999U);
+  EXPECT_EQ(back.exec_max_ns, 4321U);
+  EXPECT_EQ(back.overruns, 2U);
+  EXPECT_EQ(bitsOf(back.efficiency), bitsOf(efficiency));
+
+  std::array<char, sim::kMaxCsvRowChars> original{};
+  std::array<char, sim::kMaxCsvRowChars> received{};
+  const std::size_t n0 = sim::formatCsvRow(sim::RecordRow{s, efficiency}, original.data(), original.size());
+  const std::size_t n1 = sim::formatCsvRow(sim::RecordRow{protocol::toTelemetrySnapshot(back), back.efficiency},
+                                           received.data(), received.size());
+  EXPECT_EQ(std::string(original.data(), n0), std::string(received.data(), n1));
+}
+
+TEST(WireConversions, TelemetrySnapshotFromAFrameHasTheFrameFieldsAndZeroElsewhere) {
+  const hal::TelemetrySnapshot s = awkwardSnapshot();
+  const protocol::TelemetryFrame t = protocol::toTelemetryFrame(s, {}, 0);
+  const hal::TelemetrySnapshot back = protocol::toTelemetrySnapshot(t);
+  expectSameBits(t, protocol::toTelemetryFrame(back, {}, 0));
+  EXPECT_EQ(back.loop.periods, 0U);
+  EXPECT_EQ(back.loop.exec_min_ns, 0U);
+  EXPECT_EQ(back.loop.exec_max_ns, s.loop.exec_max_ns);
+}
+
+TEST(WireConversions, MotorFrameTakesModeFailsafeSaturationStepAndMotorsFromTheSnapshot) {
+  hal::TelemetrySnapshot s{};
+  s.mode = hal::TaskMode::Failsafe;
+  s.failsafe_reason = hal::FailsafeReason::OutputNonFinite;
+  s.saturated = 1;
+  s.step = 42;
+  s.motors.rotor_speed_rad_s = {1.0F, 2.0F, 3.0F, 4.0F};
+  s.motors.normalized = {0.25F, 0.5F, 0.75F, 1.0F};
+  const protocol::MotorFrame m = protocol::toMotorFrame(s, {5, 6, 7});
+  EXPECT_EQ(m.mode, hal::TaskMode::Failsafe);
+  EXPECT_EQ(m.failsafe_reason, hal::FailsafeReason::OutputNonFinite);
+  EXPECT_EQ(m.saturated, 1U);
+  EXPECT_EQ(m.step, 42U);
+  EXPECT_EQ(bitsOf(m.motors.rotor_speed_rad_s), bitsOf(s.motors.rotor_speed_rad_s));
+  EXPECT_EQ(bitsOf(m.motors.normalized), bitsOf(s.motors.normalized));
+  EXPECT_EQ(m.receiver.frames_ok, 5U);
+  EXPECT_EQ(m.receiver.frames_rejected, 6U);
+  EXPECT_EQ(m.receiver.bytes_discarded, 7U);
+}
+
+TEST(WireConversions, ReceiverCountersCountEveryKindOfRejection) {
+  protocol::DecoderCounters c;
+  c.frames_ok = 10;
+  c.crc_errors = 1;
+  c.version_errors = 2;
+  c.type_errors = 3;
+  c.length_errors = 4;
+  c.truncated = 5;
+  c.sequence_rejected = 6;
+  c.out_of_order = 6;
+  c.bytes_discarded = 99;
+  const protocol::ReceiverCounters r = protocol::toReceiverCounters(c);
+  EXPECT_EQ(r.frames_ok, 10U);
+  EXPECT_EQ(r.frames_rejected, 21U);
+  EXPECT_EQ(r.bytes_discarded, 99U);
+}
+
+}  // namespace
+}  // namespace funnelfc::test

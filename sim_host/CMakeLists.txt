@@ -15,6 +15,7 @@ add_library(funnelfc_sim STATIC
   src/metrics.cpp
   src/plant.cpp
   src/recorder.cpp
+  src/run_core.cpp
   src/runner.cpp
   src/scenario.cpp)
 target_include_directories(funnelfc_sim PUBLIC include)

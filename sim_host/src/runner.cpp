@@ -23,6 +23,7 @@
 #include "funnelfc/sim/recorder.hpp"
 #include "funnelfc/task/control_task.hpp"
 #include "funnelfc/task/pacer.hpp"
+#include "run_core.hpp"
 
 namespace funnelfc::sim {
 namespace {
@@ -98,43 +99,8 @@ struct PreRunCommands {
   bool hold_until_start = false;   ///< armed by command: the mission starts with START
 };
 
-/// The task's telemetry sink in a run: the run recorder and the DDS publisher, each optional. The task sees the
-/// recorder's answer only, so its snapshot (and every control output) is the same with DDS on or off; the
-/// publisher counts its own drops.
-class RunSink {
- public:
-  RunSink(RunRecorder* recorder, dds::DdsPublisher* bus) : recorder_(recorder), bus_(bus) {}
-  bool publish(const hal::TelemetrySnapshot& snapshot) {
-    const bool recorded = recorder_ == nullptr || recorder_->publish(snapshot);
-    if (bus_ != nullptr) {
-      bus_->publish(snapshot);
-    }
-    return recorded;
-  }
-  void annotate(const std::array<float, 4>& efficiency) {
-    if (recorder_ != nullptr) {
-      recorder_->annotate(efficiency);
-    }
-    if (bus_ != nullptr) {
-      bus_->annotate(efficiency);
-    }
-  }
-  /// Lockstep only: waits until both queues have room, so that neither drops.
-  void waitForRoom() {
-    if (recorder_ != nullptr) {
-      recorder_->waitForRoom();
-    }
-    if (bus_ != nullptr) {
-      bus_->waitForRoom();
-    }
-  }
-  [[nodiscard]] RunRecorder* recorder() const { return recorder_; }
-  [[nodiscard]] dds::DdsPublisher* bus() const { return bus_; }
-
- private:
-  RunRecorder* recorder_;
-  dds::DdsPublisher* bus_;
-};
+using detail::RunCore;
+using detail::RunSink;
 static_assert(hal::TelemetrySink<RunSink>);
 
 /// One run's plant, environment, control task and metrics, shared by the lockstep and the real-time loop.
@@ -145,39 +111,12 @@ class Session {
   Session(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Board& board, RunSink& sink,
           const PreRunCommands& commands)
       : sc_(sc), opt_(opt), cfg_(cfg), board_(board), sink_(sink), recorder_(sink.recorder()), bus_(sink.bus()),
-        task_(board), plant_(sc.plant, sc.initial), mission_(cfg.trajectory), last_applied_(commands.last_applied),
-        running_(!commands.hold_until_start) {
-    if (opt.faults && !sc.faults.steps.empty()) {
-      env_.efficiency = &sc.faults;
-      onset_ = sc.faults.steps.front().time_s;
-    }
-    if (opt.disturbances && !sc.disturbances.terms.empty()) {
-      env_.disturbance = &sc.disturbances;
-      for (const DisturbanceTerm& d : sc.disturbances.terms) {
-        onset_ = onset_ < 0.0 ? d.start_s : std::min(onset_, d.start_s);
-      }
-    }
-    const task::TaskError configured = task_.configure(cfg);
-    if (configured != task::TaskError::None) {
-      throw RunError(startErrorLine(sc, cfg, configured, {}));
-    }
-    period_us_ = task_.periodUs();
-    period_s_ = static_cast<double>(period_us_) * 1e-6;
-    steps_ = static_cast<std::uint64_t>(std::llround(sc.duration_s / period_s_));
-    if (steps_ == 0) {
-      throw RunError(sc.source.string() + ": field 'scenario.duration_s': value " + showNumber(sc.duration_s) +
-                     " is not allowed (expected at least one control period, " + showNumber(period_s_) + " s)");
-    }
-    double position_delta_inf = 1e300;
-    for (std::size_t c = 0; c < 3; ++c) {
-      position_delta_inf = std::min(position_delta_inf, static_cast<double>(cfg.controller.gains[c].funnel.delta_inf));
-    }
-    metrics_.emplace(onset_, position_delta_inf, period_s_);
-  }
+        task_(board), core_(sc, opt, cfg, configuredPeriodUs(task_, sc, cfg)), mission_(cfg.trajectory),
+        last_applied_(commands.last_applied), running_(!commands.hold_until_start) {}
 
   /// Samples the plant at @p now_us and arms the task.
   void arm(std::uint64_t now_us) {
-    board_.sensors().set(sampleFromPlant(plant_.state(), now_us));
+    board_.sensors().set(sampleFromPlant(core_.state(), now_us));
     if (!running_) {  // armed by command: hold the mission's starting point until START
       task_.setTrajectory(holdReference(mission_, 0.0F));
     }
@@ -192,7 +131,7 @@ class Session {
       header.position_divider = cfg_.position_divider;
       header.switching = switchingName(cfg_.controller.settings.switching);
       header.config_fingerprint = configFingerprint(cfg_);
-      header.arming_sample = sampleFromPlant(plant_.state(), now_us);
+      header.arming_sample = sampleFromPlant(core_.state(), now_us);
       header.arming_time_us = task_.armedAtUs();
       recorder_->startLog(header);
     }
@@ -200,62 +139,49 @@ class Session {
 
   /// Plant period @p k with a control step at clock time @p now_us.
   void controlPeriod(std::uint64_t k, std::uint64_t now_us) {
-    const double t = time(k);
+    const double t = core_.time(k);
     if (bus_ != nullptr) {
       applyCommands(now_us);
     }
-    board_.sensors().set(sampleFromPlant(plant_.state(), now_us));
-    const bool publishing = recorder_ != nullptr || sink_.bus() != nullptr;
-    const RotorArray rho = publishing && env_.efficiency != nullptr ? env_.efficiency->evaluate(t)
-                                                                    : RotorArray{1.0, 1.0, 1.0, 1.0};
-    if (publishing) {
-      sink_.annotate({static_cast<float>(rho[0]), static_cast<float>(rho[1]), static_cast<float>(rho[2]),
-                      static_cast<float>(rho[3])});
-      if (!opt_.realtime) {
-        sink_.waitForRoom();  // lockstep: the runner, never the task, waits so that no row is lost
-      }
-    }
+    board_.sensors().set(sampleFromPlant(core_.state(), now_us));
+    const RotorArray rho = core_.prepareSink(sink_, t, !opt_.realtime);
     task_.step();
-    metrics_->add(task_.snapshot(), t);
-    hashOutputs(task_.snapshot());
+    core_.account(task_.snapshot(), t);
     if (bus_ != nullptr) {
-      std::uint32_t faults = 0;
-      if (rho[0] < 1.0 || rho[1] < 1.0 || rho[2] < 1.0 || rho[3] < 1.0) {
-        faults |= dds::kFaultRotorEfficiency;
-      }
-      if (env_.disturbance != nullptr && onset_ >= 0.0 && t >= onset_) {
-        faults |= dds::kFaultDisturbance;
-      }
-      if (task_.mode() == hal::TaskMode::Failsafe) {
-        faults |= dds::kFaultFailsafe;
-      }
-      bus_->publishStatus(dds::makeStatusReport(task_.snapshot(), running_, faults, last_applied_));
+      bus_->publishStatus(dds::makeStatusReport(task_.snapshot(), running_, core_.faultFlags(t, rho, task_.mode()),
+                                                last_applied_));
     }
-    stepPlant(t);
-    report(k);
+    core_.stepPlant(board_.motors().latest(), t);
+    core_.report(k);
   }
 
   /// Plant period @p k with no control step (a dropped tick): the last command stays held.
   void heldPeriod(std::uint64_t k) {
-    stepPlant(time(k));
-    report(k);
+    core_.stepPlant(board_.motors().latest(), core_.time(k));
+    core_.report(k);
   }
 
   RunMetrics finish() {
-    RunMetrics m;
-    metrics_->finish(m);
+    RunMetrics m = core_.finish();
     m.loop = task_.loopStats();
-    m.control_output_hash = output_hash_;
     return m;
   }
 
-  [[nodiscard]] std::uint64_t steps() const { return steps_; }
+  [[nodiscard]] std::uint64_t steps() const { return core_.steps(); }
   /// A DISARM command ended the run.
   [[nodiscard]] bool ended() const { return ended_; }
-  [[nodiscard]] std::uint32_t periodUs() const { return period_us_; }
+  [[nodiscard]] std::uint32_t periodUs() const { return core_.periodUs(); }
 
  private:
-  [[nodiscard]] double time(std::uint64_t k) const { return static_cast<double>(k * period_us_) * 1e-6; }
+  /// Configures @p task with @p cfg (a refused configuration is a RunError) and returns its period.
+  static std::uint32_t configuredPeriodUs(task::ControlTask<Board>& task, const Scenario& sc,
+                                          const task::TaskConfig& cfg) {
+    const task::TaskError configured = task.configure(cfg);
+    if (configured != task::TaskError::None) {
+      throw RunError(startErrorLine(sc, cfg, configured, {}));
+    }
+    return task.periodUs();
+  }
 
   /// Carries out the commands DDS accepted, before this period's step (docs/design.md, "Commands"):
   ///  - STOP: hold the reference where it is now; the mission's clock stops;
@@ -362,35 +288,6 @@ class Session {
   static constexpr float kMinMoveS = 1.0F;         // shortest move [s]
   static constexpr float kMoveEpsilon = 1e-4F;     // closer than this [m, rad]: no move
 
-  void stepPlant(double t) {
-    const hal::MotorCommand& cmd = board_.motors().latest();
-    const RotorArray omega{cmd.rotor_speed_rad_s[0], cmd.rotor_speed_rad_s[1], cmd.rotor_speed_rad_s[2],
-                           cmd.rotor_speed_rad_s[3]};
-    plant_.step(omega, t, period_s_, sc_.plant_substeps, env_);
-  }
-
-  /// FNV-1a over the bit patterns of every control output (motor commands, wrench, mode), a 32-bit word at a
-  /// time, step by step.
-  void hashOutputs(const hal::TelemetrySnapshot& s) {
-    auto mix = [this](std::uint32_t word) { output_hash_ = (output_hash_ ^ word) * 1099511628211ULL; };
-    for (std::size_t i = 0; i < hal::kMotorCount; ++i) {
-      mix(std::bit_cast<std::uint32_t>(s.motors.rotor_speed_rad_s[i]));
-      mix(std::bit_cast<std::uint32_t>(s.motors.normalized[i]));
-    }
-    mix(std::bit_cast<std::uint32_t>(s.thrust_n));
-    for (const float torque : s.torque_nm) {
-      mix(std::bit_cast<std::uint32_t>(torque));
-    }
-    mix(static_cast<std::uint32_t>(s.mode));
-  }
-
-  void report(std::uint64_t k) {
-    if (opt_.progress && (k & 1023U) == 0 && Clock::now() >= next_report_) {
-      opt_.progress(time(k), sc_.duration_s);
-      next_report_ = Clock::now() + std::chrono::seconds(1);
-    }
-  }
-
   const Scenario& sc_;
   const RunOptions& opt_;
   const task::TaskConfig& cfg_;
@@ -399,7 +296,7 @@ class Session {
   RunRecorder* recorder_;
   dds::DdsPublisher* bus_;
   task::ControlTask<Board> task_;
-  Plant plant_;
+  RunCore core_;
   control::Trajectory mission_;  // the scenario's reference, with the mission clock from 0
   std::uint32_t last_applied_ = 0;
   bool running_ = true;          // the mission's clock runs (START applied, no STOP or setpoint since)
@@ -409,14 +306,6 @@ class Session {
   bool moving_ = false;          // a commanded move is under way
   float move_end_s_ = 0.0F;
   control::Trajectory after_move_{};
-  PlantEnvironment env_{};
-  double onset_ = -1.0;
-  std::uint32_t period_us_ = 1000;
-  double period_s_ = 1e-3;
-  std::uint64_t steps_ = 0;
-  std::optional<MetricsAccumulator> metrics_;
-  std::uint64_t output_hash_ = 14695981039346656037ULL;  // FNV-1a offset basis
-  Clock::time_point next_report_ = Clock::now() + std::chrono::seconds(1);
 };
 
 RunMetrics runLockstep(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink,

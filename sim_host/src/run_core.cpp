@@ -1,0 +1,107 @@
+#include "run_core.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+
+#include "funnelfc/sim/config_reader.hpp"
+
+namespace funnelfc::sim::detail {
+
+RunCore::RunCore(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, std::uint32_t period_us)
+    : sc_(sc), opt_(opt), plant_(sc.plant, sc.initial), period_us_(period_us),
+      period_s_(static_cast<double>(period_us) * 1e-6) {
+  if (opt.faults && !sc.faults.steps.empty()) {
+    env_.efficiency = &sc.faults;
+    onset_ = sc.faults.steps.front().time_s;
+  }
+  if (opt.disturbances && !sc.disturbances.terms.empty()) {
+    env_.disturbance = &sc.disturbances;
+    for (const DisturbanceTerm& d : sc.disturbances.terms) {
+      onset_ = onset_ < 0.0 ? d.start_s : std::min(onset_, d.start_s);
+    }
+  }
+  steps_ = static_cast<std::uint64_t>(std::llround(sc.duration_s / period_s_));
+  if (steps_ == 0) {
+    throw RunError(sc.source.string() + ": field 'scenario.duration_s': value " + showNumber(sc.duration_s) +
+                   " is not allowed (expected at least one control period, " + showNumber(period_s_) + " s)");
+  }
+  double position_delta_inf = 1e300;
+  for (std::size_t c = 0; c < 3; ++c) {
+    position_delta_inf = std::min(position_delta_inf, static_cast<double>(cfg.controller.gains[c].funnel.delta_inf));
+  }
+  metrics_.emplace(onset_, position_delta_inf, period_s_);
+}
+
+RotorArray RunCore::efficiency(double t_s) const {
+  return env_.efficiency != nullptr ? env_.efficiency->evaluate(t_s) : RotorArray{1.0, 1.0, 1.0, 1.0};
+}
+
+RotorArray RunCore::prepareSink(RunSink& sink, double t_s, bool lockstep) const {
+  if (!sink.publishing()) {
+    return {1.0, 1.0, 1.0, 1.0};
+  }
+  const RotorArray rho = efficiency(t_s);
+  sink.annotate({static_cast<float>(rho[0]), static_cast<float>(rho[1]), static_cast<float>(rho[2]),
+                 static_cast<float>(rho[3])});
+  if (lockstep) {
+    sink.waitForRoom();
+  }
+  return rho;
+}
+
+std::uint32_t RunCore::faultFlags(double t_s, const RotorArray& rho, hal::TaskMode mode) const {
+  std::uint32_t faults = 0;
+  if (rho[0] < 1.0 || rho[1] < 1.0 || rho[2] < 1.0 || rho[3] < 1.0) {
+    faults |= dds::kFaultRotorEfficiency;
+  }
+  if (env_.disturbance != nullptr && onset_ >= 0.0 && t_s >= onset_) {
+    faults |= dds::kFaultDisturbance;
+  }
+  if (mode == hal::TaskMode::Failsafe) {
+    faults |= dds::kFaultFailsafe;
+  }
+  return faults;
+}
+
+void RunCore::account(const hal::TelemetrySnapshot& snapshot, double t_s) {
+  metrics_->add(snapshot, t_s);
+  hashOutputs(snapshot);
+}
+
+void RunCore::stepPlant(const hal::MotorCommand& command, double t_s) {
+  const RotorArray omega{command.rotor_speed_rad_s[0], command.rotor_speed_rad_s[1], command.rotor_speed_rad_s[2],
+                         command.rotor_speed_rad_s[3]};
+  plant_.step(omega, t_s, period_s_, sc_.plant_substeps, env_);
+}
+
+void RunCore::report(std::uint64_t k) {
+  if (opt_.progress && (k & 1023U) == 0 && std::chrono::steady_clock::now() >= next_report_) {
+    opt_.progress(time(k), sc_.duration_s);
+    next_report_ = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+  }
+}
+
+RunMetrics RunCore::finish() const {
+  RunMetrics m;
+  metrics_->finish(m);
+  m.control_output_hash = output_hash_;
+  return m;
+}
+
+/// FNV-1a over the bit patterns of every control output (motor commands, wrench, mode), a 32-bit word at a
+/// time, step by step.
+void RunCore::hashOutputs(const hal::TelemetrySnapshot& s) {
+  auto mix = [this](std::uint32_t word) { output_hash_ = (output_hash_ ^ word) * 1099511628211ULL; };
+  for (std::size_t i = 0; i < hal::kMotorCount; ++i) {
+    mix(std::bit_cast<std::uint32_t>(s.motors.rotor_speed_rad_s[i]));
+    mix(std::bit_cast<std::uint32_t>(s.motors.normalized[i]));
+  }
+  mix(std::bit_cast<std::uint32_t>(s.thrust_n));
+  for (const float torque : s.torque_nm) {
+    mix(std::bit_cast<std::uint32_t>(torque));
+  }
+  mix(static_cast<std::uint32_t>(s.mode));
+}
+
+}  // namespace funnelfc::sim::detail

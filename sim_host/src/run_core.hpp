@@ -1,0 +1,105 @@
+#pragma once
+/// @file
+/// Internal to the runner: what every kind of run shares — the telemetry sink (recorder and DDS), and the plant
+/// side of a run (plant, faults and disturbances, step count, metrics, the hash of the control outputs) — whether
+/// the control task runs on the host (SITL) or in a firmware image under QEMU (PIL).
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <optional>
+
+#include "funnelfc/dds/dds_publisher.hpp"
+#include "funnelfc/hal/types.hpp"
+#include "funnelfc/sim/metrics.hpp"
+#include "funnelfc/sim/plant.hpp"
+#include "funnelfc/sim/recorder.hpp"
+#include "funnelfc/sim/runner.hpp"
+#include "funnelfc/sim/scenario.hpp"
+
+namespace funnelfc::sim::detail {
+
+/// The task's telemetry sink in a run: the run recorder and the DDS publisher, each optional. The task sees the
+/// recorder's answer only, so its snapshot (and every control output) is the same with DDS on or off; the
+/// publisher counts its own drops.
+class RunSink {
+ public:
+  RunSink(RunRecorder* recorder, dds::DdsPublisher* bus) : recorder_(recorder), bus_(bus) {}
+  bool publish(const hal::TelemetrySnapshot& snapshot) {
+    const bool recorded = recorder_ == nullptr || recorder_->publish(snapshot);
+    if (bus_ != nullptr) {
+      bus_->publish(snapshot);
+    }
+    return recorded;
+  }
+  void annotate(const std::array<float, 4>& efficiency) {
+    if (recorder_ != nullptr) {
+      recorder_->annotate(efficiency);
+    }
+    if (bus_ != nullptr) {
+      bus_->annotate(efficiency);
+    }
+  }
+  /// Lockstep only: waits until both queues have room, so that neither drops.
+  void waitForRoom() {
+    if (recorder_ != nullptr) {
+      recorder_->waitForRoom();
+    }
+    if (bus_ != nullptr) {
+      bus_->waitForRoom();
+    }
+  }
+  [[nodiscard]] bool publishing() const { return recorder_ != nullptr || bus_ != nullptr; }
+  [[nodiscard]] RunRecorder* recorder() const { return recorder_; }
+  [[nodiscard]] dds::DdsPublisher* bus() const { return bus_; }
+
+ private:
+  RunRecorder* recorder_;
+  dds::DdsPublisher* bus_;
+};
+
+/// The plant side of one run and its accounting, per control period k at plant time t = k·period.
+class RunCore {
+ public:
+  /// Throws RunError when the duration holds no control period.
+  RunCore(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, std::uint32_t period_us);
+
+  [[nodiscard]] const PlantState& state() const { return plant_.state(); }
+  [[nodiscard]] double time(std::uint64_t k) const { return static_cast<double>(k * period_us_) * 1e-6; }
+  [[nodiscard]] std::uint64_t steps() const { return steps_; }
+  [[nodiscard]] std::uint32_t periodUs() const { return period_us_; }
+
+  /// The plant's true rotor efficiencies at @p t_s (all 1 without faults).
+  [[nodiscard]] RotorArray efficiency(double t_s) const;
+  /// Before a control step whose outputs will be published: hands the efficiencies to the sink and, in
+  /// lockstep, waits for room in its queues (the runner waits, never the task). Returns the efficiencies.
+  RotorArray prepareSink(RunSink& sink, double t_s, bool lockstep) const;
+  /// The status fault flags at @p t_s for efficiencies @p rho and task mode @p mode.
+  [[nodiscard]] std::uint32_t faultFlags(double t_s, const RotorArray& rho, hal::TaskMode mode) const;
+
+  /// After the control step of period k: metrics and the output hash.
+  void account(const hal::TelemetrySnapshot& snapshot, double t_s);
+  /// Moves the plant over one period under @p command (held: zero-order hold).
+  void stepPlant(const hal::MotorCommand& command, double t_s);
+  /// Progress callback about once a second of wall time.
+  void report(std::uint64_t k);
+  /// The run's metrics so far (control_output_hash included; loop statistics, identity and timing not).
+  [[nodiscard]] RunMetrics finish() const;
+
+ private:
+  void hashOutputs(const hal::TelemetrySnapshot& s);
+
+  const Scenario& sc_;
+  const RunOptions& opt_;
+  Plant plant_;
+  PlantEnvironment env_{};
+  double onset_ = -1.0;
+  std::uint32_t period_us_;
+  double period_s_;
+  std::uint64_t steps_ = 0;
+  std::optional<MetricsAccumulator> metrics_;
+  std::uint64_t output_hash_ = 14695981039346656037ULL;  // FNV-1a offset basis
+  std::chrono::steady_clock::time_point next_report_ = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+};
+
+}  // namespace funnelfc::sim::detail

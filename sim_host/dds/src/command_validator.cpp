@@ -190,10 +190,8 @@ void CommandValidator::accept(const Command& command) {
 void CommandValidator::reject(std::uint32_t sequence, std::string reason) {
   ++rejected_;
   last_rejected_ = sequence;
-  if (reason.size() > kMaxReasonChars) {
-    reason.resize(kMaxReasonChars);
-  }
-  last_reason_ = std::move(reason);
+  // substr, not resize: GCC 12 warns falsely (-Wstringop-overflow) on an inlined resize here under LTO.
+  last_reason_ = reason.size() > kMaxReasonChars ? reason.substr(0, kMaxReasonChars) : std::move(reason);
 }
 
 CommandValidator::Verdict CommandValidator::process(const CommandRequest& request) {

@@ -15,13 +15,14 @@ add_library(funnelfc_sim STATIC
   src/metrics.cpp
   src/plant.cpp
   src/recorder.cpp
+  src/pil_runner.cpp
   src/run_core.cpp
   src/runner.cpp
   src/scenario.cpp)
 target_include_directories(funnelfc_sim PUBLIC include)
 target_link_libraries(funnelfc_sim
   PUBLIC funnelfc_task funnelfc_hal_host funnelfc_text tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE funnelfc_dds funnelfc_protocol funnelfc_host_flags)
+  PRIVATE funnelfc_dds funnelfc_protocol funnelfc_pil funnelfc_host_flags)
 
 add_executable(funnel-sim apps/funnel_sim.cpp)
 target_link_libraries(funnel-sim PRIVATE funnelfc_sim CLI11::CLI11 funnelfc_host_flags)
@@ -34,3 +35,6 @@ add_subdirectory(dds)
 # A firmware→host PIL capture (MOTOR and TELEMETRY frames) decoded into telemetry.csv.
 add_executable(funnel-pil-decode apps/funnel_pil_decode.cpp)
 target_link_libraries(funnel-pil-decode PRIVATE funnelfc_sim funnelfc_protocol CLI11::CLI11 funnelfc_host_flags)
+
+# Processor-in-the-loop: the host link to a firmware image in QEMU.
+add_subdirectory(pil)

@@ -1,6 +1,6 @@
 # Firmware images for the board of this build (FUNNELFC_BOARD): the flight image, which runs the control task from
-# the control timer's interrupt against the on-board model and prints a result line, and the benchmark image,
-# which counts the cost of the control chain and its parts.
+# the control timer's interrupt against the on-board model and prints a result line, the benchmark image, which
+# counts the cost of the control chain and its parts, and the processor-in-the-loop (PIL) image.
 # Debian's python3 (3.11, tomllib built in) first.
 find_program(FUNNELFC_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
 find_program(FUNNELFC_PYTHON python3 REQUIRED)
@@ -40,6 +40,9 @@ endif()
 funnelfc_add_image(funnelfc-${FUNNELFC_BOARD} SOURCES src/main.cpp ${_libm} LIBS funnelfc_image
                    REPORT ${CMAKE_BINARY_DIR}/size_report.txt)
 funnelfc_add_image(funnelfc-${FUNNELFC_BOARD}-bench SOURCES src/bench_main.cpp ${_libm} LIBS funnelfc_image)
+# The processor-in-the-loop image: the control task in lockstep with the host's plant over the UART (PIL wire
+# protocol; sim_host/pil is the host's end).
+funnelfc_add_image(funnelfc-${FUNNELFC_BOARD}-pil SOURCES src/pil_main.cpp ${_libm} LIBS funnelfc_image funnelfc_protocol)
 
 # On a board QEMU emulates: `fw-qemu` boots the flight image and checks its result line; `fw-cost` runs the
 # benchmark image and writes fw_cost.json (instructions per control step, tools/fw_cost.py).

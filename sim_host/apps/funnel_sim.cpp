@@ -71,6 +71,15 @@ void printSummary(const funnelfc::sim::Scenario& sc, const RunMetrics& m, const 
       std::printf("  note: %s\n", note.c_str());
     }
   }
+  if (m.pil) {
+    const auto& p = *m.pil;
+    std::printf("  pil: %s on %s, %llu exchanges, round trip p50 %.1f / p99 %.1f / max %.1f us; host decoder %llu ok, "
+                "%llu rejected; image receiver %u ok, %u rejected\n",
+                p.image.c_str(), p.machine.c_str(), static_cast<unsigned long long>(p.exchanges), p.exchange_us.p50,
+                p.exchange_us.p99, p.exchange_us.max, static_cast<unsigned long long>(p.host_frames_ok),
+                static_cast<unsigned long long>(p.host_frames_rejected), p.firmware_frames_ok,
+                p.firmware_frames_rejected);
+  }
   const std::vector<std::string> failed = m.spec4Failures();
   if (failed.empty()) {
     std::printf("  SPEC §4 criteria: all met\n");
@@ -101,6 +110,8 @@ int main(int argc, char** argv) {
   funnelfc::sim::DdsOptions dds_options;
   bool await_arm = false;
   std::optional<double> await_timeout_s;
+  std::string pil_image;
+  funnelfc::sim::PilOptions pil_options;
   bool quiet = false;
   bool check = false;
   bool realtime = false;
@@ -129,6 +140,13 @@ int main(int argc, char** argv) {
   app.add_option("--dds-decimation", dds_options.decimation, "publish every N-th control step (default 1)");
   app.add_option("--dds-wait-reader", dds_options.wait_reader_s,
                  "before arming, wait up to this many seconds for a telemetry subscriber (default 0: do not wait)");
+  app.add_option("--pil", pil_image,
+                 "processor in the loop: fly this firmware image (funnelfc-<board>-pil.elf) under QEMU against the "
+                 "host plant, in lockstep over its UART");
+  app.add_option("--pil-qemu", pil_options.qemu, "QEMU binary for --pil (default qemu-system-arm)");
+  app.add_option("--pil-machine", pil_options.machine, "QEMU machine for --pil (default netduinoplus2)");
+  app.add_option("--pil-timeout", pil_options.timeout_s,
+                 "--pil: seconds to wait for QEMU's start and for each answer (default 5)");
   app.add_flag("--await-arm", await_arm,
                "with --dds: start disarmed, wait for ARM on rt/<namespace>/command (SET_SCENARIO may come first), "
                "then hold the starting point until START");
@@ -165,6 +183,14 @@ int main(int argc, char** argv) {
       options.dds = dds_options;
     }
     options.await_arm = await_arm;
+    if (!pil_image.empty()) {
+      if (!(pil_options.timeout_s > 0.0 && pil_options.timeout_s <= 600.0)) {
+        throw funnelfc::sim::ConfigError("--pil-timeout: value " + funnelfc::sim::showNumber(pil_options.timeout_s) +
+                                         " is not allowed (expected a time in (0, 600] s)");
+      }
+      pil_options.image = pil_image;
+      options.pil = pil_options;
+    }
     if (await_timeout_s) {
       if (!(*await_timeout_s > 0.0 && *await_timeout_s <= 1e6)) {
         throw funnelfc::sim::ConfigError("--await-timeout: value " + funnelfc::sim::showNumber(*await_timeout_s) +

@@ -180,6 +180,21 @@ nlohmann::json RunMetrics::toJson() const {
                      {"wake_latency_us", pct(realtime->wake_latency_us)},
                      {"period_jitter_us", pct(realtime->period_jitter_us)}};
   }
+  if (pil) {
+    j["pil"] = {{"image", pil->image},
+                {"machine", pil->machine},
+                {"exchanges", pil->exchanges},
+                {"exchange_us", {{"p50", pil->exchange_us.p50}, {"p99", pil->exchange_us.p99}, {"max", pil->exchange_us.max}}},
+                {"host_decoder", {{"frames_ok", pil->host_frames_ok},
+                                  {"frames_rejected", pil->host_frames_rejected},
+                                  {"bytes_discarded", pil->host_bytes_discarded}}},
+                {"firmware_receiver", {{"frames_ok", pil->firmware_frames_ok},
+                                       {"frames_rejected", pil->firmware_frames_rejected},
+                                       {"bytes_discarded", pil->firmware_bytes_discarded}}},
+                {"target_exec_max_ns", pil->target_exec_max_ns},
+                {"capture_to_firmware", pil->capture_to_firmware},
+                {"capture_from_firmware", pil->capture_from_firmware}};
+  }
   j["spec4_failures"] = spec4Failures();
   return j;
 }

@@ -130,7 +130,10 @@ class RowWriter {
       p += lengths_[i];
       *p++ = ',';
     }
-    p[-1] = '\n';
+    if (p != out) {
+      --p;  // the last ',' becomes the line end
+    }
+    *p++ = '\n';
     primed_ = count_;
     return static_cast<std::size_t>(p - out);
   }

@@ -102,4 +102,7 @@ class RunCore {
   std::chrono::steady_clock::time_point next_report_ = std::chrono::steady_clock::now() + std::chrono::seconds(1);
 };
 
+/// A processor-in-the-loop run (opt.pil set): lockstep, the image answering each period (pil_runner.cpp).
+RunMetrics runPil(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink);
+
 }  // namespace funnelfc::sim::detail

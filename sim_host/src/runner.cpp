@@ -413,6 +413,9 @@ RunMetrics runRealtime(const Scenario& sc, const RunOptions& opt, const task::Ta
 
 RunMetrics runLoop(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink,
                    const PreRunCommands& commands) {
+  if (opt.pil) {
+    return detail::runPil(sc, opt, cfg, sink);
+  }
   return opt.realtime ? runRealtime(sc, opt, cfg, sink, commands) : runLockstep(sc, opt, cfg, sink, commands);
 }
 
@@ -505,6 +508,15 @@ RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
   if (opt.await_arm && !opt.dds) {
     throw RunError("--await-arm: needs --dds (the ARM command arrives on DDS)");
   }
+  if (opt.pil) {
+    // The image's configuration and reference are built in: nothing the host could override reaches it.
+    const char* refused = opt.realtime ? "--realtime" : opt.await_arm ? "--await-arm" : opt.switching ? "--switching"
+                          : opt.rate_hz ? "--rate-hz" : opt.position_divider ? "--position-divider" : nullptr;
+    if (refused != nullptr) {
+      throw RunError(std::string("--pil: ") + refused +
+                     " is not possible (a PIL run is lockstep, and the image's configuration is built in)");
+    }
+  }
   if (!opt.out_dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(opt.out_dir, ec);
@@ -514,7 +526,8 @@ RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
     }
     // A new run replaces the folder's results: an earlier run's files must not pass for this one's.
     for (const char* name : {"metrics.json", "metrics.json.partial", "telemetry.csv", "telemetry.csv.partial",
-                             "flight_log.bin", "flight_log.bin.partial"}) {
+                             "flight_log.bin", "flight_log.bin.partial", "uart_to_firmware.bin",
+                             "uart_from_firmware.bin"}) {
       std::filesystem::remove(opt.out_dir / name, ec);
     }
   }

@@ -260,19 +260,10 @@ std::uint32_t measureNops() {
 }
 static_assert(kNopBlock == 1000, "the asm block above has 1000 NOPs");
 
-[[noreturn]] void failEarly(const char* what, unsigned code) {
-  TextLine line;
-  line.text("FUNNELFC RESULT FAIL image=bench board=").text(bsp::kName).text(" reason=").text(what).text(" code=").u(code);
-  print(line.view());
-  finish(false);
-}
-
 }  // namespace
 
-[[gnu::section(".isr_vector"), gnu::used]] constinit const auto kVectorTable =
-    hal::stm32::makeVectorTable<Family::kIrqCount>(
-        &faultHandler, &sysTickHandler,
-        std::array{hal::stm32::IrqHandler{static_cast<std::uint16_t>(ControlTimer::kIrq), &controlInterrupt}});
+[[gnu::section(".isr_vector"), gnu::used]] constinit const auto kVectorTable = imageVectorTable(
+    std::array{hal::stm32::IrqHandler{static_cast<std::uint16_t>(ControlTimer::kIrq), &controlInterrupt}});
 
 }  // namespace funnelfc::app
 
@@ -291,10 +282,10 @@ extern "C" [[noreturn]] void funnelfcAppMain() {
   b.sensors().model().reset(ModelState{});
   b.sensors().advance(b.motors().latest().rotor_speed_rad_s, 0.0F, b.clock().nowNs() / 1000U);
   if (const task::TaskError e = g_task.configure(g_config); e != task::TaskError::None) {
-    failEarly("configure", static_cast<unsigned>(e));
+    failEarly("bench", "configure", static_cast<unsigned>(e));
   }
   if (const task::TaskError e = g_task.arm(); e != task::TaskError::None) {
-    failEarly("arm", static_cast<unsigned>(e));
+    failEarly("bench", "arm", static_cast<unsigned>(e));
   }
   // The second chain and the parts start from the sample the task armed on, at controller time 0.
   hal::SensorSnapshot sample{};
@@ -303,7 +294,7 @@ extern "C" [[noreturn]] void funnelfcAppMain() {
   g_parts.configure(g_config.controller);
   if (g_chain.start(0.0F, task::toVehicleState(sample), g_config.trajectory).result != control::StartResult::Ok ||
       !g_parts.start(0.0F, task::toVehicleState(sample), g_config.trajectory)) {
-    failEarly("start", 0);
+    failEarly("bench", "start", 0);
   }
   ControlTimer::start();
   while (!g_done) {

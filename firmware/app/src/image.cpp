@@ -68,6 +68,20 @@ void finish(bool pass) {
   }
 }
 
+void failEarly(const char* image, const char* what, unsigned code) {
+  TextLine line;
+  line.text("FUNNELFC RESULT FAIL image=")
+      .text(image)
+      .text(" board=")
+      .text(bsp::kName)
+      .text(" reason=")
+      .text(what)
+      .text(" code=")
+      .u(code);
+  print(line.view());
+  finish(false);
+}
+
 void sysTickHandler() { g_board.clock().onWrap(); }
 
 void faultHandler() {

@@ -215,20 +215,11 @@ bool report(hal::stm32::ClockStatus clock_status) {
   return pass;
 }
 
-[[noreturn]] void failEarly(const char* what, unsigned code) {
-  TextLine line;
-  line.text("FUNNELFC RESULT FAIL board=").text(bsp::kName).text(" reason=").text(what).text(" code=").u(code);
-  print(line.view());
-  finish(false);
-}
-
 }  // namespace
 
 // The vector table: SysTick (HAL clock), the control timer's update interrupt, everything else a fault.
-[[gnu::section(".isr_vector"), gnu::used]] constinit const auto kVectorTable =
-    hal::stm32::makeVectorTable<Family::kIrqCount>(
-        &faultHandler, &sysTickHandler,
-        std::array{hal::stm32::IrqHandler{static_cast<std::uint16_t>(ControlTimer::kIrq), &controlInterrupt}});
+[[gnu::section(".isr_vector"), gnu::used]] constinit const auto kVectorTable = imageVectorTable(
+    std::array{hal::stm32::IrqHandler{static_cast<std::uint16_t>(ControlTimer::kIrq), &controlInterrupt}});
 
 }  // namespace funnelfc::app
 
@@ -246,10 +237,10 @@ extern "C" [[noreturn]] void funnelfcAppMain() {
   b.sensors().advance(b.motors().latest().rotor_speed_rad_s, 0.0F, b.clock().nowNs() / 1000U);
 
   if (const task::TaskError e = g_task.configure(config); e != task::TaskError::None) {
-    failEarly("configure", static_cast<unsigned>(e));
+    failEarly("flight", "configure", static_cast<unsigned>(e));
   }
   if (const task::TaskError e = g_task.arm(); e != task::TaskError::None) {
-    failEarly("arm", static_cast<unsigned>(e));
+    failEarly("flight", "arm", static_cast<unsigned>(e));
   }
   ControlTimer::start();
 

@@ -43,6 +43,23 @@ struct RealtimeReport {
   Percentiles period_jitter_us;       ///< |start-to-start interval of control steps − period|
 };
 
+/// What a processor-in-the-loop run measured of its link to the image.
+struct PilReport {
+  std::string image;                   ///< the -pil .elf
+  std::string machine;                 ///< QEMU machine
+  std::uint64_t exchanges = 0;         ///< SENSOR frames answered (ARM included)
+  Percentiles exchange_us;             ///< SENSOR sent → MOTOR and TELEMETRY received, wall time
+  std::uint64_t host_frames_ok = 0;    ///< frames from the image the host decoder delivered
+  std::uint64_t host_frames_rejected = 0;
+  std::uint64_t host_bytes_discarded = 0;
+  std::uint32_t firmware_frames_ok = 0;        ///< the image's receiver, from its last MOTOR frame
+  std::uint32_t firmware_frames_rejected = 0;
+  std::uint32_t firmware_bytes_discarded = 0;
+  std::uint32_t target_exec_max_ns = 0;        ///< the image's own measure of its task step (TELEMETRY exec_max_ns)
+  std::string capture_to_firmware;     ///< raw UART bytes, host → image (empty: not recorded)
+  std::string capture_from_firmware;   ///< raw UART bytes, image → host (funnel-pil-decode reads it)
+};
+
 struct RunMetrics {
   static constexpr double kNone = std::numeric_limits<double>::quiet_NaN();  ///< "not defined" (JSON null)
 
@@ -72,6 +89,7 @@ struct RunMetrics {
   std::uint64_t control_output_hash = 0;   ///< FNV-1a (per 32-bit word) of every step's motor commands, wrench, mode
   hal::LoopStats loop{};                   ///< the task's own loop statistics
   std::optional<RealtimeReport> realtime;  ///< set by real-time runs
+  std::optional<PilReport> pil;            ///< set by processor-in-the-loop runs
 
   [[nodiscard]] nlohmann::json toJson() const;
   /// SPEC §4 criteria; returns the failed ones, each as one line (empty = all met).

@@ -32,6 +32,14 @@ struct DdsOptions {
   double wait_reader_s = 0.0;
 };
 
+/// Processor in the loop: the task runs in a firmware image under QEMU, the plant on the host (sim_host/pil).
+struct PilOptions {
+  std::filesystem::path image;            ///< funnelfc-<board>-pil.elf
+  std::string qemu = "qemu-system-arm";
+  std::string machine = "netduinoplus2";
+  double timeout_s = 5.0;                 ///< per exchange and for QEMU's start
+};
+
 struct RunOptions {
   bool realtime = false;                           ///< pace by CLOCK_MONOTONIC instead of lockstep time
   task::LatePolicy late_policy = task::LatePolicy::Skip;  ///< real time: what to do with late ticks
@@ -48,6 +56,9 @@ struct RunOptions {
   /// With dds: start disarmed and wait for an ARM command (SET_SCENARIO may change the scenario first); after
   /// ARM hold the reference's starting point until START. Without it the run is armed and started at once.
   bool await_arm = false;
+  /// Fly the image instead of the host's task (lockstep, one SENSOR frame per period). The image's
+  /// configuration is built in: the scenario's controller settings must be the image's (see sim_host/pil).
+  std::optional<PilOptions> pil;
   double await_timeout_s = 0.0;                    ///< give up waiting for ARM after this [s]; 0: wait for ever
   std::function<void(double sim_s, double total_s)> progress;  ///< called about once a second of wall time
 };

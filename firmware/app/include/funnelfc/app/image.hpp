@@ -15,6 +15,7 @@
 #include "funnelfc/hal/stm32/clock_status.hpp"
 #include "funnelfc/hal/stm32/control_timer.hpp"
 #include "funnelfc/hal/stm32/pwm_motors.hpp"
+#include "funnelfc/hal/stm32/startup.hpp"
 #include "funnelfc/hal/stm32/systick_clock.hpp"
 #include "funnelfc/hal/stm32/telemetry_queue.hpp"
 #include "funnelfc/hal/stm32/uart.hpp"
@@ -87,8 +88,19 @@ void printBoot(const char* image, hal::stm32::ClockStatus status);
 /// Drains the UART, then ends: semihosting exit with @p pass on QEMU boards, an idle loop elsewhere.
 [[noreturn]] void finish(bool pass);
 
+/// Prints "FUNNELFC RESULT FAIL image=<image> board=... reason=<what> code=<code>" and ends (finish(false)):
+/// for what goes wrong before the image's loop starts (configure, arm).
+[[noreturn]] void failEarly(const char* image, const char* what, unsigned code);
+
 /// SysTick and fault handlers for the vector table.
 void sysTickHandler();
 void faultHandler();
+
+/// An image's vector table: SysTick (the HAL clock), the device interrupts in @p irqs, and every other
+/// exception and interrupt the fault handler (it names the exception and ends the run).
+template <std::size_t N>
+consteval auto imageVectorTable(const std::array<hal::stm32::IrqHandler, N>& irqs) {
+  return hal::stm32::makeVectorTable<Family::kIrqCount>(&faultHandler, &sysTickHandler, irqs);
+}
 
 }  // namespace funnelfc::app

@@ -104,6 +104,8 @@ struct Family {
   static constexpr std::uint32_t kBrr = 0x08;
   static constexpr std::uint32_t kCr1 = 0x0C;
   static constexpr std::uint32_t kSrTxe = 1U << 7;
+  static constexpr std::uint32_t kSrRxne = 1U << 5;
+  static constexpr std::uint32_t kSrOre = 1U << 3;
 
   static void uartStart(const UartInstance& u, std::uint32_t brr) {
     constexpr std::uint32_t kUe = 1U << 13;
@@ -115,6 +117,20 @@ struct Family {
   }
   [[nodiscard]] static bool uartTxReady(const UartInstance& u) { return (reg(u.base, kSr) & kSrTxe) != 0U; }
   static void uartTxWrite(const UartInstance& u, std::uint8_t byte) { reg(u.base, kDr) = byte; }
+  /// A received byte waits in DR (RXNE).
+  [[nodiscard]] static bool uartRxReady(const UartInstance& u) { return (reg(u.base, kSr) & kSrRxne) != 0U; }
+  /// Takes the received byte; clears RXNE (and ORE, after the SR read of uartRxOverrun()).
+  [[nodiscard]] static std::uint8_t uartRxRead(const UartInstance& u) {
+    return static_cast<std::uint8_t>(reg(u.base, kDr) & 0xFFU);
+  }
+  /// The receive interrupt (RXNEIE: a byte waiting or an overrun).
+  static void uartRxInterrupt(const UartInstance& u, bool enable) {
+    constexpr std::uint32_t kRxneie = 1U << 5;
+    const std::uint32_t cr1 = reg(u.base, kCr1);
+    reg(u.base, kCr1) = enable ? (cr1 | kRxneie) : (cr1 & ~kRxneie);
+  }
+  /// A byte arrived while DR was still full and was lost (ORE); the next uartRxRead() clears the flag.
+  [[nodiscard]] static bool uartRxOverrun(const UartInstance& u) { return (reg(u.base, kSr) & kSrOre) != 0U; }
 
   [[nodiscard]] static ClockStatus startClocks(const ClockTree& tree) { return configureClocks(tree); }
 };

@@ -89,12 +89,17 @@ struct Family {
   }
   [[nodiscard]] static constexpr RccBit gpioClock(Port p) { return {kRccAhb4Enr, static_cast<std::uint8_t>(p)}; }
 
-  // USART (RM0433 §48.7): CR1, BRR, ISR, TDR.
+  // USART (RM0433 §48.7): CR1, BRR, ISR, ICR, RDR, TDR.
   static constexpr std::uint32_t kCr1 = 0x00;
   static constexpr std::uint32_t kBrr = 0x0C;
   static constexpr std::uint32_t kIsr = 0x1C;
+  static constexpr std::uint32_t kIcr = 0x20;
+  static constexpr std::uint32_t kRdr = 0x24;
   static constexpr std::uint32_t kTdr = 0x28;
-  static constexpr std::uint32_t kIsrTxe = 1U << 7;  ///< TXE / TXFNF
+  static constexpr std::uint32_t kIsrTxe = 1U << 7;   ///< TXE / TXFNF
+  static constexpr std::uint32_t kIsrRxne = 1U << 5;  ///< RXNE / RXFNE
+  static constexpr std::uint32_t kIsrOre = 1U << 3;
+  static constexpr std::uint32_t kIcrOrecf = 1U << 3;
 
   static void uartStart(const UartInstance& u, std::uint32_t brr) {
     constexpr std::uint32_t kUe = 1U << 0;
@@ -106,6 +111,26 @@ struct Family {
   }
   [[nodiscard]] static bool uartTxReady(const UartInstance& u) { return (reg(u.base, kIsr) & kIsrTxe) != 0U; }
   static void uartTxWrite(const UartInstance& u, std::uint8_t byte) { reg(u.base, kTdr) = byte; }
+  /// A received byte waits in RDR (RXNE / RXFNE).
+  [[nodiscard]] static bool uartRxReady(const UartInstance& u) { return (reg(u.base, kIsr) & kIsrRxne) != 0U; }
+  /// Takes the received byte; clears RXNE.
+  [[nodiscard]] static std::uint8_t uartRxRead(const UartInstance& u) {
+    return static_cast<std::uint8_t>(reg(u.base, kRdr) & 0xFFU);
+  }
+  /// The receive interrupt (RXNEIE / RXFNEIE: a byte waiting or an overrun).
+  static void uartRxInterrupt(const UartInstance& u, bool enable) {
+    constexpr std::uint32_t kRxneie = 1U << 5;
+    const std::uint32_t cr1 = reg(u.base, kCr1);
+    reg(u.base, kCr1) = enable ? (cr1 | kRxneie) : (cr1 & ~kRxneie);
+  }
+  /// A byte arrived while RDR was still full and was lost (ORE); clears the flag.
+  [[nodiscard]] static bool uartRxOverrun(const UartInstance& u) {
+    if ((reg(u.base, kIsr) & kIsrOre) == 0U) {
+      return false;
+    }
+    reg(u.base, kIcr) = kIcrOrecf;
+    return true;
+  }
 
   [[nodiscard]] static ClockStatus startClocks(const ClockTree& tree) { return configureClocks(tree); }
 };

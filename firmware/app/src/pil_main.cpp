@@ -1,0 +1,185 @@
+/// @file
+/// The processor-in-the-loop image: the control task of SITL (task::ControlTask, the same firmware/control and
+/// firmware/task code) on the target, in lockstep with the host's plant over the UART (PIL wire protocol,
+/// firmware/protocol/wire.hpp). The host sends one SENSOR frame per control period; the image answers each with
+/// exactly one MOTOR and one TELEMETRY frame that carry its sequence.
+///
+/// The board bundle (pil_board.hpp) takes its sample and its clock from the frame, so controller time is the
+/// host's plant time, as in SITL. The configuration is the vehicle's (generated from its TOML) at the vehicle's
+/// control_rate_hz, the rate SITL runs (not the board's control timer, which this image does not use), with the
+/// paper scenario's reference.
+///
+/// Commands: ARM sets the sample and arms the task; STEP sets the sample and runs one period; DISARM disarms and
+/// runs one period (motors stopped); any other value is counted as a rejected frame and answered with the
+/// current state, the task untouched. Only frames the decoder delivers (in sequence, CRC good) reach the task.
+///
+/// At boot, once the UART is up, the image sends one MOTOR and one TELEMETRY frame with sequence 0 (disarmed,
+/// counters zero): the hello that tells the host it may start sending.
+///
+/// The UART's receive interrupt moves each byte into a ring; the main loop decodes, answers (a blocking write of
+/// each frame: in lockstep nothing else waits), and sleeps in WFI when there is nothing left. Spinning on the
+/// status register instead works as well but makes every byte slower under QEMU, which hands each byte over
+/// between its threads.
+///
+/// Sensor-frame watchdog: while armed, when no SENSOR frame has been delivered for kSensorTimeoutMs of the
+/// board's own time (SysTick, which runs whatever the host does), the task is stepped once with no sample: its
+/// SensorMissing path puts it in failsafe and stops the motors. That step's MOTOR and TELEMETRY frames are sent
+/// unsolicited, with the last sequence received. The watchdog fires once; leaving failsafe takes DISARM, ARM.
+
+#include <array>
+#include <cstdint>
+#include <span>
+
+#include "funnelfc/app/image.hpp"
+#include "funnelfc/app/pil_board.hpp"
+#include "funnelfc/hal/stm32/cortex_m.hpp"
+#include "funnelfc/protocol/wire.hpp"
+#include "funnelfc/task/control_task.hpp"
+
+namespace funnelfc::app {
+namespace {
+
+/// No SENSOR frame for this long while armed: failsafe. 100 periods at 1 kHz; far above a lockstep host's
+/// period-to-period gap (a few ms under QEMU), far below what a vehicle survives without control.
+constexpr std::uint64_t kSensorTimeoutMs = 100;
+constexpr std::uint64_t kSensorTimeoutNs = kSensorTimeoutMs * 1'000'000U;
+/// Received bytes the ring holds: two SENSOR frames, so that the next frame can arrive while one is answered.
+constexpr std::size_t kRxBytes = 256;
+constexpr std::uint8_t kRxPriority = 1;  ///< below SysTick (0), which keeps the board's time
+/// Polls of a busy transmitter per byte before a frame is given up (a few ms on a real board, many byte times at
+/// 115200 baud; QEMU's transmitter is always ready).
+constexpr std::uint32_t kTxPollsPerByte = 100'000;
+
+static_assert(kRxBytes >= 2 * protocol::kSensorFrameBytes, "the receive ring holds two SENSOR frames");
+
+using UartReceiver = hal::stm32::UartRx<bsp::kTelemetryUart, Family, kRxBytes>;
+
+PilBoard g_board;
+task::ControlTask<PilBoard> g_task{g_board};
+protocol::FrameDecoder g_decoder{protocol::kFirmwareReceiver};
+UartReceiver g_rx;
+std::array<std::uint8_t, protocol::kMaxFrameBytes> g_tx{};
+
+struct LinkState {
+  std::uint64_t last_frame_ns = 0;  ///< board time of the last delivered SENSOR frame [ns]
+  std::uint32_t last_sequence = 0;  ///< its sequence; 0 before the first
+  std::array<float, hal::kMotorCount> efficiency{};  ///< its efficiencies, echoed in TELEMETRY
+  std::uint32_t unknown_commands = 0;  ///< delivered frames with a command value that is none
+};
+LinkState g_link;
+
+/// Runs one task step and returns its execution time [ns] on the board's cycle counter (the DWT is not modelled
+/// by QEMU; the board's 32-bit timer is the project's cycle counter), interrupts masked so that it is the step's.
+/// Under QEMU without -icount the timer follows the host's clock: the time it took to emulate the step.
+std::uint32_t timedStep() {
+  const hal::stm32::cortex_m::InterruptLock lock;
+  const std::uint32_t start = CycleCounter::now();
+  g_task.step();
+  const std::uint32_t ticks = CycleCounter::now() - start;
+  return static_cast<std::uint32_t>(std::uint64_t{ticks} * 1'000'000'000ULL / CycleCounter::kHz);
+}
+
+/// The receiver counters for MOTOR frames: frames with an unknown command were delivered by the decoder but
+/// refused here, so they count as rejected, their bytes as discarded.
+protocol::ReceiverCounters receiverCounters() {
+  protocol::ReceiverCounters c = protocol::toReceiverCounters(g_decoder.counters());
+  c.frames_ok -= g_link.unknown_commands;
+  c.frames_rejected += g_link.unknown_commands;
+  c.bytes_discarded += g_link.unknown_commands * static_cast<std::uint32_t>(protocol::kSensorFrameBytes);
+  return c;
+}
+
+void send(std::size_t bytes) { (void)uart().writeBlocking(std::span{g_tx}.first(bytes), kTxPollsPerByte); }
+
+/// The answer to a period: one MOTOR, then one TELEMETRY frame of the task's current snapshot.
+void answer(std::uint32_t sequence, std::uint32_t exec_ns) {
+  const hal::TelemetrySnapshot& s = g_task.snapshot();
+  send(protocol::encode(protocol::toMotorFrame(s, receiverCounters()), sequence, g_tx));
+  send(protocol::encode(protocol::toTelemetryFrame(s, g_link.efficiency, exec_ns), sequence, g_tx));
+}
+
+void onSensorFrame(const protocol::SensorFrame& frame, std::uint32_t sequence) {
+  g_link.last_frame_ns = clock().nowNs();
+  g_link.last_sequence = sequence;
+  g_link.efficiency = frame.efficiency;
+  std::uint32_t exec_ns = 0;
+  switch (frame.command) {
+    case protocol::SensorCommand::Arm:
+      g_board.clock().setUs(frame.sample.timestamp_us);
+      g_board.sensors().set(frame.sample);
+      (void)g_task.arm();  // refused (not disarmed, bad sample): the answer's mode says so
+      break;
+    case protocol::SensorCommand::Step:
+      g_board.clock().setUs(frame.sample.timestamp_us);
+      g_board.sensors().set(frame.sample);
+      exec_ns = timedStep();
+      break;
+    case protocol::SensorCommand::Disarm:
+      g_board.clock().setUs(frame.sample.timestamp_us);
+      g_board.sensors().set(frame.sample);
+      g_task.disarm();
+      exec_ns = timedStep();
+      break;
+    default:  // not a command: the task is not touched
+      ++g_link.unknown_commands;
+      break;
+  }
+  answer(sequence, exec_ns);
+}
+
+/// Failsafe when the host has gone quiet while the task is armed (see the file comment).
+void checkWatchdog() {
+  if (g_task.mode() != hal::TaskMode::Armed || clock().nowNs() - g_link.last_frame_ns < kSensorTimeoutNs) {
+    return;
+  }
+  g_board.sensors().clear();
+  const std::uint32_t exec_ns = timedStep();  // no sample: SensorMissing, motors stopped
+  answer(g_link.last_sequence, exec_ns);
+}
+
+/// Sleeps until an interrupt is pending (a received byte, SysTick) unless a byte is already waiting. Masked, so
+/// that a byte arriving between the check and WFI still wakes it: WFI wakes on a pending interrupt even while
+/// PRIMASK masks it, and the handler runs when the lock ends.
+void sleepUntilInterrupt() {
+  const hal::stm32::cortex_m::InterruptLock lock;
+  if (g_rx.empty()) {
+    hal::stm32::cortex_m::waitForInterrupt();
+  }
+}
+
+void receiveInterrupt() { g_rx.onInterrupt(); }
+
+}  // namespace
+
+// SysTick (the watchdog's time) and the UART's receive interrupt; no control timer: the host paces the steps.
+[[gnu::section(".isr_vector"), gnu::used]] constinit const auto kVectorTable =
+    imageVectorTable(std::array{hal::stm32::IrqHandler{UartReceiver::kIrq, &receiveInterrupt}});
+
+}  // namespace funnelfc::app
+
+extern "C" [[noreturn]] void funnelfcAppMain() {
+  using namespace funnelfc;
+  using namespace funnelfc::app;
+  (void)startImage();  // nothing but frames on the wire: the clock status is not printed
+
+  task::TaskConfig config = vehicle::taskConfig(vehicle::kFileControlRateHz);
+  config.trajectory = paperReference();
+  if (const task::TaskError e = g_task.configure(config); e != task::TaskError::None) {
+    failEarly("pil", "configure", static_cast<unsigned>(e));
+  }
+  g_rx.start(kRxPriority);
+  answer(0, 0);  // hello
+
+  for (;;) {
+    std::uint8_t byte = 0;
+    while (g_rx.read(byte)) {
+      if (g_decoder.push(byte)) {
+        if (const std::optional<protocol::SensorFrame> frame = g_decoder.sensorFrame()) {
+          onSensorFrame(*frame, g_decoder.frame().sequence);
+        }
+      }
+    }
+    checkWatchdog();
+    sleepUntilInterrupt();
+  }
+}

@@ -42,12 +42,14 @@ int refuse(const char* flag, const std::string& value, const std::string& what, 
 
 std::string lastError() { return std::strerror(errno); }
 
-void printSummary(std::uint64_t rows, std::uint64_t motor_frames, const protocol::DecoderCounters& c) {
+void printSummary(std::uint64_t rows, std::uint64_t no_step, std::uint64_t motor_frames,
+                  const protocol::DecoderCounters& c) {
   std::printf(
-      "%s: %llu telemetry rows, %llu motor frames; frames ok %u, rejected %u (crc %u, version %u, type %u, "
+      "%s: %llu telemetry rows (%llu answers without a step skipped), %llu motor frames; frames ok %u, rejected %u (crc %u, version %u, type %u, "
       "length %u, truncated %u); out of order %u (duplicate %u, reordered %u, gap %u, missing %u); bytes discarded "
       "%u\n",
-      kTool, static_cast<unsigned long long>(rows), static_cast<unsigned long long>(motor_frames), c.frames_ok,
+      kTool, static_cast<unsigned long long>(rows), static_cast<unsigned long long>(no_step),
+      static_cast<unsigned long long>(motor_frames), c.frames_ok,
       c.rejected(), c.crc_errors, c.version_errors, c.type_errors, c.length_errors, c.truncated, c.out_of_order,
       c.duplicates, c.reordered, c.gaps, c.missing_sequences, c.bytes_discarded);
 }
@@ -58,8 +60,9 @@ int main(int argc, char** argv) {
   CLI::App app{
       "funnel-pil-decode: decodes a firmware→host PIL UART capture (MOTOR and TELEMETRY frames) into telemetry.csv"};
   app.footer(
-      "Every TELEMETRY frame becomes one row of the SITL runner's telemetry.csv format; corrupt, truncated and\n"
-      "out-of-place bytes are skipped and counted in the summary line.\n"
+      "Every TELEMETRY frame that answers a step (not the boot hello, not an ARM) becomes one row of the SITL\n"
+      "runner's telemetry.csv format; corrupt, truncated and out-of-place bytes are skipped and counted in the\n"
+      "summary line.\n"
       "Exit status: 0 at least one TELEMETRY frame decoded (rejected frames are reported, not fatal);\n"
       "1 no valid TELEMETRY frame in the capture (the CSV holds its header only); 2 bad input (a flag, an\n"
       "unreadable capture, an unwritable output), one line on stderr and no CSV.");
@@ -111,11 +114,16 @@ int main(int argc, char** argv) {
   std::array<std::uint8_t, kReadChunkBytes> chunk{};
   std::uint64_t rows = 0;
   std::uint64_t motor_frames = 0;
+  std::uint64_t no_step = 0;  // TELEMETRY frames that answer no step
   while (true) {
     const std::size_t got = std::fread(chunk.data(), 1, chunk.size(), in);
     std::span<const std::uint8_t> rest(chunk.data(), got);
     while (decoder.push(rest)) {
       if (const std::optional<protocol::TelemetryFrame> t = decoder.telemetryFrame()) {
+        if (t->answer != protocol::AnswerKind::Step) {  // the boot hello, an ARM: no step, no row (as in SITL)
+          ++no_step;
+          continue;
+        }
         const funnelfc::sim::RecordRow row{protocol::toTelemetrySnapshot(*t), t->efficiency};
         const std::size_t n = formatter.format(row, row_text.data(), row_text.size());
         std::fwrite(row_text.data(), 1, n, out);
@@ -144,6 +152,6 @@ int main(int argc, char** argv) {
     std::filesystem::remove(partial, ec);
     return refuse("--out", out_path, "cannot rename " + partial + ": " + why, "expected a writable path");
   }
-  printSummary(rows, motor_frames, decoder.counters());
+  printSummary(rows, no_step, motor_frames, decoder.counters());
   return rows > 0 ? kDecoded : kNoTelemetry;
 }

@@ -44,7 +44,7 @@ void printSummary(const funnelfc::sim::Scenario& sc, const RunMetrics& m, const 
               static_cast<unsigned long long>(m.saturated_steps), static_cast<unsigned long long>(m.failsafe_steps),
               static_cast<unsigned long long>(m.non_finite_steps), cell(m.motor_command_min).c_str(),
               cell(m.motor_command_max).c_str());
-  std::printf("  wall time %.3f s, %.0fx real time\n", m.wall_time_s, m.realtime_factor);
+  std::printf("  wall time %.3f s, %.3gx real time\n", m.wall_time_s, m.realtime_factor);
   const funnelfc::hal::LoopStats& loop = m.loop;
   if (m.realtime) {
     const double mean = loop.periods > 0 ? static_cast<double>(loop.exec_total_ns) / static_cast<double>(loop.periods) : 0.0;

@@ -79,6 +79,7 @@ inline protocol::TelemetryFrame randomTelemetryFrame(std::mt19937_64& rng) {
   f.saturated = randomByte(rng);
   f.funnel_event_mask = randomByte(rng);
   f.tilt_limited = randomByte(rng);
+  f.answer = static_cast<protocol::AnswerKind>(randomByte(rng) % 4U);
   randomize(f.position_m, rng);
   randomize(f.velocity_m_s, rng);
   randomize(f.attitude_rad, rng);

@@ -152,7 +152,9 @@ TEST_F(FunnelPilDecodeCli, CsvHoldsTheRunnersRowsOfEveryIntactTelemetryFrameAndT
 
   EXPECT_EQ(lineCount(r.out), 1U) << r.out;
   EXPECT_THAT(r.out,
-              AllOf(StartsWith("funnel-pil-decode: 48 telemetry rows, 50 motor frames;"), HasSubstr("frames ok 98,"),
+              AllOf(StartsWith("funnel-pil-decode: 48 telemetry rows (0 answers without a step skipped), 50 motor "
+                               "frames;"),
+                    HasSubstr("frames ok 98,"),
                     HasSubstr("rejected 3 (crc 1, version 0, type 1, length 0, "
                               "truncated 1)"),
                     HasSubstr("out of order 2 (duplicate 0, reordered 0, gap 2, missing 2)"),
@@ -168,8 +170,33 @@ TEST_F(FunnelPilDecodeCli, CaptureWithoutTelemetryFramesExitsOneWithAHeaderOnlyC
   const CliResult r = decode(capture);
   EXPECT_EQ(r.status, kNoTelemetryStatus) << r.err;
   EXPECT_EQ(readText(csvPath()), sim::csvHeader());
-  EXPECT_THAT(r.out, AllOf(StartsWith("funnel-pil-decode: 0 telemetry rows, 5 motor frames;"),
+  EXPECT_THAT(r.out, AllOf(StartsWith("funnel-pil-decode: 0 telemetry rows (0 answers without a step skipped), 5 "
+                                      "motor frames;"),
                            HasSubstr("bytes discarded 1\n")));
+}
+
+TEST_F(FunnelPilDecodeCli, TheBootHelloAndTheArmAnswerGiveNoRowsAsInSitl) {
+  // GIVEN the image's hello (sequence 0), its answer to ARM (sequence 1), then two steps
+  Bytes capture;
+  const auto telemetry = [](std::uint32_t p, protocol::AnswerKind kind) {
+    protocol::TelemetryFrame t = protocol::toTelemetryFrame(snapshotOf(p), efficiencyOf(p), 0);
+    t.answer = kind;
+    return t;
+  };
+  append(capture, encoded(protocol::toMotorFrame(snapshotOf(0), {}), 0));
+  append(capture, encoded(telemetry(0, protocol::AnswerKind::Hello), 0));
+  append(capture, encoded(protocol::toMotorFrame(snapshotOf(1), {}), 1));
+  append(capture, encoded(telemetry(1, protocol::AnswerKind::Armed), 1));
+  for (std::uint32_t p = 2; p <= 3; ++p) {
+    append(capture, encoded(protocol::toMotorFrame(snapshotOf(p), {}), p));
+    append(capture, encoded(telemetry(p, protocol::AnswerKind::Step), p));
+  }
+  // WHEN decoded THEN only the steps are rows, and the others are counted
+  const CliResult r = decode(capture);
+  ASSERT_EQ(r.status, kDecodedStatus) << r.err;
+  EXPECT_EQ(readText(csvPath()), sim::csvHeader() + csvRow(2) + csvRow(3));
+  EXPECT_THAT(r.out, StartsWith("funnel-pil-decode: 2 telemetry rows (2 answers without a step skipped), 4 motor "
+                                "frames;"));
 }
 
 TEST_F(FunnelPilDecodeCli, EmptyCaptureExitsOne) {

@@ -60,6 +60,7 @@ void expectSameBits(const protocol::TelemetryFrame& a, const protocol::Telemetry
   EXPECT_EQ(a.saturated, b.saturated);
   EXPECT_EQ(a.funnel_event_mask, b.funnel_event_mask);
   EXPECT_EQ(a.tilt_limited, b.tilt_limited);
+  EXPECT_EQ(a.answer, b.answer);
   EXPECT_EQ(bitsOf(a.position_m), bitsOf(b.position_m));
   EXPECT_EQ(bitsOf(a.velocity_m_s), bitsOf(b.velocity_m_s));
   EXPECT_EQ(bitsOf(a.attitude_rad), bitsOf(b.attitude_rad));
@@ -193,6 +194,7 @@ TEST(WireFrames, TelemetryPayloadFieldsSitAtTheDocumentedOffsets) {
   t.mode = hal::TaskMode::Armed;
   t.funnel_event_mask = 0x21;
   t.tilt_limited = 1;
+  t.answer = protocol::AnswerKind::Armed;
   t.attitude_rate_rad_s[2] = 9.0F;
   t.sample_timestamp_us = kTimestampUs + 1;
   t.reference[0] = 1.5F;
@@ -213,7 +215,8 @@ TEST(WireFrames, TelemetryPayloadFieldsSitAtTheDocumentedOffsets) {
   EXPECT_EQ(p[16], 1U);
   EXPECT_EQ(p[19], 0x21U);
   EXPECT_EQ(p[20], 1U);
-  EXPECT_EQ(Bytes(p + 21, p + 24), Bytes(3, 0));  // reserved
+  EXPECT_EQ(p[21], 1U);                           // answer: Armed
+  EXPECT_EQ(Bytes(p + 22, p + 24), Bytes(2, 0));  // reserved
   EXPECT_EQ(le32(p + 68), bits(9.0F));
   EXPECT_EQ(le64(p + 72), kTimestampUs + 1);
   EXPECT_EQ(le32(p + 80), bits(1.5F));

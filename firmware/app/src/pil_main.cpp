@@ -91,11 +91,14 @@ protocol::ReceiverCounters receiverCounters() {
 
 void send(std::size_t bytes) { (void)uart().writeBlocking(std::span{g_tx}.first(bytes), kTxPollsPerByte); }
 
-/// The answer to a period: one MOTOR, then one TELEMETRY frame of the task's current snapshot.
-void answer(std::uint32_t sequence, std::uint32_t exec_ns) {
+/// The answer to a period: one MOTOR, then one TELEMETRY frame of the task's current snapshot, saying whether a
+/// step ran for it (@p kind).
+void answer(std::uint32_t sequence, std::uint32_t exec_ns, protocol::AnswerKind kind) {
   const hal::TelemetrySnapshot& s = g_task.snapshot();
   send(protocol::encode(protocol::toMotorFrame(s, receiverCounters()), sequence, g_tx));
-  send(protocol::encode(protocol::toTelemetryFrame(s, g_link.efficiency, exec_ns), sequence, g_tx));
+  protocol::TelemetryFrame t = protocol::toTelemetryFrame(s, g_link.efficiency, exec_ns);
+  t.answer = kind;
+  send(protocol::encode(t, sequence, g_tx));
 }
 
 void onSensorFrame(const protocol::SensorFrame& frame, std::uint32_t sequence) {
@@ -103,8 +106,10 @@ void onSensorFrame(const protocol::SensorFrame& frame, std::uint32_t sequence) {
   g_link.last_sequence = sequence;
   g_link.efficiency = frame.efficiency;
   std::uint32_t exec_ns = 0;
+  protocol::AnswerKind kind = protocol::AnswerKind::Step;
   switch (frame.command) {
     case protocol::SensorCommand::Arm:
+      kind = protocol::AnswerKind::Armed;
       g_board.clock().setUs(frame.sample.timestamp_us);
       g_board.sensors().set(frame.sample);
       (void)g_task.arm();  // refused (not disarmed, bad sample): the answer's mode says so
@@ -122,9 +127,10 @@ void onSensorFrame(const protocol::SensorFrame& frame, std::uint32_t sequence) {
       break;
     default:  // not a command: the task is not touched
       ++g_link.unknown_commands;
+      kind = protocol::AnswerKind::NotRun;
       break;
   }
-  answer(sequence, exec_ns);
+  answer(sequence, exec_ns, kind);
 }
 
 /// Failsafe when the host has gone quiet while the task is armed (see the file comment).
@@ -134,7 +140,7 @@ void checkWatchdog() {
   }
   g_board.sensors().clear();
   const std::uint32_t exec_ns = timedStep();  // no sample: SensorMissing, motors stopped
-  answer(g_link.last_sequence, exec_ns);
+  answer(g_link.last_sequence, exec_ns, protocol::AnswerKind::Step);
 }
 
 /// Sleeps until an interrupt is pending (a received byte, SysTick) unless a byte is already waiting. Masked, so
@@ -168,7 +174,7 @@ extern "C" [[noreturn]] void funnelfcAppMain() {
     failEarly("pil", "configure", static_cast<unsigned>(e));
   }
   g_rx.start(kRxPriority);
-  answer(0, 0);  // hello
+  answer(0, 0, protocol::AnswerKind::Hello);
 
   for (;;) {
     std::uint8_t byte = 0;

@@ -139,7 +139,8 @@ constexpr void visitPayload(Io& io, F& f) {
   io.field(f.saturated);
   io.field(f.funnel_event_mask);
   io.field(f.tilt_limited);
-  io.reserved(3);
+  io.field(f.answer);
+  io.reserved(2);
   io.field(f.position_m);
   io.field(f.velocity_m_s);
   io.field(f.attitude_rad);

@@ -31,7 +31,8 @@
 ///     44 rx_frames_rejected u32, 48 rx_bytes_discarded u32 (the firmware receiver's counters)
 /// TELEMETRY payload, 300 bytes (frame 314):
 ///      0 timestamp_us u64, 8 step u32, 12 time_s f32, 16 mode u8, 17 failsafe_reason u8, 18 saturated u8,
-///     19 funnel_event_mask u8, 20 tilt_limited u8, 21 reserved 3 × u8, 24 position_m 3 × f32,
+///     19 funnel_event_mask u8, 20 tilt_limited u8, 21 answer u8 (AnswerKind), 22 reserved 2 × u8,
+///     24 position_m 3 × f32,
 ///     36 velocity_m_s 3 × f32, 48 attitude_rad 3 × f32, 60 attitude_rate_rad_s 3 × f32, 72 sample_timestamp_us
 ///     u64, 80 reference 6 × f32, 104 error 6 × f32, 128 delta 6 × f32, 152 xi 6 × f32, 176 surface 6 × f32,
 ///    200 accel_cmd_m_s2 3 × f32, 212 thrust_n f32, 216 torque_nm 3 × f32, 228 rotor_speed_rad_s 4 × f32,
@@ -59,6 +60,14 @@ inline constexpr std::uint8_t kProtocolVersion = 1;
 /// What a frame carries; the value is the `type` byte.
 enum class FrameType : std::uint8_t { Sensor = 1, Motor = 2, Telemetry = 3 };
 inline constexpr std::size_t kFrameTypeCount = 3;
+
+/// What a TELEMETRY frame answers: whether the task ran a step for it (a row of telemetry.csv) or not.
+enum class AnswerKind : std::uint8_t {
+  Step = 0,      ///< the task stepped: a STEP, a DISARM (which steps with the motors stopped), the watchdog's step
+  Armed = 1,     ///< the answer to ARM: armed (or refused), no step run
+  Hello = 2,     ///< the image's boot frame, sequence 0
+  NotRun = 3,    ///< a SENSOR frame with an unknown command: the task was not touched
+};
 
 /// What the host asks of the firmware in a SENSOR frame.
 enum class SensorCommand : std::uint8_t {
@@ -141,6 +150,7 @@ struct TelemetryFrame {
   std::uint8_t saturated = 0;
   std::uint8_t funnel_event_mask = 0;
   std::uint8_t tilt_limited = 0;
+  AnswerKind answer = AnswerKind::Step;        ///< whether a step ran for this frame (a telemetry.csv row)
   std::array<float, 3> position_m{};           ///< [m]
   std::array<float, 3> velocity_m_s{};         ///< [m/s]
   std::array<float, 3> attitude_rad{};         ///< [rad]

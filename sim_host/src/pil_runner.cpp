@@ -114,7 +114,7 @@ RunMetrics runPil(const Scenario& sc, const RunOptions& opt, const task::TaskCon
       }
       bus->publishStatus(dds::makeStatusReport(snapshot, true, core.faultFlags(t, rho, snapshot.mode), 0));
     }
-    report.target_exec_max_ns = std::max(report.target_exec_max_ns, answer.telemetry.exec_max_ns);
+    report.target_exec_max_ns = std::max(report.target_exec_max_ns, answer.telemetry.exec_last_ns);
     core.stepPlant(answer.motor.motors, t);
     core.report(k);
   }

@@ -13,5 +13,6 @@ find_package(nlohmann_json 3.10 REQUIRED)
 funnelfc_add_gtest(test_pil_paper SOURCES test_pil_paper.cpp LIBS nlohmann_json::nlohmann_json SERIAL
                    PROPERTIES FIXTURES_REQUIRED fw_netduinoplus2 TIMEOUT 1800)
 target_compile_definitions(test_pil_paper PRIVATE FUNNELFC_PIL_IMAGE="${_fw_dir}/funnelfc-netduinoplus2-pil.elf"
-                                                  FUNNEL_PIL_DECODE_EXE="$<TARGET_FILE:funnel-pil-decode>")
-add_dependencies(test_pil_paper funnel-sim funnel-pil-decode)
+                                                  FUNNEL_PIL_DECODE_EXE="$<TARGET_FILE:funnel-pil-decode>"
+                                                  FUNNEL_TELEMETRY_EXE="$<TARGET_FILE:funnel-telemetry>")
+add_dependencies(test_pil_paper funnel-sim funnel-pil-decode funnel-telemetry)

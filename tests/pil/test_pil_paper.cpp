@@ -8,7 +8,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -56,17 +58,18 @@ TEST(PilPaper, TheImageFliesThePaperScenarioWithinSpecAsSitlDoesAndItsUartStream
   // and its metrics are SITL's to within what the image's float library explains (its own powf within 3 ulp,
   // newlib's sinf/expf/log1pf: motor commands differ by ~1e-5 of their range, and the closed loop carries the
   // difference along without amplifying it; see README, "Processor in the loop")
-  for (std::size_t c = 0; c < 6; ++c) {
-    const double pil_ratio = m["channels"][c]["max_funnel_ratio"];
-    const double sitl_ratio = s["channels"][c]["max_funnel_ratio"];
-    EXPECT_NEAR(pil_ratio, sitl_ratio, 0.01) << "channel " << c;
-    EXPECT_EQ(m["channels"][c]["funnel_events"], 0) << "channel " << c;
+  for (const char* channel : {"x", "y", "z", "roll", "pitch", "yaw"}) {
+    const double pil_ratio = m["channels"][channel]["max_funnel_ratio"];
+    const double sitl_ratio = s["channels"][channel]["max_funnel_ratio"];
+    EXPECT_NEAR(pil_ratio, sitl_ratio, 0.01) << channel;
+    EXPECT_EQ(m["channels"][channel]["funnel_events"], 0) << channel;
   }
-  for (const char* key : {"position_rms_nominal_10_40", "position_rms_post_fault_45_80", "position_max_error_after_fault"}) {
-    const double a = m[key];
-    const double b = s[key];
-    EXPECT_NEAR(a, b, 0.02 * b + 1e-5) << key;  // within 2 % (plus 10 µm for the nominal RMS of 0.2 mm)
-  }
+  const auto near = [](double a, double b, const char* what) {
+    EXPECT_NEAR(a, b, 0.02 * b + 1e-5) << what;  // within 2 % (plus 10 µm for the nominal RMS of 0.2 mm)
+  };
+  near(m["position_rms_m"]["nominal_10_40"], s["position_rms_m"]["nominal_10_40"], "RMS [10, 40) s");
+  near(m["position_rms_m"]["post_fault_45_80"], s["position_rms_m"]["post_fault_45_80"], "RMS [45, 80) s");
+  near(m["position_max_error_after_fault_m"], s["position_max_error_after_fault_m"], "max error after the fault");
 
   // and the firmware→host UART capture decodes into the run's telemetry.csv, byte for byte
   const std::filesystem::path decoded = dir / "decoded.csv";
@@ -76,6 +79,69 @@ TEST(PilPaper, TheImageFliesThePaperScenarioWithinSpecAsSitlDoesAndItsUartStream
   ASSERT_EQ(d.status, 0) << d.err;
   EXPECT_NE(d.out.find("80000 telemetry rows"), std::string::npos) << d.out;
   EXPECT_TRUE(fileText(decoded) == fileText(pil / "telemetry.csv")) << "decoded CSV differs from the run's";
+  std::filesystem::remove_all(dir);
+}
+
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    out.push_back(line);
+  }
+  return out;
+}
+
+TEST(PilRun, RepublishesItsTelemetryOnDdsAsASitlRunDoes) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("funnelfc_pil_dds_" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string domain = std::to_string(100U + static_cast<unsigned>(getpid()) % 100U);
+  const std::string ns = "pil" + std::to_string(getpid());
+  const std::filesystem::path run = dir / "run";
+  const std::filesystem::path recorded = dir / "recorded.csv";
+  const std::string shell = "(timeout 120 " + quoted(FUNNEL_TELEMETRY_EXE) + " record --out " +
+                            quoted(recorded.string()) + " --domain " + domain + " --namespace " + ns +
+                            " --duration 25 --quiet > " + quoted((dir / "recorder.out").string()) +
+                            " 2>&1 & timeout 120 " + quoted(FUNNEL_SIM_EXE) + " --scenario " + quoted(kPaper) +
+                            " --pil " + quoted(kPilImage.string()) + " --duration 1 --dds --dds-wait-reader 10" +
+                            " --dds-domain " + domain + " --dds-namespace " + ns + " --out " + quoted(run.string()) +
+                            " --quiet; status=$?; wait; exit $status)";
+  ASSERT_EQ(std::system(shell.c_str()), 0) << fileText(dir / "recorder.out");
+  const std::vector<std::string> sent = lines(fileText(run / "telemetry.csv"));
+  const std::vector<std::string> got = lines(fileText(recorded));
+  ASSERT_EQ(sent.size(), 1001U);  // header + 1000 steps
+  ASSERT_FALSE(got.empty());
+  EXPECT_EQ(got.front(), sent.front());
+  // Lockstep PIL is slower than real time: the stream is paced by the image, and best effort over loopback
+  // delivers it whole; every recorded row is the run's row of that step.
+  EXPECT_EQ(got, sent);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(PilRun, SettingsTheImageCannotFollowAreRefusedWithOneLine) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("funnelfc_pil_flags_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  struct Case {
+    std::vector<std::string> extra;
+    std::string named;  // the flag the line must name
+  };
+  for (const Case& c : {Case{{"--realtime"}, "--realtime"}, Case{{"--switching", "tanh"}, "--switching"},
+                        Case{{"--rate-hz", "500"}, "--rate-hz"}, Case{{"--position-divider", "2"}, "--position-divider"},
+                        Case{{"--dds", "--await-arm"}, "--await-arm"}}) {
+    std::vector<std::string> args = {"--scenario", kPaper, "--pil", kPilImage.string(), "--quiet"};
+    args.insert(args.end(), c.extra.begin(), c.extra.end());
+    const CliResult r = runTool(FUNNEL_SIM_EXE, args, dir);
+    EXPECT_EQ(r.status, 2) << c.named;
+    EXPECT_EQ(lines(r.err).size(), 1U) << r.err;
+    EXPECT_NE(r.err.find("--pil: " + c.named + " is not possible"), std::string::npos) << r.err;
+  }
+  const CliResult missing =
+      runTool(FUNNEL_SIM_EXE, {"--scenario", kPaper, "--pil", (dir / "none.elf").string(), "--quiet"}, dir);
+  EXPECT_EQ(missing.status, 2);
+  EXPECT_EQ(lines(missing.err).size(), 1U) << missing.err;
+  EXPECT_NE(missing.err.find("no such file"), std::string::npos) << missing.err;
   std::filesystem::remove_all(dir);
 }
 

@@ -55,7 +55,9 @@ struct PilReport {
   std::uint32_t firmware_frames_ok = 0;        ///< the image's receiver, from its last MOTOR frame
   std::uint32_t firmware_frames_rejected = 0;
   std::uint32_t firmware_bytes_discarded = 0;
-  std::uint32_t target_exec_max_ns = 0;        ///< the image's own measure of its task step (TELEMETRY exec_max_ns)
+  /// Longest task step as the image timed it (TELEMETRY exec_last_ns, its cycle timer). Under QEMU without
+  /// -icount that timer follows the host's clock: emulation time, not the M4's.
+  std::uint32_t target_exec_max_ns = 0;
   std::string capture_to_firmware;     ///< raw UART bytes, host → image (empty: not recorded)
   std::string capture_from_firmware;   ///< raw UART bytes, image → host (funnel-pil-decode reads it)
 };

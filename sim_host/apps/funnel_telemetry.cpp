@@ -78,23 +78,11 @@ void checkCommon(const Common& c) {
   }
 }
 
-const char* modeName(funnelfc::hal::TaskMode mode) {
-  switch (mode) {
-    case funnelfc::hal::TaskMode::Disarmed:
-      return "disarmed";
-    case funnelfc::hal::TaskMode::Armed:
-      return "armed";
-    case funnelfc::hal::TaskMode::Failsafe:
-      return "failsafe";
-  }
-  return "unknown";
-}
-
 std::string describeStatus(const dds::StatusSample& s) {
   char line[160];
   std::snprintf(line, sizeof line,
                 "mode %s, %s, failsafe reason %u, funnel events %u, commands %u accepted / %u rejected",
-                modeName(s.report.mode), s.report.running ? "running" : "not running",
+                funnelfc::hal::taskModeName(s.report.mode), s.report.running ? "running" : "not running",
                 static_cast<unsigned>(s.report.failsafe_reason), s.report.funnel_events, s.commands_accepted,
                 s.commands_rejected);
   return line;

@@ -16,32 +16,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-Percentiles percentilesUs(std::vector<std::uint64_t> ns) {
-  if (ns.empty()) {
-    return {};
-  }
-  std::sort(ns.begin(), ns.end());
-  auto at = [&](double q) {
-    return static_cast<double>(ns[static_cast<std::size_t>(q * static_cast<double>(ns.size() - 1) + 0.5)]) * 1e-3;
-  };
-  return {at(0.5), at(0.99), static_cast<double>(ns.back()) * 1e-3};
-}
-
 std::array<float, 4> toFloat(const RotorArray& rho) {
   return {static_cast<float>(rho[0]), static_cast<float>(rho[1]), static_cast<float>(rho[2]),
           static_cast<float>(rho[3])};
-}
-
-const char* modeName(hal::TaskMode mode) {
-  switch (mode) {
-    case hal::TaskMode::Disarmed:
-      return "disarmed";
-    case hal::TaskMode::Armed:
-      return "armed";
-    case hal::TaskMode::Failsafe:
-      return "failsafe";
-  }
-  return "unknown";
 }
 
 }  // namespace
@@ -94,7 +71,7 @@ RunMetrics runPil(const Scenario& sc, const RunOptions& opt, const task::TaskCon
 
   exchange(protocol::SensorCommand::Arm, 0, 0.0, "arming");
   if (answer.motor.mode != hal::TaskMode::Armed) {
-    throw RunError(po.image.string() + ": the image did not arm (mode " + modeName(answer.motor.mode) +
+    throw RunError(po.image.string() + ": the image did not arm (mode " + hal::taskModeName(answer.motor.mode) +
                    "): its configuration refuses the scenario's initial state");
   }
   dds::DdsPublisher* bus = sink.bus();
@@ -119,7 +96,7 @@ RunMetrics runPil(const Scenario& sc, const RunOptions& opt, const task::TaskCon
     core.report(k);
   }
   report.exchanges = exchange_ns.size();
-  report.exchange_us = percentilesUs(std::move(exchange_ns));
+  report.exchange_us = percentiles(std::move(exchange_ns));
   const protocol::DecoderCounters& host = link->hostCounters();
   report.host_frames_ok = host.frames_ok;
   report.host_frames_rejected = host.rejected();

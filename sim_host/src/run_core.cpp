@@ -8,6 +8,18 @@
 
 namespace funnelfc::sim::detail {
 
+Percentiles percentiles(std::vector<std::uint64_t> values_ns) {
+  if (values_ns.empty()) {
+    return {};
+  }
+  std::sort(values_ns.begin(), values_ns.end());
+  auto at = [&](double q) {
+    const auto i = static_cast<std::size_t>(q * static_cast<double>(values_ns.size() - 1) + 0.5);
+    return static_cast<double>(values_ns[i]) * 1e-3;
+  };
+  return {at(0.5), at(0.99), static_cast<double>(values_ns.back()) * 1e-3};
+}
+
 RunCore::RunCore(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, std::uint32_t period_us)
     : sc_(sc), opt_(opt), plant_(sc.plant, sc.initial), period_us_(period_us),
       period_s_(static_cast<double>(period_us) * 1e-6) {

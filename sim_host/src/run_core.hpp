@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdint>
 #include <optional>
+#include <vector>
 
 #include "funnelfc/dds/dds_publisher.hpp"
 #include "funnelfc/hal/types.hpp"
@@ -57,6 +58,9 @@ class RunSink {
   RunRecorder* recorder_;
   dds::DdsPublisher* bus_;
 };
+
+/// p50, p99 and max of @p values_ns, in µs (zeros when empty).
+[[nodiscard]] Percentiles percentiles(std::vector<std::uint64_t> values_ns);
 
 /// The plant side of one run and its accounting, per control period k at plant time t = k·period.
 class RunCore {

@@ -67,19 +67,6 @@ std::string startErrorLine(const Scenario& sc, const task::TaskConfig& cfg, task
   }
 }
 
-/// p50, p99 and max of @p values_ns, in µs.
-Percentiles percentiles(std::vector<std::uint64_t> values_ns) {
-  if (values_ns.empty()) {
-    return {};
-  }
-  std::sort(values_ns.begin(), values_ns.end());
-  auto at = [&](double q) {
-    const auto i = static_cast<std::size_t>(q * static_cast<double>(values_ns.size() - 1) + 0.5);
-    return static_cast<double>(values_ns[i]) * 1e-3;
-  };
-  return {at(0.5), at(0.99), static_cast<double>(values_ns.back()) * 1e-3};
-}
-
 void writeJsonAtomically(const std::filesystem::path& path, const nlohmann::json& j) {
   std::filesystem::path tmp = path;
   tmp += ".partial";
@@ -99,6 +86,7 @@ struct PreRunCommands {
   bool hold_until_start = false;   ///< armed by command: the mission starts with START
 };
 
+using detail::percentiles;
 using detail::RunCore;
 using detail::RunSink;
 static_assert(hal::TelemetrySink<RunSink>);

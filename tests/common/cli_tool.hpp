@@ -33,6 +33,16 @@ inline std::string quoted(const std::string& arg) {
   return q;
 }
 
+/// @p text split at line breaks (without them).
+inline std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    out.push_back(line);
+  }
+  return out;
+}
+
 inline std::string fileText(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   std::ostringstream s;

@@ -15,15 +15,6 @@
 namespace funnelfc::test {
 namespace {
 
-std::vector<std::string> lines(const std::string& text) {
-  std::vector<std::string> out;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) {
-    out.push_back(line);
-  }
-  return out;
-}
-
 TEST(SimToTelemetry, RecorderInAnotherProcessGetsTheRunnersRowsForTheSameSteps) {
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("funnelfc_sim_to_telemetry_" + std::to_string(getpid()));

@@ -82,15 +82,6 @@ TEST(PilPaper, TheImageFliesThePaperScenarioWithinSpecAsSitlDoesAndItsUartStream
   std::filesystem::remove_all(dir);
 }
 
-std::vector<std::string> lines(const std::string& text) {
-  std::vector<std::string> out;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) {
-    out.push_back(line);
-  }
-  return out;
-}
-
 TEST(PilRun, RepublishesItsTelemetryOnDdsAsASitlRunDoes) {
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("funnelfc_pil_dds_" + std::to_string(getpid()));

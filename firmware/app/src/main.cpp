@@ -80,18 +80,6 @@ void controlInterrupt() {
   }
 }
 
-const char* modeName(hal::TaskMode m) {
-  switch (m) {
-    case hal::TaskMode::Disarmed:
-      return "disarmed";
-    case hal::TaskMode::Armed:
-      return "armed";
-    case hal::TaskMode::Failsafe:
-      return "failsafe";
-  }
-  return "unknown";
-}
-
 const char* failsafeName(hal::FailsafeReason r) {
   switch (r) {
     case hal::FailsafeReason::None:
@@ -174,7 +162,7 @@ bool report(hal::stm32::ClockStatus clock_status) {
       .text(" expected_hz=")
       .u(bsp::kControlRateHz)
       .text(" mode=")
-      .text(modeName(s.mode))
+      .text(hal::taskModeName(s.mode))
       .text(" failsafe=")
       .text(failsafeName(s.failsafe_reason))
       .text(" funnel_events=")

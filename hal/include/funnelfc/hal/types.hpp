@@ -29,6 +29,19 @@ struct MotorCommand {
 /// Task mode as reported in telemetry: Disarmed → Armed → Failsafe (see docs/design.md for the rules).
 enum class TaskMode : std::uint8_t { Disarmed = 0, Armed = 1, Failsafe = 2 };
 
+/// "disarmed", "armed", "failsafe" ("unknown" for a value outside the enumeration, e.g. from the wire).
+constexpr const char* taskModeName(TaskMode mode) {
+  switch (mode) {
+    case TaskMode::Disarmed:
+      return "disarmed";
+    case TaskMode::Armed:
+      return "armed";
+    case TaskMode::Failsafe:
+      return "failsafe";
+  }
+  return "unknown";
+}
+
 /// Why the task entered failsafe.
 enum class FailsafeReason : std::uint8_t {
   None = 0,

@@ -49,17 +49,15 @@ RotorArray RunCore::efficiency(double t_s) const {
   return env_.efficiency != nullptr ? env_.efficiency->evaluate(t_s) : RotorArray{1.0, 1.0, 1.0, 1.0};
 }
 
-RotorArray RunCore::prepareSink(RunSink& sink, double t_s, bool lockstep) const {
+void RunCore::prepareSink(RunSink& sink, const RotorArray& rho, bool lockstep) {
   if (!sink.publishing()) {
-    return {1.0, 1.0, 1.0, 1.0};
+    return;
   }
-  const RotorArray rho = efficiency(t_s);
   sink.annotate({static_cast<float>(rho[0]), static_cast<float>(rho[1]), static_cast<float>(rho[2]),
                  static_cast<float>(rho[3])});
   if (lockstep) {
     sink.waitForRoom();
   }
-  return rho;
 }
 
 std::uint32_t RunCore::faultFlags(double t_s, const RotorArray& rho, hal::TaskMode mode) const {

@@ -75,9 +75,9 @@ class RunCore {
 
   /// The plant's true rotor efficiencies at @p t_s (all 1 without faults).
   [[nodiscard]] RotorArray efficiency(double t_s) const;
-  /// Before a control step whose outputs will be published: hands the efficiencies to the sink and, in
-  /// lockstep, waits for room in its queues (the runner waits, never the task). Returns the efficiencies.
-  RotorArray prepareSink(RunSink& sink, double t_s, bool lockstep) const;
+  /// Before a control step: hands the efficiencies @p rho to the sink and, in lockstep, waits for room in its
+  /// queues (the runner waits, never the task). Nothing when the sink publishes nowhere.
+  static void prepareSink(RunSink& sink, const RotorArray& rho, bool lockstep);
   /// The status fault flags at @p t_s for efficiencies @p rho and task mode @p mode.
   [[nodiscard]] std::uint32_t faultFlags(double t_s, const RotorArray& rho, hal::TaskMode mode) const;
 

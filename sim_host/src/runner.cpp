@@ -132,7 +132,9 @@ class Session {
       applyCommands(now_us);
     }
     board_.sensors().set(sampleFromPlant(core_.state(), now_us));
-    const RotorArray rho = core_.prepareSink(sink_, t, !opt_.realtime);
+    // The efficiencies only matter to what is published (the recorder's row, the status's fault flags).
+    const RotorArray rho = sink_.publishing() ? core_.efficiency(t) : RotorArray{1.0, 1.0, 1.0, 1.0};
+    RunCore::prepareSink(sink_, rho, !opt_.realtime);
     task_.step();
     core_.account(task_.snapshot(), t);
     if (bus_ != nullptr) {

@@ -249,7 +249,7 @@ struct DecoderCounters {
   std::uint32_t version_errors = 0;  ///< candidates whose version is not kProtocolVersion
   std::uint32_t type_errors = 0;     ///< unknown type, or a type the decoder does not accept
   std::uint32_t length_errors = 0;   ///< payload_length other than the type's size (a huge one included)
-  std::uint32_t truncated = 0;       ///< candidates cut short by a new sync pattern or the end of the stream
+  std::uint32_t truncated = 0;       ///< candidates cut short by a later sync pattern or the end of the stream
   std::uint32_t out_of_order = 0;    ///< valid frames with an unexpected sequence = duplicates + reordered + gaps
   std::uint32_t duplicates = 0;
   std::uint32_t reordered = 0;

@@ -190,7 +190,7 @@ class ControlTask {
   std::uint32_t period_us_ = 1000;
   std::uint32_t stale_timeout_us_ = 1000;
   float period_s_ = 1e-3F;
-  bool restart_funnels_ = false;  // setTrajectory(): new funnels at the next armed step
+  bool restart_funnels_ = false;  // setTrajectory(): restart the funnels at the next armed step
 };
 
 }  // namespace funnelfc::task

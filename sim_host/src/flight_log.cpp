@@ -638,8 +638,10 @@ bool FlightLogWriter::open(const std::filesystem::path& path, const FlightLogHea
   if (file_ == nullptr) {
     return false;
   }
+  // Touched once here, so that the pages are in place before the first record (not faulted in one by one as
+  // the run appends).
+  buffer_.assign(kWriteBufferBytes + kRecordBytes, 0);
   buffer_.clear();
-  buffer_.reserve(kWriteBufferBytes + kRecordBytes);
   count_ = 0;
   hash_ = kFnvOffset;
   records_crc_state_ = kCrcInit;

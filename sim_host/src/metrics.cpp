@@ -1,6 +1,8 @@
 #include "funnelfc/sim/metrics.hpp"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -12,9 +14,16 @@ namespace {
 
 nlohmann::json numberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
+/// 1 when some value of @p a is inf or NaN (all exponent bits set). No branch per value: the run checks
+/// some forty values a step.
 template <std::size_t N>
-bool allFinite(const std::array<float, N>& a) {
-  return std::all_of(a.begin(), a.end(), [](float v) { return std::isfinite(v); });
+std::uint32_t nonFinite(const std::array<float, N>& a) {
+  constexpr std::uint32_t kExponent = 0x7F800000U;
+  std::uint32_t any = 0;
+  for (const float v : a) {
+    any |= static_cast<std::uint32_t>((std::bit_cast<std::uint32_t>(v) & kExponent) == kExponent);
+  }
+  return any;
 }
 
 std::string fmt(double v) {
@@ -35,11 +44,12 @@ void MetricsAccumulator::add(const hal::TelemetrySnapshot& s, double t) {
   if (s.mode == hal::TaskMode::Failsafe) {
     ++failsafe_;
   }
-  const bool finite = allFinite(s.position_m) && allFinite(s.attitude_rad) && allFinite(s.error) &&
-                      allFinite(s.delta) && allFinite(s.xi) && allFinite(s.surface) && allFinite(s.accel_cmd_m_s2) &&
-                      std::isfinite(s.thrust_n) && allFinite(s.torque_nm) && allFinite(s.motors.normalized) &&
-                      allFinite(s.motors.rotor_speed_rad_s);
-  if (!finite) {
+  const std::uint32_t non_finite = nonFinite(s.position_m) | nonFinite(s.attitude_rad) | nonFinite(s.error) |
+                                   nonFinite(s.delta) | nonFinite(s.xi) | nonFinite(s.surface) |
+                                   nonFinite(s.accel_cmd_m_s2) | nonFinite(std::array<float, 1>{s.thrust_n}) |
+                                   nonFinite(s.torque_nm) | nonFinite(s.motors.normalized) |
+                                   nonFinite(s.motors.rotor_speed_rad_s);
+  if (non_finite != 0U) {
     ++non_finite_;
   }
   for (std::size_t c = 0; c < 6; ++c) {
@@ -70,14 +80,23 @@ void MetricsAccumulator::add(const hal::TelemetrySnapshot& s, double t) {
       last_exceed_ = t;
     }
   }
-  const std::array<double, 7> outputs = {s.accel_cmd_m_s2[0], s.accel_cmd_m_s2[1], s.accel_cmd_m_s2[2], s.thrust_n,
-                                         s.torque_nm[0],      s.torque_nm[1],      s.torque_nm[2]};
-  if (steps_ > 0) {
-    for (std::size_t i = 0; i < outputs.size(); ++i) {
-      iadu_[i] += std::fabs(outputs[i] - previous_[i]);
+  // Each output straight from the snapshot: an array of them built first is written to the stack in halves and
+  // read back whole, which the store buffer cannot forward (a stall of its own on every step).
+  const bool first = steps_ == 0;
+  auto track = [&](std::size_t i, float output) {
+    const double v = output;
+    if (!first) {
+      iadu_[i] += std::fabs(v - previous_[i]);
     }
-  }
-  previous_ = outputs;
+    previous_[i] = v;
+  };
+  track(0, s.accel_cmd_m_s2[0]);
+  track(1, s.accel_cmd_m_s2[1]);
+  track(2, s.accel_cmd_m_s2[2]);
+  track(3, s.thrust_n);
+  track(4, s.torque_nm[0]);
+  track(5, s.torque_nm[1]);
+  track(6, s.torque_nm[2]);
   for (const float cmd : s.motors.normalized) {
     cmd_min_ = std::min(cmd_min_, static_cast<double>(cmd));
     cmd_max_ = std::max(cmd_max_, static_cast<double>(cmd));

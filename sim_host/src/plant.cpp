@@ -114,8 +114,8 @@ Plant::AngleBase Plant::angleBase(const Vector& x) {
   AngleBase b;
   b.angle = x.segment<3>(6);
   for (int i = 0; i < 3; ++i) {
-    b.sin(i) = std::sin(b.angle(i));
-    b.cos(i) = std::cos(b.angle(i));
+    // glibc's sincos: both values in one call, equal to std::sin and std::cos.
+    ::sincos(b.angle(i), &b.sin(i), &b.cos(i));
   }
   return b;
 }

@@ -222,7 +222,8 @@ std::size_t formatCsvRow(const RecordRow& row, char* out, std::size_t capacity) 
 }
 
 RunRecorder::RunRecorder(const std::filesystem::path& dir, bool write_csv)
-    : path_(dir / "telemetry.csv"), log_path_(dir / "flight_log.bin") {
+    : path_(dir / "telemetry.csv"), log_path_(dir / "flight_log.bin"), csv_buffer_(write_csv ? kCsvBufferBytes : 0) {
+  static_assert(alignof(RunRecorder) == kLine);
   if (write_csv) {
     partial_ = path_;
     partial_ += ".partial";
@@ -255,7 +256,7 @@ void RunRecorder::startLog(const FlightLogHeader& header) {
 }
 
 bool RunRecorder::publish(const hal::TelemetrySnapshot& snapshot) {
-  if (!queue_.tryPush(RecordRow{snapshot, efficiency_})) {
+  if (!queue_->tryPush(RecordRow{snapshot, efficiency_})) {
     ++drops_;
     return false;
   }
@@ -265,27 +266,27 @@ bool RunRecorder::publish(const hal::TelemetrySnapshot& snapshot) {
 void RunRecorder::waitForRoom() {
   // Lockstep only: the writer has its own core, so yield and go on as soon as one slot is free. A sleep would
   // idle for its whole timer slack each time the writer is a row behind.
-  while (!queue_.hasRoom()) {
+  while (!queue_->hasRoom()) {
     std::this_thread::yield();
   }
 }
 
 void RunRecorder::writerLoop() {
-  constexpr std::size_t kFlushAt = 1U << 20;
-  std::vector<char> buffer(kFlushAt + kMaxCsvRowChars);
+  constexpr std::size_t kFlushAt = kCsvBufferBytes - kMaxCsvRowChars;
+  char* const buffer = csv_buffer_.bytes();
   std::size_t used = 0;
   RecordRow row{};
   CsvRowFormatter csv;
   auto flush = [&] {
-    if (file_ != nullptr && used > 0 && std::fwrite(buffer.data(), 1, used, file_) != used) {
+    if (file_ != nullptr && used > 0 && std::fwrite(buffer, 1, used, file_) != used) {
       io_error_.store(true);
     }
     used = 0;
   };
   for (;;) {
-    if (queue_.tryPop(row)) {
+    if (queue_->tryPop(row)) {
       if (file_ != nullptr) {
-        used += csv.format(row, buffer.data() + used, kMaxCsvRowChars);
+        used += csv.format(row, buffer + used, kMaxCsvRowChars);
         if (used >= kFlushAt) {
           flush();
         }
@@ -302,7 +303,7 @@ void RunRecorder::writerLoop() {
       continue;
     }
     if (stop_.load()) {
-      if (queue_.size() == 0) {
+      if (queue_->size() == 0) {
         break;
       }
       continue;

@@ -60,6 +60,25 @@ TEST(Funnel, ShrinksToTheSteadyStateWidth) {
   EXPECT_NEAR(late.delta_ddot, 0.0F, 1e-12F);
 }
 
+// Where e^(−l·t) leaves float's normal range (l·t > 87) the decay is zero: δ = δ∞ exactly, no subnormal
+// derivatives; just before, the closed form still holds, derivatives included.
+TEST(Funnel, SettledFunnelIsExactlyTheSteadyStateWidthWithZeroDerivatives) {
+  const Funnel funnel = startedFunnel();
+  const float before_s = 86.0F / kRate;  // l·t = 86: e^−86 ≈ 4.4e-38, a normal float
+  const FunnelSample near = funnel.evaluate(before_s);
+  const ReferenceSample expected = closedForm(before_s);
+  EXPECT_EQ(near.delta, kDeltaInf);  // the decay is far below δ∞'s last bit
+  EXPECT_GT(near.delta_ddot, 0.0F);
+  EXPECT_NEAR(near.delta_dot, expected.delta_dot, 1e-4 * std::fabs(expected.delta_dot));
+  EXPECT_NEAR(near.delta_ddot, expected.delta_ddot, 1e-4 * std::fabs(expected.delta_ddot));
+  for (const float t : {88.0F / kRate, 100.0F / kRate, 1e6F, 3.4e38F}) {
+    const FunnelSample settled = funnel.evaluate(t);
+    EXPECT_EQ(settled.delta, kDeltaInf) << "t = " << t;
+    EXPECT_EQ(settled.delta_dot, 0.0F) << "t = " << t;
+    EXPECT_EQ(settled.delta_ddot, 0.0F) << "t = " << t;
+  }
+}
+
 TEST(Funnel, WidthDecreasesMonotonically) {
   const Funnel funnel = startedFunnel();
   constexpr float kStep_s = 0.05F;

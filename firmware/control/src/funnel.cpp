@@ -18,7 +18,12 @@ void Funnel::rewiden(float delta0, float start_s) {
 
 FunnelSample Funnel::evaluate(float t_s) const {
   const float tau = t_s > start_s_ ? t_s - start_s_ : 0.0F;
-  const float decayed = span_ * std::exp(-rate_ * tau);
+  // Beyond an exponent of −87 the decay is below float's smallest normal number (e^−87 ≈ 1.6e-38): δ is δ∞ to
+  // the last bit, and the derivatives are taken as zero instead of a subnormal. This also keeps expf off its
+  // underflow path, which costs several times a normal call, on every channel once its funnel has settled.
+  constexpr float kLowestExponent = -87.0F;
+  const float exponent = -rate_ * tau;
+  const float decayed = exponent > kLowestExponent ? span_ * std::exp(exponent) : 0.0F;
   return {decayed + delta_inf_, -rate_ * decayed, rate_ * rate_ * decayed};
 }
 

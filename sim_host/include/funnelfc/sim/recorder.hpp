@@ -10,6 +10,7 @@
 #include <string>
 #include <thread>
 
+#include "funnelfc/hal/host/resident.hpp"
 #include "funnelfc/hal/host/spsc_queue.hpp"
 #include "funnelfc/hal/types.hpp"
 #include "funnelfc/sim/flight_log.hpp"
@@ -84,21 +85,37 @@ class RunRecorder {
  private:
   void writerLoop();
 
+  static constexpr std::size_t kCsvBufferBytes = std::size_t{1} << 20;  // CSV text between two writes
+  /// What one thread writes while the other runs sits on lines of its own: a line that both write moves
+  /// between the cores on every row and slows the control loop itself.
+  static constexpr std::size_t kLine = 128;  // two lines: the adjacent-line prefetcher pairs them
+
+  // Set up before the writer starts, then read only.
   std::filesystem::path path_;
   std::filesystem::path partial_;
   std::FILE* file_ = nullptr;  // telemetry.csv.partial, or null without CSV
   std::filesystem::path log_path_;
   FlightLogHeader log_header_{};
-  bool log_started_ = false;   // set before the first push: the release/acquire of the queue orders it
-  FlightLogWriter log_;        // used by the writer thread only
+  bool log_started_ = false;  // set before the first push: the release/acquire of the queue orders it
   bool running_ = false;
-  std::array<float, 4> efficiency_{1.0F, 1.0F, 1.0F, 1.0F};
-  hal::host::SpscQueue<RecordRow, kQueueCapacity> queue_;
-  std::atomic<bool> stop_{false};
+  // The ring and the CSV buffer are resident from the start (hal/host/resident.hpp): neither thread takes a
+  // page fault on them during the run.
+  hal::host::Resident<hal::host::SpscQueue<RecordRow, kQueueCapacity>> queue_;
+  hal::host::ResidentRegion csv_buffer_;
+  std::thread writer_;
+
+  // The task's thread.
+  alignas(kLine) std::array<float, 4> efficiency_{1.0F, 1.0F, 1.0F, 1.0F};
+  std::uint64_t drops_ = 0;
+
+  // The writer thread. The flight log is opened there, on its first row, so that its buffer comes from that
+  // thread's heap, away from the task's data.
+  alignas(kLine) FlightLogWriter log_;
   std::atomic<bool> io_error_{false};
   std::atomic<std::uint64_t> rows_{0};
-  std::uint64_t drops_ = 0;
-  std::thread writer_;
+
+  // Written once, at the end.
+  alignas(kLine) std::atomic<bool> stop_{false};
 };
 
 }  // namespace funnelfc::sim

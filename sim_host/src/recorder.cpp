@@ -42,6 +42,21 @@ struct DigitPairs {
 };
 const DigitPairs kPairs;
 
+/// "0000".."9999": eight digits in two lookups. The 40 kB table stays in the writer's cache; against four
+/// pair lookups and their divisions by 100 it takes a quarter off a cell (13 → 9.3 ns over the paper run's values).
+struct DigitQuads {
+  std::array<std::uint32_t, 10000> chars{};
+  DigitQuads() {
+    for (std::uint32_t i = 0; i < 10000; ++i) {
+      const std::array<char, 4> text{static_cast<char>('0' + i / 1000), static_cast<char>('0' + i / 100 % 10),
+                                     static_cast<char>('0' + i / 10 % 10), static_cast<char>('0' + i % 10)};
+      std::memcpy(&chars[i], text.data(), 4);
+    }
+  }
+  void write(char* out, std::uint32_t four_digits) const { std::memcpy(out, &chars[four_digits], 4); }
+};
+const DigitQuads kQuads;
+
 }  // namespace
 
 char* formatFloat(char* p, float value) {
@@ -67,12 +82,8 @@ char* formatFloat(char* p, float value) {
     ++e10;
   }
   char digits[16] = {};
-  const std::uint32_t hi = n / 10000U;
-  const std::uint32_t lo = n % 10000U;
-  kPairs.write(digits, hi / 100U);
-  kPairs.write(digits + 2, hi % 100U);
-  kPairs.write(digits + 4, lo / 100U);
-  kPairs.write(digits + 6, lo % 100U);
+  kQuads.write(digits, n / 10000U);
+  kQuads.write(digits + 4, n % 10000U);
   // The last significant digit, without a loop: the eight digits read as one little-endian word have their
   // trailing '0's in the top bytes; digits[0] is never '0' (n ≥ 10^7).
   std::uint64_t word = 0;

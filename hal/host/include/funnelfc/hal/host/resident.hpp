@@ -61,7 +61,11 @@ class Resident {
   template <class... Args>
   explicit Resident(Args&&... args) : region_(sizeof(T)) {
     static_assert(alignof(T) <= 4096, "a mapping is page-aligned");
-    object_ = ::new (region_.data()) T(std::forward<Args>(args)...);
+    if constexpr (sizeof...(Args) == 0) {
+      object_ = ::new (region_.data()) T;  // default-initialised: the mapping is zero already, nothing to clear
+    } else {
+      object_ = ::new (region_.data()) T(std::forward<Args>(args)...);
+    }
   }
   ~Resident() { object_->~T(); }
   Resident(const Resident&) = delete;

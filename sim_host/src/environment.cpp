@@ -37,10 +37,11 @@ void DisturbanceTerm::accumulateGrid(double t0, double step, int count, double* 
   double rot_sin = 0.0;
   double rot_cos = 1.0;
   if (sine_amplitude != 0.0) {
-    sine = sine_amplitude * std::sin(sine_omega * tau0 + sine_phase);
-    cosine = sine_amplitude * std::cos(sine_omega * tau0 + sine_phase);
-    rot_sin = std::sin(sine_omega * step);
-    rot_cos = std::cos(sine_omega * step);
+    // glibc's sincos: both in one call, equal to std::sin and std::cos.
+    ::sincos(sine_omega * tau0 + sine_phase, &sine, &cosine);
+    sine *= sine_amplitude;
+    cosine *= sine_amplitude;
+    ::sincos(sine_omega * step, &rot_sin, &rot_cos);
   }
   for (int j = first; j < count; ++j) {
     if (t0 + j * step >= end_s) {

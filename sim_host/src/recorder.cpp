@@ -267,7 +267,11 @@ void RunRecorder::startLog(const FlightLogHeader& header) {
 }
 
 bool RunRecorder::publish(const hal::TelemetrySnapshot& snapshot) {
-  if (!queue_->tryPush(RecordRow{snapshot, efficiency_})) {
+  const bool pushed = queue_->tryEmplace([&](RecordRow& row) {
+    row.snapshot = snapshot;
+    row.efficiency = efficiency_;
+  });
+  if (!pushed) {
     ++drops_;
     return false;
   }
@@ -286,7 +290,6 @@ void RunRecorder::writerLoop() {
   constexpr std::size_t kFlushAt = kCsvBufferBytes - kMaxCsvRowChars;
   char* const buffer = csv_buffer_.bytes();
   std::size_t used = 0;
-  RecordRow row{};
   CsvRowFormatter csv;
   auto flush = [&] {
     if (file_ != nullptr && used > 0 && std::fwrite(buffer, 1, used, file_) != used) {
@@ -294,21 +297,25 @@ void RunRecorder::writerLoop() {
     }
     used = 0;
   };
-  for (;;) {
-    if (queue_->tryPop(row)) {
-      if (file_ != nullptr) {
-        used += csv.format(row, buffer + used, kMaxCsvRowChars);
-        if (used >= kFlushAt) {
-          flush();
-        }
+  // Each row is read where it lies in the ring (no copy out); the CSV buffer is written out after its slot is
+  // free again.
+  auto record = [&](const RecordRow& row) {
+    if (file_ != nullptr) {
+      used += csv.format(row, buffer + used, kMaxCsvRowChars);
+    }
+    if (log_started_) {
+      if (!log_.isOpen() && !log_.open(log_path_, log_header_)) {
+        io_error_.store(true);
+        log_started_ = false;
+      } else if (!log_.append(row.snapshot)) {
+        io_error_.store(true);
       }
-      if (log_started_) {
-        if (!log_.isOpen() && !log_.open(log_path_, log_header_)) {
-          io_error_.store(true);
-          log_started_ = false;
-        } else if (!log_.append(row.snapshot)) {
-          io_error_.store(true);
-        }
+    }
+  };
+  for (;;) {
+    if (queue_->tryConsume(record)) {
+      if (used >= kFlushAt) {
+        flush();
       }
       rows_.fetch_add(1, std::memory_order_relaxed);
       continue;

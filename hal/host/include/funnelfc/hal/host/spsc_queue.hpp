@@ -21,6 +21,20 @@ class SpscQueue {
  public:
   /// Producer: copies @p value in; false when full (the caller counts the drop).
   bool tryPush(const T& value) {
+    return tryPushWith([&value](unsigned char* slot) { std::memcpy(slot, &value, sizeof(T)); });
+  }
+
+  /// Producer: writes the next record in place, @p fill(T&) setting every field; false when full. A record
+  /// assembled from parts (a snapshot and its annotations) goes into its slot without a copy on the stack first.
+  template <class Fill>
+  bool tryEmplace(Fill&& fill) {
+    // The slot's bytes are storage for a T (an implicit-lifetime type, all of whose fields fill sets).
+    return tryPushWith([&fill](unsigned char* slot) { fill(*reinterpret_cast<T*>(slot)); });
+  }
+
+ private:
+  template <class Write>
+  bool tryPushWith(Write&& write) {
     const std::size_t head = head_.load(std::memory_order_relaxed);
     if (head - tail_cache_ == Capacity) {
       tail_cache_ = tail_.load(std::memory_order_acquire);
@@ -28,7 +42,7 @@ class SpscQueue {
         return false;
       }
     }
-    std::memcpy(slots_[head & kMask].bytes, &value, sizeof(T));
+    write(slots_[head & kMask].bytes);
     head_.store(head + 1, std::memory_order_release);
     // The next slot's lines were last read by the consumer's core: ask for them now, for writing, so the
     // ownership transfer overlaps the producer's next period instead of stalling its next push.
@@ -39,8 +53,16 @@ class SpscQueue {
     return true;
   }
 
+ public:
   /// Consumer: copies the oldest record out; false when empty.
   bool tryPop(T& out) {
+    return tryConsume([&out](const T& record) { std::memcpy(&out, &record, sizeof(T)); });
+  }
+
+  /// Consumer: hands the oldest record to @p use(const T&) where it lies, then frees its slot; false when
+  /// empty. The reference is valid only during the call.
+  template <class Use>
+  bool tryConsume(Use&& use) {
     const std::size_t tail = tail_.load(std::memory_order_relaxed);
     if (tail == head_cache_) {
       head_cache_ = head_.load(std::memory_order_acquire);
@@ -48,7 +70,7 @@ class SpscQueue {
         return false;
       }
     }
-    std::memcpy(&out, slots_[tail & kMask].bytes, sizeof(T));
+    use(*reinterpret_cast<const T*>(slots_[tail & kMask].bytes));
     tail_.store(tail + 1, std::memory_order_release);
     return true;
   }

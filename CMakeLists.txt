@@ -10,6 +10,12 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 add_compile_options(-fno-math-errno)
 
 option(FUNNELFC_BUILD_HOST "Build the host side: SITL runner, tests, benchmarks" ON)
+if(FUNNELFC_BUILD_HOST)
+  # Host only. Nothing reads the floating-point exception flags, so the compiler may evaluate floating-point
+  # operations speculatively (results are the same bits: same CSV and flight log for the paper run), and calls
+  # into shared libraries (libm, Fast DDS) go through the GOT instead of a PLT stub. 4-8 % off the closed loop.
+  add_compile_options(-fno-trapping-math -fno-plt)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 

@@ -11,6 +11,7 @@
 
 #include "funnelfc/control/control_chain.hpp"
 #include "funnelfc/hal/concepts.hpp"
+#include "funnelfc/hal/sample_sensors.hpp"
 #include "funnelfc/hal/types.hpp"
 
 namespace funnelfc::app {
@@ -122,26 +123,20 @@ class ModelSensors {
       model_.step(omega, dt_s, substeps);
     }
     const ModelState& s = model_.state();
-    sample_.timestamp_us = now_us;
-    sample_.position_m = s.position_m;
-    sample_.velocity_m_s = s.velocity_m_s;
-    sample_.attitude_rad = s.attitude_rad;
-    sample_.attitude_rate_rad_s = s.attitude_rate_rad_s;
-    available_ = true;
+    hal::SensorSnapshot sample{};
+    sample.timestamp_us = now_us;
+    sample.position_m = s.position_m;
+    sample.velocity_m_s = s.velocity_m_s;
+    sample.attitude_rad = s.attitude_rad;
+    sample.attitude_rate_rad_s = s.attitude_rate_rad_s;
+    latest_.set(sample);
   }
 
-  bool read(hal::SensorSnapshot& out) {
-    if (!available_) {
-      return false;
-    }
-    out = sample_;
-    return true;
-  }
+  bool read(hal::SensorSnapshot& out) { return latest_.read(out); }
 
  private:
   OnboardModel model_{};
-  hal::SensorSnapshot sample_{};
-  bool available_ = false;
+  hal::SampleSensors latest_{};
 };
 
 static_assert(hal::SensorInput<ModelSensors>);

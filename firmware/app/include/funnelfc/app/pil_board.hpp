@@ -8,6 +8,7 @@
 #include <cstdint>
 
 #include "funnelfc/hal/concepts.hpp"
+#include "funnelfc/hal/sample_sensors.hpp"
 #include "funnelfc/hal/types.hpp"
 
 namespace funnelfc::app {
@@ -23,25 +24,7 @@ class PilClock {
 };
 
 /// The sample of the last SENSOR frame; clear() makes the next read report "no sample" (SensorMissing).
-class PilSensors {
- public:
-  void set(const hal::SensorSnapshot& sample) {
-    sample_ = sample;
-    available_ = true;
-  }
-  void clear() { available_ = false; }
-  bool read(hal::SensorSnapshot& out) {
-    if (!available_) {
-      return false;
-    }
-    out = sample_;
-    return true;
-  }
-
- private:
-  hal::SensorSnapshot sample_{};
-  bool available_ = false;
-};
+using PilSensors = hal::SampleSensors;
 
 /// Captures the command of the period; the MOTOR frame carries it to the host's plant.
 class PilMotors {

@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "funnelfc/hal/concepts.hpp"
+#include "funnelfc/hal/sample_sensors.hpp"
 #include "funnelfc/hal/types.hpp"
 
 namespace funnelfc::hal::host {
@@ -20,26 +21,8 @@ class LockstepClock {
   std::uint64_t now_ns_ = 0;
 };
 
-/// Sensor port that the plant side fills; a read returns the latest sample, if any.
-class SampleSensors {
- public:
-  void set(const SensorSnapshot& sample) {
-    sample_ = sample;
-    available_ = true;
-  }
-  void clear() { available_ = false; }
-  bool read(SensorSnapshot& out) {
-    if (!available_) {
-      return false;
-    }
-    out = sample_;
-    return true;
-  }
-
- private:
-  SensorSnapshot sample_{};
-  bool available_ = false;
-};
+/// Sensor port that the plant side fills (hal/sample_sensors.hpp).
+using hal::SampleSensors;
 
 /// Motor port that latches the last command for the plant side.
 class LatchedMotors {

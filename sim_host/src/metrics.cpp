@@ -189,8 +189,8 @@ nlohmann::json RunMetrics::toJson() const {
                {"jitter_histogram_edges_us", hal::kJitterBinEdgesUs},
                {"jitter_histogram", histogram},
                {"cpu_load", loop.cpu_load}};
+  auto pct = [](const Percentiles& p) { return nlohmann::json{{"p50", p.p50}, {"p99", p.p99}, {"max", p.max}}; };
   if (realtime) {
-    auto pct = [](const Percentiles& p) { return nlohmann::json{{"p50", p.p50}, {"p99", p.p99}, {"max", p.max}}; };
     j["realtime"] = {{"late_policy", realtime->late_policy},
                      {"sched_fifo", realtime->sched_fifo},
                      {"memory_locked", realtime->memory_locked},
@@ -203,7 +203,7 @@ nlohmann::json RunMetrics::toJson() const {
     j["pil"] = {{"image", pil->image},
                 {"machine", pil->machine},
                 {"exchanges", pil->exchanges},
-                {"exchange_us", {{"p50", pil->exchange_us.p50}, {"p99", pil->exchange_us.p99}, {"max", pil->exchange_us.max}}},
+                {"exchange_us", pct(pil->exchange_us)},
                 {"host_decoder", {{"frames_ok", pil->host_frames_ok},
                                   {"frames_rejected", pil->host_frames_rejected},
                                   {"bytes_discarded", pil->host_bytes_discarded}}},

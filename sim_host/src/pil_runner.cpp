@@ -16,11 +16,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::array<float, 4> toFloat(const RotorArray& rho) {
-  return {static_cast<float>(rho[0]), static_cast<float>(rho[1]), static_cast<float>(rho[2]),
-          static_cast<float>(rho[3])};
-}
-
 }  // namespace
 
 RunMetrics runPil(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink) {

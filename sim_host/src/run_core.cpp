@@ -45,6 +45,11 @@ RunCore::RunCore(const Scenario& sc, const RunOptions& opt, const task::TaskConf
   metrics_.emplace(onset_, position_delta_inf, period_s_);
 }
 
+std::array<float, 4> toFloat(const RotorArray& rho) {
+  return {static_cast<float>(rho[0]), static_cast<float>(rho[1]), static_cast<float>(rho[2]),
+          static_cast<float>(rho[3])};
+}
+
 RotorArray RunCore::efficiency(double t_s) const {
   return env_.efficiency != nullptr ? env_.efficiency->evaluate(t_s) : RotorArray{1.0, 1.0, 1.0, 1.0};
 }
@@ -53,8 +58,7 @@ void RunCore::prepareSink(RunSink& sink, const RotorArray& rho, bool lockstep) {
   if (!sink.publishing()) {
     return;
   }
-  sink.annotate({static_cast<float>(rho[0]), static_cast<float>(rho[1]), static_cast<float>(rho[2]),
-                 static_cast<float>(rho[3])});
+  sink.annotate(toFloat(rho));
   if (lockstep) {
     sink.waitForRoom();
   }

@@ -59,6 +59,9 @@ class RunSink {
   dds::DdsPublisher* bus_;
 };
 
+/// Rotor efficiencies as the sinks and the PIL SENSOR frame carry them.
+[[nodiscard]] std::array<float, 4> toFloat(const RotorArray& rho);
+
 /// p50, p99 and max of @p values_ns, in µs (zeros when empty).
 [[nodiscard]] Percentiles percentiles(std::vector<std::uint64_t> values_ns);
 

@@ -107,21 +107,23 @@ void onSensorFrame(const protocol::SensorFrame& frame, std::uint32_t sequence) {
   g_link.efficiency = frame.efficiency;
   std::uint32_t exec_ns = 0;
   protocol::AnswerKind kind = protocol::AnswerKind::Step;
+  // Every command takes the frame's sample and time first: the board's clock and sensors are the host's plant.
+  auto takeSample = [&frame] {
+    g_board.clock().setUs(frame.sample.timestamp_us);
+    g_board.sensors().set(frame.sample);
+  };
   switch (frame.command) {
     case protocol::SensorCommand::Arm:
       kind = protocol::AnswerKind::Armed;
-      g_board.clock().setUs(frame.sample.timestamp_us);
-      g_board.sensors().set(frame.sample);
+      takeSample();
       (void)g_task.arm();  // refused (not disarmed, bad sample): the answer's mode says so
       break;
     case protocol::SensorCommand::Step:
-      g_board.clock().setUs(frame.sample.timestamp_us);
-      g_board.sensors().set(frame.sample);
+      takeSample();
       exec_ns = timedStep();
       break;
     case protocol::SensorCommand::Disarm:
-      g_board.clock().setUs(frame.sample.timestamp_us);
-      g_board.sensors().set(frame.sample);
+      takeSample();
       g_task.disarm();
       exec_ns = timedStep();
       break;

@@ -416,25 +416,22 @@ PilLink::Wait PilLink::nextFrame(TimePoint deadline) {
 bool PilLink::awaitPair(bool any_sequence, std::uint32_t sequence, TimePoint deadline, Answer& out,
                         const char* what) {
   const TimePoint started = SteadyClock::now();
+  // What is awaited, for a message: "exchange 12", or "unsolicited frame" (no sequence awaited).
+  const std::string label = any_sequence ? std::string(what) : std::string(what) + " " + std::to_string(sequence);
   bool motor = false;
   bool telemetry = false;
   for (;;) {
     const Wait w = nextFrame(deadline);
     if (w == Wait::Closed) {
-      fail(std::string(what) + " " + std::to_string(sequence) + ": " + qemuGoneLine());
+      fail(label + ": " + qemuGoneLine());
       return false;
     }
     if (w == Wait::Timeout) {
       const std::string got = motor       ? "a MOTOR frame but no TELEMETRY frame"
                               : telemetry ? "a TELEMETRY frame but no MOTOR frame"
                                           : "no answer";
-      std::string line = what;
-      if (!any_sequence) {
-        line += ' ';
-        line += std::to_string(sequence);
-      }
       const auto waited = std::chrono::duration_cast<std::chrono::milliseconds>(SteadyClock::now() - started);
-      fail(line + ": " + got + " from the firmware within " + std::to_string(waited.count()) + " ms");
+      fail(label + ": " + got + " from the firmware within " + std::to_string(waited.count()) + " ms");
       return false;
     }
     const protocol::FrameInfo& info = decoder_.frame();

@@ -1,4 +1,15 @@
-# Host simulation: plant, scenarios, SITL runner.
+# The host simulation, a folder per concern (docs/design.md, "Host simulation"):
+#   plant/      the true vehicle: rigid body, rotors, faults and disturbances (double precision)
+#   config/     vehicle and scenario files (TOML) into the task's configuration and the plant's
+#   recording/  the run folder: telemetry.csv and the flight log, written off the control thread
+#   mission/    the mission and what ground commands do to it (pure)
+#   ground/     the ground interface as plain records: commands, status, the command rules
+#   run/        the run core: lockstep and real-time loops, metrics; observers, command sources and remote
+#               tasks plug in through run_links.hpp
+#   dds/        the DDS edge (Fast DDS): publisher, ground link, the run's DDS link
+#   pil/        the PIL edge: the link to a firmware image under QEMU and the remote task that flies it
+#   apps/       the command-line tools, where the edges are plugged into the core
+# funnelfc_sim (the run core) links neither Fast DDS nor the PIL link (checked by tests/sim/core_links.cmake).
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
@@ -8,33 +19,50 @@ find_package(Threads REQUIRED)
 add_library(funnelfc_text INTERFACE)
 target_include_directories(funnelfc_text INTERFACE text/include)
 
-add_library(funnelfc_sim STATIC
-  src/config_reader.cpp
-  src/environment.cpp
-  src/flight_log.cpp
-  src/metrics.cpp
-  src/plant.cpp
-  src/recorder.cpp
-  src/pil_runner.cpp
-  src/run_core.cpp
-  src/runner.cpp
-  src/scenario.cpp)
-target_include_directories(funnelfc_sim PUBLIC include)
+add_library(funnelfc_plant STATIC plant/src/plant.cpp plant/src/environment.cpp)
+target_include_directories(funnelfc_plant PUBLIC plant/include)
+target_link_libraries(funnelfc_plant PUBLIC Eigen3::Eigen PRIVATE funnelfc_host_flags)
+
+add_library(funnelfc_config STATIC config/src/config_reader.cpp config/src/scenario.cpp)
+target_include_directories(funnelfc_config PUBLIC config/include)
+target_link_libraries(funnelfc_config PUBLIC funnelfc_plant funnelfc_task funnelfc_text tomlplusplus::tomlplusplus
+                      PRIVATE funnelfc_host_flags)
+
+add_library(funnelfc_recording STATIC recording/src/recorder.cpp recording/src/flight_log.cpp)
+target_include_directories(funnelfc_recording PUBLIC recording/include)
+target_link_libraries(funnelfc_recording PUBLIC funnelfc_config funnelfc_task funnelfc_hal_host Threads::Threads
+                      PRIVATE funnelfc_protocol funnelfc_host_flags)
+
+add_library(funnelfc_ground STATIC ground/src/commands.cpp ground/src/command_validator.cpp)
+target_include_directories(funnelfc_ground PUBLIC ground/include)
+target_link_libraries(funnelfc_ground PUBLIC funnelfc_hal PRIVATE funnelfc_text funnelfc_host_flags)
+
+add_library(funnelfc_mission STATIC mission/src/mission.cpp)
+target_include_directories(funnelfc_mission PUBLIC mission/include)
+target_link_libraries(funnelfc_mission PUBLIC funnelfc_control funnelfc_ground PRIVATE funnelfc_host_flags)
+
+# The run core.
+add_library(funnelfc_sim STATIC run/src/runner.cpp run/src/run_core.cpp run/src/metrics.cpp)
+target_include_directories(funnelfc_sim PUBLIC run/include)
 target_link_libraries(funnelfc_sim
-  PUBLIC funnelfc_task funnelfc_hal_host funnelfc_text tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE funnelfc_dds funnelfc_protocol funnelfc_pil funnelfc_host_flags)
+  PUBLIC funnelfc_config funnelfc_recording funnelfc_mission funnelfc_ground funnelfc_task funnelfc_hal_host
+         nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE funnelfc_host_flags)
+
+add_subdirectory(dds)
+add_subdirectory(pil)
 
 add_executable(funnel-sim apps/funnel_sim.cpp)
-target_link_libraries(funnel-sim PRIVATE funnelfc_sim CLI11::CLI11 funnelfc_host_flags)
+target_link_libraries(funnel-sim PRIVATE funnelfc_sim funnelfc_dds_run funnelfc_pil_run CLI11::CLI11 funnelfc_host_flags)
 
 # Bit-exact replay of a run's flight_log.bin through the control task.
 add_executable(funnel-replay apps/funnel_replay.cpp)
 target_link_libraries(funnel-replay PRIVATE funnelfc_sim CLI11::CLI11 funnelfc_host_flags)
-add_subdirectory(dds)
+
+# Ground station: records telemetry, sends commands (DDS).
+add_executable(funnel-telemetry apps/funnel_telemetry.cpp)
+target_link_libraries(funnel-telemetry PRIVATE funnelfc_dds funnelfc_sim CLI11::CLI11 funnelfc_host_flags)
 
 # A firmware→host PIL capture (MOTOR and TELEMETRY frames) decoded into telemetry.csv.
 add_executable(funnel-pil-decode apps/funnel_pil_decode.cpp)
-target_link_libraries(funnel-pil-decode PRIVATE funnelfc_sim funnelfc_protocol CLI11::CLI11 funnelfc_host_flags)
-
-# Processor-in-the-loop: the host link to a firmware image in QEMU.
-add_subdirectory(pil)
+target_link_libraries(funnel-pil-decode PRIVATE funnelfc_recording funnelfc_protocol CLI11::CLI11 funnelfc_host_flags)

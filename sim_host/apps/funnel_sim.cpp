@@ -1,11 +1,16 @@
 // funnel-sim: runs a scenario in software-in-the-loop and writes its run folder.
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
+#include <memory>
 #include <optional>
 #include <iostream>
 #include <unistd.h>
 
+#include "funnelfc/dds/run_link.hpp"
+#include "funnelfc/pil/image_task.hpp"
 #include "funnelfc/sim/config_reader.hpp"
 #include "funnelfc/sim/runner.hpp"
 #include "funnelfc/sim/scenario.hpp"
@@ -107,11 +112,12 @@ int main(int argc, char** argv) {
   bool no_csv = false;
   bool no_flight_log = false;
   bool dds = false;
-  funnelfc::sim::DdsOptions dds_options;
+  funnelfc::dds::RunLinkOptions dds_options;
   bool await_arm = false;
   std::optional<double> await_timeout_s;
   std::string pil_image;
-  funnelfc::sim::PilOptions pil_options;
+  funnelfc::pil::PilOptions pil_options;
+  double pil_timeout_s = 5.0;
   bool quiet = false;
   bool check = false;
   bool realtime = false;
@@ -145,7 +151,7 @@ int main(int argc, char** argv) {
                  "host plant, in lockstep over its UART");
   app.add_option("--pil-qemu", pil_options.qemu, "QEMU binary for --pil (default qemu-system-arm)");
   app.add_option("--pil-machine", pil_options.machine, "QEMU machine for --pil (default netduinoplus2)");
-  app.add_option("--pil-timeout", pil_options.timeout_s,
+  app.add_option("--pil-timeout", pil_timeout_s,
                  "--pil: seconds to wait for QEMU's start and for each answer (default 5)");
   app.add_flag("--await-arm", await_arm,
                "with --dds: start disarmed, wait for ARM on rt/<namespace>/command (SET_SCENARIO may come first), "
@@ -179,17 +185,17 @@ int main(int argc, char** argv) {
       throw funnelfc::sim::ConfigError("--dds-wait-reader: value " + funnelfc::sim::showNumber(dds_options.wait_reader_s) +
                                        " is not allowed (expected a time in [0, 3600] s)");
     }
-    if (dds) {
-      options.dds = dds_options;
+    if (await_arm && !dds) {
+      throw funnelfc::sim::RunError("--await-arm: needs --dds (the ARM command arrives on DDS)");
     }
     options.await_arm = await_arm;
     if (!pil_image.empty()) {
-      if (!(pil_options.timeout_s > 0.0 && pil_options.timeout_s <= 600.0)) {
-        throw funnelfc::sim::ConfigError("--pil-timeout: value " + funnelfc::sim::showNumber(pil_options.timeout_s) +
+      if (!(pil_timeout_s > 0.0 && pil_timeout_s <= 600.0)) {
+        throw funnelfc::sim::ConfigError("--pil-timeout: value " + funnelfc::sim::showNumber(pil_timeout_s) +
                                          " is not allowed (expected a time in (0, 600] s)");
       }
       pil_options.image = pil_image;
-      options.pil = pil_options;
+      pil_options.timeout = std::chrono::milliseconds(static_cast<std::int64_t>(pil_timeout_s * 1000.0));
     }
     if (await_timeout_s) {
       if (!(*await_timeout_s > 0.0 && *await_timeout_s <= 1e6)) {
@@ -209,16 +215,32 @@ int main(int argc, char** argv) {
         std::fflush(stderr);
       };
     }
+    // The edges plug in here: the image as the task (--pil), DDS as observer and command source (--dds).
+    std::optional<funnelfc::pil::ImageTask> image;
+    if (!pil_image.empty()) {
+      image.emplace(pil_options);
+      options.remote_task = &*image;
+    }
+    std::unique_ptr<funnelfc::dds::RunLink> link;
+    if (dds) {
+      link = std::make_unique<funnelfc::dds::RunLink>(dds_options);
+      link->attach(options);
+      link->waitForReader();
+    }
     const funnelfc::sim::RunResult result = funnelfc::sim::runScenario(scenario, options);
+    if (link) {
+      link->shutdown();
+    }
     if (options.progress) {
       std::fprintf(stderr, "\r%40s\r", "");
     }
     if (!quiet) {
       printSummary(scenario, result.metrics, out_dir);
-      if (options.dds) {
+      if (link) {
         std::printf("  dds: %llu telemetry samples published, %llu dropped by the queue, %d reader(s) matched at arming\n",
-                    static_cast<unsigned long long>(result.dds_published),
-                    static_cast<unsigned long long>(result.dds_drops), result.dds_readers_at_start);
+                    static_cast<unsigned long long>(link->publisher().telemetryPublished()),
+                    static_cast<unsigned long long>(link->publisher().telemetryDrops()),
+                    std::max(link->readersAtStart(), 0));
       }
     }
     return check && !result.metrics.spec4Failures().empty() ? 1 : 0;

@@ -1,4 +1,4 @@
-# The DDS edge of the host (issue 4): Fast DDS telemetry, status and commands, and funnel-telemetry.
+# The DDS edge of the host: Fast DDS telemetry, status and commands, and funnel-telemetry.
 # Type support is generated from idl/funnelfc.idl by fastddsgen at build time, into the build tree only.
 find_package(fastcdr REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
@@ -26,9 +26,8 @@ add_library(funnelfc_dds_types STATIC ${funnelfc_gen_dir}/funnelfc.cxx ${funnelf
 target_include_directories(funnelfc_dds_types SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(funnelfc_dds_types PUBLIC fastrtps fastcdr)
 
-# Depends on the HAL records only, not on funnelfc_sim, so that funnelfc_sim (the runner) can link it.
+# The vehicle's publisher and the ground station's link: the HAL records and the ground interface only.
 add_library(funnelfc_dds STATIC
-  src/command_validator.cpp
   src/dds_internal.cpp
   src/dds_publisher.cpp
   src/ground_link.cpp
@@ -36,8 +35,9 @@ add_library(funnelfc_dds STATIC
   src/types.cpp)
 target_include_directories(funnelfc_dds PUBLIC include)
 target_link_libraries(funnelfc_dds
-  PUBLIC funnelfc_hal_host funnelfc_text Threads::Threads
+  PUBLIC funnelfc_ground funnelfc_hal_host funnelfc_text Threads::Threads
   PRIVATE funnelfc_dds_types funnelfc_host_flags)
 
-add_executable(funnel-telemetry ${CMAKE_CURRENT_SOURCE_DIR}/../apps/funnel_telemetry.cpp)
-target_link_libraries(funnel-telemetry PRIVATE funnelfc_dds funnelfc_sim CLI11::CLI11 funnelfc_host_flags)
+# The run's DDS link: the publisher as the run core's observer and command source (funnel-sim --dds).
+add_library(funnelfc_dds_run STATIC src/run_link.cpp)
+target_link_libraries(funnelfc_dds_run PUBLIC funnelfc_dds funnelfc_sim PRIVATE funnelfc_host_flags)

@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "funnelfc/dds/command_validator.hpp"
+#include "funnelfc/ground/command_validator.hpp"
 
-namespace funnelfc::dds {
+namespace funnelfc::ground {
 namespace {
 
 using ::testing::HasSubstr;
@@ -305,4 +305,4 @@ TEST(CommandValidator, EvaluateAloneChangesNothing) {
 }
 
 }  // namespace
-}  // namespace funnelfc::dds
+}  // namespace funnelfc::ground

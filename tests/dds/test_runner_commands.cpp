@@ -11,6 +11,7 @@
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -19,6 +20,7 @@
 #include "../common/cli_tool.hpp"
 #include "dds_test_support.hpp"
 #include "funnelfc/dds/ground_link.hpp"
+#include "funnelfc/dds/run_link.hpp"
 #include "funnelfc/sim/flight_log.hpp"
 #include "funnelfc/sim/runner.hpp"
 #include "funnelfc/sim/scenario.hpp"
@@ -57,13 +59,15 @@ class CommandedRun : public ::testing::Test {
     options_.realtime = true;
     options_.duration_s = duration_s;
     options_.out_dir = dir_ / "run";
-    options_.dds = DdsOptions{ground_config_.domain_id, ground_config_.ns, {}, 1};
+    link_ = std::make_unique<dds::RunLink>(dds::RunLinkOptions{ground_config_.domain_id, ground_config_.ns, {}, 1});
+    link_->attach(options_);
     if (configure) {
       configure(options_);
     }
     runner_ = std::thread([this] {
       try {
         result_ = runScenario(loadScenario(kPaper), options_);
+        link_->shutdown();
         finished_ = true;
       } catch (const std::exception& e) {
         error_ = e.what();
@@ -135,6 +139,7 @@ class CommandedRun : public ::testing::Test {
   dds::GroundConfig ground_config_;
   std::unique_ptr<dds::GroundLink> ground_;
   RunOptions options_;
+  std::unique_ptr<dds::RunLink> link_;
   RunResult result_;
   std::thread runner_;
   bool finished_ = false;

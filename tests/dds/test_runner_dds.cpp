@@ -9,6 +9,7 @@
 
 #include "dds_test_support.hpp"
 #include "funnelfc/dds/ground_link.hpp"
+#include "funnelfc/dds/run_link.hpp"
 #include "funnelfc/sim/runner.hpp"
 #include "funnelfc/sim/scenario.hpp"
 
@@ -26,14 +27,16 @@ RunOptions shortRun() {
 
 TEST(RunnerDds, ControlOutputsAreBitIdenticalWithDdsOnAndOff) {
   RunOptions with_dds = shortRun();
-  with_dds.dds = DdsOptions{test::dds::testDomain(), "quad_bits_" + std::to_string(getpid()), {}, 1};
+  dds::RunLink dds_link(dds::RunLinkOptions{test::dds::testDomain(), "quad_bits_" + std::to_string(getpid()), {}, 1});
+  dds_link.attach(with_dds);
   const RunResult on = runScenario(loadScenario(kPaper), with_dds);
+  dds_link.shutdown();
   const RunResult off = runScenario(loadScenario(kPaper), shortRun());
   EXPECT_EQ(on.metrics.control_output_hash, off.metrics.control_output_hash);
   EXPECT_EQ(on.metrics.steps, 2000U);
   // Lockstep: the runner waits for the DDS queue as it does for the recorder, so nothing is dropped.
-  EXPECT_EQ(on.dds_drops, 0U);
-  EXPECT_EQ(on.dds_published, on.metrics.steps);
+  EXPECT_EQ(dds_link.publisher().telemetryDrops(), 0U);
+  EXPECT_EQ(dds_link.publisher().telemetryPublished(), on.metrics.steps);
 }
 
 TEST(RunnerDds, GroundSubscriberReceivesTheRunsTelemetryInStepOrder) {
@@ -44,15 +47,18 @@ TEST(RunnerDds, GroundSubscriberReceivesTheRunsTelemetryInStepOrder) {
   RunOptions options = shortRun();
   options.realtime = true;  // paced: a best-effort stream that the reader can follow
   options.duration_s = 0.5;
-  options.dds = DdsOptions{ground.domain_id, ground.ns, {}, 1};
-  const RunResult result = runScenario(loadScenario(kPaper), options);
-  ASSERT_GT(result.dds_published, 0U);
+  dds::RunLink dds_link(dds::RunLinkOptions{ground.domain_id, ground.ns, {}, 1});
+  dds_link.attach(options);
+  (void)runScenario(loadScenario(kPaper), options);
+  dds_link.shutdown();
+  const std::uint64_t published = dds_link.publisher().telemetryPublished();
+  ASSERT_GT(published, 0U);
   std::uint64_t received = 0;
   std::uint32_t last_step = 0;
   bool in_order = true;
   dds::TelemetrySample sample;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);  // samples sent before matching are lost
-  while (received < result.dds_published && std::chrono::steady_clock::now() < deadline) {
+  while (received < published && std::chrono::steady_clock::now() < deadline) {
     if (!link.takeTelemetry(sample)) {
       (void)link.waitForTelemetry(std::chrono::milliseconds(100));
       continue;

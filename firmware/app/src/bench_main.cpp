@@ -100,7 +100,7 @@ class ChainParts {
       }
     }
     positionLoop(t, s, traj);
-    const float yaw_ref = traj.evaluate(3, t).value;
+    const float yaw_ref = traj.evaluate(control::kAxisYaw, t).value;
     const control::ThrustAttitude ta = thrustAttitude(yaw_ref);
     filters_[0].reset(ta.roll_rad);
     filters_[1].reset(ta.pitch_rad);
@@ -128,7 +128,7 @@ class ChainParts {
 
   /// Part 2: thrust and roll/pitch reference (eqs. (8)–(9)), command filters, yaw reference.
   void attitudeReference(float t, float dt, const control::Trajectory& traj) {
-    yaw_ = traj.evaluate(3, t);
+    yaw_ = traj.evaluate(control::kAxisYaw, t);
     ta_ = thrustAttitude(yaw_.value);
     roll_ = filters_[0].update(ta_.roll_rad, dt);
     pitch_ = filters_[1].update(ta_.pitch_rad, dt);
@@ -225,7 +225,7 @@ void controlInterrupt() {
   const control::Trajectory& traj = g_config.trajectory;
   control::ChainOutput out{};
   control::ChainStatus status{};
-  g_cost[kChain].add(measure([&] { g_chain.update(t, dt, state, traj, out, status, true); }));
+  g_cost[kChain].add(measure([&] { g_chain.update(t, dt, state, traj, out, status); }));
   if (!sameRotors(out.mixer, g_task.chainOutput().mixer)) {
     ++g_chain_mismatch;
   }

@@ -12,7 +12,8 @@ void ChannelLaw::configure(const ChannelGains& gains, const ChannelSettings& set
   events_ = 0;
 }
 
-StartResult ChannelLaw::start(float t_s, float e0, bool restart) {
+StartResult ChannelLaw::start(float t_s, float e0, FunnelStart how) {
+  const bool restart = how == FunnelStart::Restart;
   if (!restart) {
     events_ = 0;
   }

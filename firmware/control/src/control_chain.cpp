@@ -7,8 +7,6 @@
 namespace funnelfc::control {
 namespace {
 
-constexpr int kYawAxis = 3;  // trajectory axis index of ψ
-
 float clampAbs(float value, float limit, bool& limited) {
   if (value > limit) {
     limited = true;
@@ -55,10 +53,10 @@ void ControlChain::configure(const ControllerConfig& config) {
 }
 
 ChainStartResult ControlChain::start(float t_s, const VehicleState& state, const Trajectory& trajectory,
-                                     bool restart) {
+                                     FunnelStart how) {
   ChainStartResult result{};
   auto startChannel = [&](Channel channel, float e0) -> bool {
-    result = {laws_[channel].start(t_s, e0, restart), channel, e0};
+    result = {laws_[channel].start(t_s, e0, how), channel, e0};
     return result.result == StartResult::Ok;
   };
 
@@ -73,7 +71,7 @@ ChainStartResult ControlChain::start(float t_s, const VehicleState& state, const
   ChainStatus scratch{};
   held_position_ = positionLoop(t_s, state, trajectory, scratch);
   const PositionResult& position = held_position_;
-  const float yaw_ref = trajectory.evaluate(kYawAxis, t_s).value;
+  const float yaw_ref = trajectory.evaluate(kAxisYaw, t_s).value;
   const ThrustAttitude ta = thrustAttitude(position.accel_cmd, yaw_ref, config_.vehicle.mass_kg,
                                            config_.vehicle.gravity, tan_tilt_max_,
                                            config_.limits.min_vertical_accel);
@@ -143,7 +141,7 @@ void ControlChain::update(float t_s, float dt_s, const VehicleState& state, cons
     held_position_ = positionLoop(t_s, state, trajectory, status);
   }
   const PositionResult& position = held_position_;
-  const AxisReference yaw = trajectory.evaluate(kYawAxis, t_s);
+  const AxisReference yaw = trajectory.evaluate(kAxisYaw, t_s);
   const ThrustAttitude ta = thrustAttitude(position.accel_cmd, yaw.value, config_.vehicle.mass_kg,
                                            config_.vehicle.gravity, tan_tilt_max_,
                                            config_.limits.min_vertical_accel);

@@ -58,15 +58,19 @@ enum class StartResult : std::uint8_t {
   NonFiniteError,             ///< e(0) is NaN or infinite
 };
 
+/// How a funnel starts: at arming (an initial error at δ0 is refused unless widening is on) or in flight after the
+/// reference changed (widened as needed, never refused).
+enum class FunnelStart : std::uint8_t { Arming, Restart };
+
 /// One PPC-NFTSMC channel. Call start() once, then update() every period.
 class ChannelLaw {
  public:
   void configure(const ChannelGains& gains, const ChannelSettings& settings);
 
   /// Starts the funnel at @p t_s with the initial error @p e0; refuses δ0 ≤ |e0| unless widening is on.
-  /// With @p restart (in flight, after the reference changed) it widens as needed instead of refusing, and
+  /// With FunnelStart::Restart (in flight, after the reference changed) it widens as needed instead of refusing, and
   /// keeps the funnel-event count.
-  [[nodiscard]] StartResult start(float t_s, float e0, bool restart = false);
+  [[nodiscard]] StartResult start(float t_s, float e0, FunnelStart how = FunnelStart::Arming);
 
   /// Computes U for error @p e, rate @p e_dot and reference acceleration @p ref_accel at @p t_s.
   /// On a funnel event the funnel is re-widened from the current error (counted in the status).

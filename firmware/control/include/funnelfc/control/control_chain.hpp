@@ -83,11 +83,11 @@ class ControlChain {
   void configure(const ControllerConfig& config);
 
   /// Starts all funnels at @p t_s from @p state and @p trajectory; checks δ0 > |e(0)| on all six channels.
-  /// With @p restart (in flight, after the reference changed) every funnel whose δ0 the error reaches is
+  /// With FunnelStart::Restart (in flight, after the reference changed) every funnel whose δ0 the error reaches is
   /// widened (δ0 = 1.2·|e|) instead of refused, and funnel-event counts are kept: it fails only on a
   /// non-finite error.
   [[nodiscard]] ChainStartResult start(float t_s, const VehicleState& state, const Trajectory& trajectory,
-                                       bool restart = false);
+                                       FunnelStart how = FunnelStart::Arming);
 
   /// One period of @p dt_s at time @p t_s. With @p position_due false the position loop is skipped and its
   /// last outputs (virtual accelerations and the position channels' status) are held: the loop can run at a

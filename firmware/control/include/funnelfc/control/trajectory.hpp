@@ -3,8 +3,13 @@
 /// Parametric reference trajectory with analytic derivatives.
 
 #include <array>
+#include <cstdint>
 
 namespace funnelfc::control {
+
+/// Axes of a trajectory, in the order of Trajectory::axes: the three positions and yaw. Not the channel order
+/// (x, y, z, roll, pitch, yaw: control::Channel), where yaw is 5 and roll and pitch come from the position loop.
+enum Axis : std::uint8_t { kAxisX = 0, kAxisY, kAxisZ, kAxisYaw, kAxisCount };
 
 /// v(t) = offset + slope·t + amplitude·sin(ω·t + phase), and its analytic derivatives.
 struct AxisTrajectory {
@@ -25,7 +30,7 @@ struct AxisReference {
 /// Position (x, y, z) [m] and yaw [rad] reference. The paper scenario (SPEC §4): x = cos 0.5t,
 /// y = sin 0.5t, z = 1 + 0.1t, ψ = 0.2 sin 0.1t.
 struct Trajectory {
-  std::array<AxisTrajectory, 4> axes{};  ///< x, y, z, yaw
+  std::array<AxisTrajectory, kAxisCount> axes{};  ///< x, y, z, yaw (control::Axis)
 
   [[nodiscard]] AxisReference evaluate(int axis, float t_s) const;
 };

@@ -140,7 +140,7 @@ class ControlTask {
     // The position loop may run every N-th period; between, its outputs are held (docs/design.md).
     const bool position_due = snapshot_.step % config_.position_divider == 0U;
     if (restart_funnels_) {  // cannot fail: the sample is finite, and every funnel is widened as needed
-      (void)chain_.start(snapshot_.time_s, toVehicleState(sample), config_.trajectory, true);
+      (void)chain_.start(snapshot_.time_s, toVehicleState(sample), config_.trajectory, control::FunnelStart::Restart);
       restart_funnels_ = false;
     }
     chain_.update(snapshot_.time_s, period_s_, toVehicleState(sample), config_.trajectory, output_, status_,

@@ -21,12 +21,15 @@
 #include <memory>
 #include <string>
 
-#include "funnelfc/dds/command_validator.hpp"
 #include "funnelfc/dds/topics.hpp"
 #include "funnelfc/dds/types.hpp"
+#include "funnelfc/ground/command_validator.hpp"
 #include "funnelfc/hal/concepts.hpp"
 
 namespace funnelfc::dds {
+
+using ground::CommandLimits;
+using ground::CommandValidator;
 
 struct PublisherConfig {
   std::uint32_t domain_id = 0;              ///< 0..kMaxDomainId

@@ -16,14 +16,14 @@
 #include <sstream>
 #include <thread>
 
-#include "funnelfc/dds/dds_publisher.hpp"
 #include "funnelfc/hal/host/lockstep_board.hpp"
 #include "funnelfc/hal/host/realtime_board.hpp"
 #include "funnelfc/sim/config_reader.hpp"
+#include "funnelfc/sim/mission.hpp"
+#include "funnelfc/sim/run_core.hpp"
 #include "funnelfc/sim/recorder.hpp"
 #include "funnelfc/task/control_task.hpp"
 #include "funnelfc/task/pacer.hpp"
-#include "run_core.hpp"
 
 namespace funnelfc::sim {
 namespace {
@@ -95,18 +95,18 @@ static_assert(hal::TelemetrySink<RunSink>);
 template <class Board>
 class Session {
  public:
-  /// @p commands: what came before the run on DDS (the ARM that started it, in await mode).
+  /// @p commands: what came before the run (the ARM that started it, in await mode).
   Session(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Board& board, RunSink& sink,
           const PreRunCommands& commands)
-      : sc_(sc), opt_(opt), cfg_(cfg), board_(board), sink_(sink), recorder_(sink.recorder()), bus_(sink.bus()),
-        task_(board), core_(sc, opt, cfg, configuredPeriodUs(task_, sc, cfg)), mission_(cfg.trajectory),
-        last_applied_(commands.last_applied), running_(!commands.hold_until_start) {}
+      : sc_(sc), opt_(opt), cfg_(cfg), board_(board), sink_(sink), recorder_(sink.recorder()),
+        observer_(sink.observer()), task_(board), core_(sc, opt, cfg, configuredPeriodUs(task_, sc, cfg)),
+        mission_(cfg.trajectory, !commands.hold_until_start), last_applied_(commands.last_applied) {}
 
   /// Samples the plant at @p now_us and arms the task.
   void arm(std::uint64_t now_us) {
     board_.sensors().set(sampleFromPlant(core_.state(), now_us));
-    if (!running_) {  // armed by command: hold the mission's starting point until START
-      task_.setTrajectory(holdReference(mission_, 0.0F));
+    if (!mission_.running()) {  // armed by command: hold the mission's starting point until START
+      task_.setTrajectory(mission_.reference());
     }
     const task::TaskError armed = task_.arm();
     if (armed != task::TaskError::None) {
@@ -128,7 +128,7 @@ class Session {
   /// Plant period @p k with a control step at clock time @p now_us.
   void controlPeriod(std::uint64_t k, std::uint64_t now_us) {
     const double t = core_.time(k);
-    if (bus_ != nullptr) {
+    if (opt_.commands != nullptr) {
       applyCommands(now_us);
     }
     board_.sensors().set(sampleFromPlant(core_.state(), now_us));
@@ -137,9 +137,9 @@ class Session {
     RunCore::prepareSink(sink_, rho, !opt_.realtime);
     task_.step();
     core_.account(task_.snapshot(), t);
-    if (bus_ != nullptr) {
-      bus_->publishStatus(dds::makeStatusReport(task_.snapshot(), running_, core_.faultFlags(t, rho, task_.mode()),
-                                                last_applied_));
+    if (observer_ != nullptr) {
+      observer_->publishStatus(ground::makeStatusReport(
+          task_.snapshot(), mission_.running(), core_.faultFlags(t, rho, task_.mode()), last_applied_));
     }
     core_.stepPlant(board_.motors().latest(), t);
     core_.report(k);
@@ -173,110 +173,38 @@ class Session {
     return task.periodUs();
   }
 
-  /// Carries out the commands DDS accepted, before this period's step (docs/design.md, "Commands"):
-  ///  - STOP: hold the reference where it is now; the mission's clock stops;
-  ///  - SET_SETPOINT: a smooth move (control::smoothMove) from the reference to the setpoint, then hold it;
-  ///    the mission's clock stops;
-  ///  - START: a smooth move back to where the mission stopped, then the mission goes on from there;
-  ///  - DISARM: motors stopped, and the run ends after this period;
-  ///  - ARM, SET_SCENARIO: the run is armed already; reported as not applied.
-  /// A funnel that a reference change puts at its guard is re-widened without a funnel event.
+  /// Carries out the commands taken from the command source before this period's step (the rules are the
+  /// mission's, sim_host/mission). Every reference change goes through setTrajectory(), which starts new funnels.
   void applyCommands(std::uint64_t now_us) {
     const float t_s = static_cast<float>(now_us - task_.armedAtUs()) * 1e-6F;  // the next step's time_s
-    if (moving_ && t_s >= move_end_s_) {
-      task_.setTrajectory(after_move_);
-      moving_ = false;
+    if (mission_.advance(t_s)) {
+      task_.setTrajectory(mission_.reference());
     }
-    dds::Command c;
-    while (bus_->pollCommand(c)) {
-      switch (c.kind) {
-        case dds::CommandKind::Stop:
-          pause(t_s);
-          task_.setTrajectory(holdAt(referenceAt(t_s)));
+    ground::Command c;
+    while (opt_.commands->poll(c)) {
+      switch (mission_.apply(c, t_s)) {
+        case CommandEffect::ReferenceChanged:
+          task_.setTrajectory(mission_.reference());
           break;
-        case dds::CommandKind::SetSetpoint: {
-          pause(t_s);
-          const std::array<float, 4> from = referenceAt(t_s);
-          std::array<float, 4> to = {c.position_m[0], c.position_m[1], c.position_m[2], c.yaw_rad};
-          to[3] = from[3] + control::wrapAngle(to[3] - from[3]);  // the short way round
-          move(from, to, t_s, holdAt(to));
+        case CommandEffect::NoChange:
           break;
-        }
-        case dds::CommandKind::Start:
-          if (!running_) {
-            const float mission_s = paused_at_s_ - mission_delay_s_;  // where the mission's clock stopped
-            const std::array<float, 4> from = referenceAt(t_s);
-            const std::array<float, 4> to = valuesAt(mission_, mission_s);
-            const float end_s = t_s + moveDuration(from, to);
-            mission_delay_s_ = end_s - mission_s;
-            move(from, to, t_s, control::delayed(mission_, mission_delay_s_));
-            running_ = true;
-          }
-          break;
-        case dds::CommandKind::Disarm:
+        case CommandEffect::Disarm:
           task_.disarm();
-          running_ = false;
           ended_ = true;
           break;
-        case dds::CommandKind::Arm:
-        case dds::CommandKind::SetScenario:
-          bus_->reportNotApplied(c.sequence, "command " + std::to_string(c.sequence) + " (" +
-                                                 dds::commandKindName(c.kind) +
-                                                 "): not applied (the run is armed already)");
+        case CommandEffect::NotApplied:
+          opt_.commands->reportNotApplied(c.sequence, "command " + std::to_string(c.sequence) + " (" +
+                                                          ground::commandKindName(c.kind) +
+                                                          "): not applied (the run is armed already)");
+          break;
+        case CommandEffect::NonFinite:
+          opt_.commands->reportNotApplied(c.sequence, "command " + std::to_string(c.sequence) +
+                                                          " (SET_SETPOINT): not applied (the setpoint is not finite)");
           break;
       }
       last_applied_ = c.sequence;
     }
   }
-
-  /// The mission's clock stops at @p t_s (if it runs); a move under way is dropped.
-  void pause(float t_s) {
-    if (running_) {
-      paused_at_s_ = t_s;
-      running_ = false;
-    }
-    moving_ = false;
-  }
-
-  /// From @p from to @p to starting at @p t0_s, then @p after. No move when they are (nearly) the same.
-  void move(const std::array<float, 4>& from, const std::array<float, 4>& to, float t0_s,
-            const control::Trajectory& after) {
-    const float duration_s = moveDuration(from, to);
-    if (duration_s <= 0.0F) {
-      task_.setTrajectory(after);
-      return;
-    }
-    task_.setTrajectory(control::smoothMove(from, to, t0_s, duration_s));
-    after_move_ = after;
-    move_end_s_ = t0_s + duration_s;
-    moving_ = true;
-  }
-
-  /// Long enough that the move's peak speed 2|Δ|/T stays within kMoveSpeed and kMoveYawRate, at least
-  /// kMinMove; 0 when there is nothing to move.
-  static float moveDuration(const std::array<float, 4>& from, const std::array<float, 4>& to) {
-    const float distance_m = std::hypot(to[0] - from[0], to[1] - from[1], to[2] - from[2]);
-    const float turn_rad = std::fabs(to[3] - from[3]);
-    if (distance_m < kMoveEpsilon && turn_rad < kMoveEpsilon) {
-      return 0.0F;
-    }
-    return std::max({kMinMoveS, 2.0F * distance_m / kMoveSpeedMS, 2.0F * turn_rad / kMoveYawRateRadS});
-  }
-
-  [[nodiscard]] std::array<float, 4> referenceAt(float t_s) const { return valuesAt(task_.trajectory(), t_s); }
-  static std::array<float, 4> valuesAt(const control::Trajectory& trajectory, float t_s) {
-    return {trajectory.evaluate(0, t_s).value, trajectory.evaluate(1, t_s).value, trajectory.evaluate(2, t_s).value,
-            trajectory.evaluate(3, t_s).value};
-  }
-  static control::Trajectory holdAt(const std::array<float, 4>& p) { return control::holdAt(p[0], p[1], p[2], p[3]); }
-  static control::Trajectory holdReference(const control::Trajectory& trajectory, float t_s) {
-    return holdAt(valuesAt(trajectory, t_s));
-  }
-
-  static constexpr float kMoveSpeedMS = 0.5F;      // peak speed of a commanded move [m/s] (the paper's path speed)
-  static constexpr float kMoveYawRateRadS = 0.5F;  // peak yaw rate of a commanded move [rad/s]
-  static constexpr float kMinMoveS = 1.0F;         // shortest move [s]
-  static constexpr float kMoveEpsilon = 1e-4F;     // closer than this [m, rad]: no move
 
   const Scenario& sc_;
   const RunOptions& opt_;
@@ -284,18 +212,12 @@ class Session {
   Board& board_;
   RunSink& sink_;
   RunRecorder* recorder_;
-  dds::DdsPublisher* bus_;
+  RunObserver* observer_;
   task::ControlTask<Board> task_;
   RunCore core_;
-  control::Trajectory mission_;  // the scenario's reference, with the mission clock from 0
+  Mission mission_;
   std::uint32_t last_applied_ = 0;
-  bool running_ = true;          // the mission's clock runs (START applied, no STOP or setpoint since)
   bool ended_ = false;
-  float paused_at_s_ = 0.0F;     // controller time at which the mission's clock stopped
-  float mission_delay_s_ = 0.0F; // the task follows delayed(mission_, this) while the mission runs
-  bool moving_ = false;          // a commanded move is under way
-  float move_end_s_ = 0.0F;
-  control::Trajectory after_move_{};
 };
 
 RunMetrics runLockstep(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink,
@@ -403,8 +325,8 @@ RunMetrics runRealtime(const Scenario& sc, const RunOptions& opt, const task::Ta
 
 RunMetrics runLoop(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink,
                    const PreRunCommands& commands) {
-  if (opt.pil) {
-    return detail::runPil(sc, opt, cfg, sink);
+  if (opt.remote_task != nullptr) {
+    return opt.remote_task->fly(sc, opt, cfg, sink);
   }
   return opt.realtime ? runRealtime(sc, opt, cfg, sink, commands) : runLockstep(sc, opt, cfg, sink, commands);
 }
@@ -412,27 +334,27 @@ RunMetrics runLoop(const Scenario& sc, const RunOptions& opt, const task::TaskCo
 /// Await mode: publishes a disarmed status and carries out commands until ARM. SET_SCENARIO replaces
 /// @p scenario (a file that does not load is reported as not applied, with the loader's line); DISARM changes
 /// nothing; START, STOP and SET_SETPOINT are refused by the rules while disarmed.
-PreRunCommands awaitArm(dds::DdsPublisher& bus, const RunOptions& opt, Scenario& scenario) {
+PreRunCommands awaitArm(CommandSource& commands, RunObserver* observer, const RunOptions& opt, Scenario& scenario) {
   PreRunCommands pre;
   pre.hold_until_start = true;
   const auto begin = Clock::now();
-  dds::StatusReport idle{};
+  ground::StatusReport idle{};
   idle.mode = hal::TaskMode::Disarmed;
   for (;;) {
-    dds::Command c;
+    ground::Command c;
     bool armed = false;
-    while (!armed && bus.pollCommand(c)) {
-      if (c.kind == dds::CommandKind::Arm) {
+    while (!armed && commands.poll(c)) {
+      if (c.kind == ground::CommandKind::Arm) {
         armed = true;
-      } else if (c.kind == dds::CommandKind::SetScenario) {
+      } else if (c.kind == ground::CommandKind::SetScenario) {
         try {
           scenario = loadScenario(std::filesystem::path(std::string(c.scenarioPath())));
         } catch (const ConfigError& e) {
-          bus.reportNotApplied(c.sequence, "command " + std::to_string(c.sequence) + " (SET_SCENARIO): " + e.what());
+          commands.reportNotApplied(c.sequence, "command " + std::to_string(c.sequence) + " (SET_SCENARIO): " + e.what());
         }
-      } else if (c.kind != dds::CommandKind::Disarm) {
-        bus.reportNotApplied(c.sequence, "command " + std::to_string(c.sequence) + " (" +
-                                             dds::commandKindName(c.kind) + "): not applied (disarmed)");
+      } else if (c.kind != ground::CommandKind::Disarm) {
+        commands.reportNotApplied(c.sequence, "command " + std::to_string(c.sequence) + " (" +
+                                             ground::commandKindName(c.kind) + "): not applied (disarmed)");
       }
       pre.last_applied = c.sequence;
     }
@@ -440,7 +362,9 @@ PreRunCommands awaitArm(dds::DdsPublisher& bus, const RunOptions& opt, Scenario&
       return pre;
     }
     idle.last_applied_sequence = pre.last_applied;
-    bus.publishStatus(idle);
+    if (observer != nullptr) {
+      observer->publishStatus(idle);
+    }
     const double waited_s = std::chrono::duration<double>(Clock::now() - begin).count();
     if (opt.await_timeout_s > 0.0 && waited_s >= opt.await_timeout_s) {
       throw RunError("--await-timeout: no ARM command within " + show(opt.await_timeout_s) + " s");
@@ -495,17 +419,11 @@ hal::SensorSnapshot sampleFromPlant(const PlantState& state, std::uint64_t times
 }
 
 RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
-  if (opt.await_arm && !opt.dds) {
+  if (opt.await_arm && opt.commands == nullptr) {
     throw RunError("--await-arm: needs --dds (the ARM command arrives on DDS)");
   }
-  if (opt.pil) {
-    // The image's configuration and reference are built in: nothing the host could override reaches it.
-    const char* refused = opt.realtime ? "--realtime" : opt.await_arm ? "--await-arm" : opt.switching ? "--switching"
-                          : opt.rate_hz ? "--rate-hz" : opt.position_divider ? "--position-divider" : nullptr;
-    if (refused != nullptr) {
-      throw RunError(std::string("--pil: ") + refused +
-                     " is not possible (a PIL run is lockstep, and the image's configuration is built in)");
-    }
+  if (opt.remote_task != nullptr) {
+    opt.remote_task->checkOptions(opt);
   }
   if (!opt.out_dir.empty()) {
     std::error_code ec;
@@ -521,28 +439,12 @@ RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
       std::filesystem::remove(opt.out_dir / name, ec);
     }
   }
-  std::unique_ptr<dds::DdsPublisher> bus;
-  if (opt.dds) {
-    try {
-      bus = std::make_unique<dds::DdsPublisher>(opt.dds->domain_id, opt.dds->ns, opt.dds->profile_file,
-                                                opt.dds->decimation);
-    } catch (const std::runtime_error& e) {
-      throw RunError(std::string("--dds: ") + e.what());
-    }
-  }
-  if (bus && opt.dds->wait_reader_s > 0.0) {
-    const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                          std::chrono::duration<double>(opt.dds->wait_reader_s));
-    while (bus->telemetryReaders() == 0 && Clock::now() < until) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-  }
   // The scenario flown: a SET_SCENARIO before ARM may replace the one given.
   std::optional<Scenario> replaced;
   PreRunCommands pre;
   if (opt.await_arm) {
     Scenario loaded = sc;
-    pre = awaitArm(*bus, opt, loaded);
+    pre = awaitArm(*opt.commands, opt.observer, opt, loaded);
     replaced = std::move(loaded);
   }
   const Scenario& flown = replaced ? *replaced : sc;
@@ -564,14 +466,8 @@ RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
       throw RunError(e.what());
     }
   }
-  RunSink sink(recorder.get(), bus.get());
-  result.dds_readers_at_start = bus ? bus->telemetryReaders() : 0;
+  RunSink sink(recorder.get(), opt.observer);
   result.metrics = runLoop(*scenario, opt, cfg, sink, pre);
-  if (bus) {
-    bus->shutdown();
-    result.dds_published = bus->telemetryPublished();
-    result.dds_drops = bus->telemetryDrops();
-  }
   if (recorder) {
     if (!recorder->close()) {
       throw RunError(opt.out_dir.string() + ": writing telemetry.csv or flight_log.bin failed");

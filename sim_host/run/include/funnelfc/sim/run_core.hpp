@@ -1,8 +1,9 @@
 #pragma once
 /// @file
-/// Internal to the runner: what every kind of run shares — the telemetry sink (recorder and DDS), and the plant
-/// side of a run (plant, faults and disturbances, step count, metrics, the hash of the control outputs) — whether
-/// the control task runs on the host (SITL) or in a firmware image under QEMU (PIL).
+/// What every kind of run shares — the telemetry sink (run recorder and observer), and the plant side of a run
+/// (plant, faults and disturbances, step count, metrics, the hash of the control outputs) — whether the control
+/// task runs on the host (SITL) or elsewhere (a RemoteTask: a firmware image under QEMU). For the runner and the
+/// remote tasks that plug into it.
 
 #include <array>
 #include <chrono>
@@ -10,53 +11,53 @@
 #include <optional>
 #include <vector>
 
-#include "funnelfc/dds/dds_publisher.hpp"
 #include "funnelfc/hal/types.hpp"
 #include "funnelfc/sim/metrics.hpp"
 #include "funnelfc/sim/plant.hpp"
 #include "funnelfc/sim/recorder.hpp"
+#include "funnelfc/sim/run_links.hpp"
 #include "funnelfc/sim/runner.hpp"
 #include "funnelfc/sim/scenario.hpp"
 
 namespace funnelfc::sim::detail {
 
-/// The task's telemetry sink in a run: the run recorder and the DDS publisher, each optional. The task sees the
-/// recorder's answer only, so its snapshot (and every control output) is the same with DDS on or off; the
-/// publisher counts its own drops.
+/// The task's telemetry sink in a run: the run recorder and an observer, each optional. The task sees the
+/// recorder's answer only, so its snapshot (and every control output) is the same with an observer or without;
+/// the observer counts its own drops.
 class RunSink {
  public:
-  RunSink(RunRecorder* recorder, dds::DdsPublisher* bus) : recorder_(recorder), bus_(bus) {}
+  RunSink(RunRecorder* recorder, RunObserver* observer) : recorder_(recorder), observer_(observer) {}
   bool publish(const hal::TelemetrySnapshot& snapshot) {
     const bool recorded = recorder_ == nullptr || recorder_->publish(snapshot);
-    if (bus_ != nullptr) {
-      bus_->publish(snapshot);
+    if (observer_ != nullptr) {
+      observer_->publish(snapshot, efficiency_);
     }
     return recorded;
   }
+  /// The plant's true rotor efficiencies that go with the following publish() calls.
   void annotate(const std::array<float, 4>& efficiency) {
     if (recorder_ != nullptr) {
       recorder_->annotate(efficiency);
     }
-    if (bus_ != nullptr) {
-      bus_->annotate(efficiency);
-    }
+    efficiency_ = efficiency;
   }
   /// Lockstep only: waits until both queues have room, so that neither drops.
   void waitForRoom() {
     if (recorder_ != nullptr) {
       recorder_->waitForRoom();
     }
-    if (bus_ != nullptr) {
-      bus_->waitForRoom();
+    if (observer_ != nullptr) {
+      observer_->waitForRoom();
     }
   }
-  [[nodiscard]] bool publishing() const { return recorder_ != nullptr || bus_ != nullptr; }
+  [[nodiscard]] bool publishing() const { return recorder_ != nullptr || observer_ != nullptr; }
   [[nodiscard]] RunRecorder* recorder() const { return recorder_; }
-  [[nodiscard]] dds::DdsPublisher* bus() const { return bus_; }
+  [[nodiscard]] RunObserver* observer() const { return observer_; }
 
  private:
   RunRecorder* recorder_;
-  dds::DdsPublisher* bus_;
+  RunObserver* observer_;
+  std::array<float, 4> efficiency_{1.0F, 1.0F, 1.0F, 1.0F};
 };
 
 /// Rotor efficiencies as the sinks and the PIL SENSOR frame carry them.
@@ -108,8 +109,5 @@ class RunCore {
   std::uint64_t output_hash_ = 14695981039346656037ULL;  // FNV-1a offset basis
   std::chrono::steady_clock::time_point next_report_ = std::chrono::steady_clock::now() + std::chrono::seconds(1);
 };
-
-/// A processor-in-the-loop run (opt.pil set): lockstep, the image answering each period (pil_runner.cpp).
-RunMetrics runPil(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink);
 
 }  // namespace funnelfc::sim::detail

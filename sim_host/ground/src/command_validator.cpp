@@ -1,4 +1,4 @@
-#include "funnelfc/dds/command_validator.hpp"
+#include "funnelfc/ground/command_validator.hpp"
 
 #include "funnelfc/text/printable.hpp"
 
@@ -9,7 +9,7 @@
 #include <string_view>
 #include <system_error>
 
-namespace funnelfc::dds {
+namespace funnelfc::ground {
 namespace {
 
 /// The shortest text that reads back as @p v: 0.5, -100, 1e+30, nan, inf.
@@ -210,4 +210,4 @@ void CommandValidator::syncVehicle(const ControlState& reported, std::uint32_t l
   }
 }
 
-}  // namespace funnelfc::dds
+}  // namespace funnelfc::ground

@@ -9,39 +9,49 @@
 #include "funnelfc/pil/pil_link.hpp"
 #include "funnelfc/protocol/wire.hpp"
 #include "funnelfc/sim/config_reader.hpp"
-#include "run_core.hpp"
+#include "funnelfc/pil/image_task.hpp"
+#include "funnelfc/sim/run_core.hpp"
+#include "funnelfc/sim/runner.hpp"
 
-namespace funnelfc::sim::detail {
+namespace funnelfc::pil {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
 }  // namespace
 
-RunMetrics runPil(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink) {
-  const PilOptions& po = *opt.pil;
+using sim::RunError;
+using sim::RotorArray;
+
+void ImageTask::checkOptions(const sim::RunOptions& opt) const {
+  const char* refused = opt.realtime ? "--realtime" : opt.await_arm ? "--await-arm" : opt.switching ? "--switching"
+                        : opt.rate_hz ? "--rate-hz" : opt.position_divider ? "--position-divider" : nullptr;
+  if (refused != nullptr) {
+    throw RunError(std::string("--pil: ") + refused +
+                   " is not possible (a PIL run is lockstep, and the image's configuration is built in)");
+  }
+}
+
+sim::RunMetrics ImageTask::fly(const sim::Scenario& sc, const sim::RunOptions& opt, const task::TaskConfig& cfg,
+                               sim::detail::RunSink& sink) {
   const std::uint32_t period_us = task::periodUs(cfg.rate_hz);
   if (period_us == 0) {
     throw RunError(sc.source.string() + ": field 'controller.control_rate_hz': value " + std::to_string(cfg.rate_hz) +
                    " is not allowed (expected a rate in [250, 8000] Hz)");
   }
-  RunCore core(sc, opt, cfg, period_us);
+  sim::detail::RunCore core(sc, opt, cfg, period_us);
 
-  pil::PilOptions link_options;
-  link_options.image = po.image;
-  link_options.qemu = po.qemu;
-  link_options.machine = po.machine;
-  link_options.timeout = std::chrono::milliseconds(static_cast<std::int64_t>(po.timeout_s * 1000.0));
-  PilReport report;
-  report.image = po.image.string();
-  report.machine = po.machine;
+  PilOptions link_options = options_;
+  sim::PilReport report;
+  report.image = options_.image.string();
+  report.machine = options_.machine;
   if (!opt.out_dir.empty()) {
     link_options.capture_to_firmware = opt.out_dir / "uart_to_firmware.bin";
     link_options.capture_from_firmware = opt.out_dir / "uart_from_firmware.bin";
     report.capture_to_firmware = link_options.capture_to_firmware.filename().string();
     report.capture_from_firmware = link_options.capture_from_firmware.filename().string();
   }
-  std::optional<pil::PilLink> link;
+  std::optional<PilLink> link;
   try {
     link.emplace(link_options);
   } catch (const std::runtime_error& e) {
@@ -50,14 +60,14 @@ RunMetrics runPil(const Scenario& sc, const RunOptions& opt, const task::TaskCon
 
   std::vector<std::uint64_t> exchange_ns;
   exchange_ns.reserve(core.steps() + 1);
-  pil::Answer answer;
+  Answer answer;
   // @p step: the period, or -1 for the arming exchange (named in the message of a failed exchange).
   auto exchange = [&](protocol::SensorCommand command, std::uint64_t now_us, const RotorArray& rho,
                       std::int64_t step) {
     protocol::SensorFrame frame;
     frame.command = command;
-    frame.sample = sampleFromPlant(core.state(), now_us);
-    frame.efficiency = toFloat(rho);
+    frame.sample = sim::sampleFromPlant(core.state(), now_us);
+    frame.efficiency = sim::detail::toFloat(rho);
     const auto sent = Clock::now();
     if (!link->exchange(frame, answer)) {
       throw RunError("--pil: " + (step < 0 ? std::string("arming") : "step " + std::to_string(step)) + ": " +
@@ -69,10 +79,10 @@ RunMetrics runPil(const Scenario& sc, const RunOptions& opt, const task::TaskCon
 
   exchange(protocol::SensorCommand::Arm, 0, core.efficiency(0.0), -1);
   if (answer.motor.mode != hal::TaskMode::Armed) {
-    throw RunError(po.image.string() + ": the image did not arm (mode " + hal::taskModeName(answer.motor.mode) +
+    throw RunError(options_.image.string() + ": the image did not arm (mode " + hal::taskModeName(answer.motor.mode) +
                    "): its configuration refuses the scenario's initial state");
   }
-  dds::DdsPublisher* bus = sink.bus();
+  sim::RunObserver* observer = sink.observer();
   for (std::uint64_t k = 0; k < core.steps(); ++k) {
     const double t = core.time(k);
     const std::uint64_t now_us = k * period_us;
@@ -82,20 +92,23 @@ RunMetrics runPil(const Scenario& sc, const RunOptions& opt, const task::TaskCon
     const hal::TelemetrySnapshot snapshot = protocol::toTelemetrySnapshot(answer.telemetry);
     (void)sink.publish(snapshot);
     core.account(snapshot, t);
-    if (bus != nullptr) {
-      dds::Command c;
-      while (bus->pollCommand(c)) {  // the image's reference is built in
-        bus->reportNotApplied(c.sequence, "command " + std::to_string(c.sequence) + " (" +
-                                              dds::commandKindName(c.kind) + "): not applied (a PIL run takes no commands)");
+    if (opt.commands != nullptr) {
+      ground::Command c;
+      while (opt.commands->poll(c)) {  // the image's reference is built in
+        opt.commands->reportNotApplied(c.sequence, "command " + std::to_string(c.sequence) + " (" +
+                                                       ground::commandKindName(c.kind) +
+                                                       "): not applied (a PIL run takes no commands)");
       }
-      bus->publishStatus(dds::makeStatusReport(snapshot, true, core.faultFlags(t, rho, snapshot.mode), 0));
+    }
+    if (observer != nullptr) {
+      observer->publishStatus(ground::makeStatusReport(snapshot, true, core.faultFlags(t, rho, snapshot.mode), 0));
     }
     report.target_exec_max_ns = std::max(report.target_exec_max_ns, answer.telemetry.exec_last_ns);
     core.stepPlant(answer.motor.motors, t);
     core.report(k);
   }
   report.exchanges = exchange_ns.size();
-  report.exchange_us = percentiles(std::move(exchange_ns));
+  report.exchange_us = sim::detail::percentiles(std::move(exchange_ns));
   const protocol::DecoderCounters& host = link->hostCounters();
   report.host_frames_ok = host.frames_ok;
   report.host_frames_rejected = host.rejected();
@@ -103,9 +116,9 @@ RunMetrics runPil(const Scenario& sc, const RunOptions& opt, const task::TaskCon
   report.firmware_frames_ok = answer.motor.receiver.frames_ok;
   report.firmware_frames_rejected = answer.motor.receiver.frames_rejected;
   report.firmware_bytes_discarded = answer.motor.receiver.bytes_discarded;
-  RunMetrics m = core.finish();
+  sim::RunMetrics m = core.finish();
   m.pil = report;
   return m;
 }
 
-}  // namespace funnelfc::sim::detail
+}  // namespace funnelfc::pil

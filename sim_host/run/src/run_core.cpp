@@ -1,4 +1,4 @@
-#include "run_core.hpp"
+#include "funnelfc/sim/run_core.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -67,13 +67,13 @@ void RunCore::prepareSink(RunSink& sink, const RotorArray& rho, bool lockstep) {
 std::uint32_t RunCore::faultFlags(double t_s, const RotorArray& rho, hal::TaskMode mode) const {
   std::uint32_t faults = 0;
   if (rho[0] < 1.0 || rho[1] < 1.0 || rho[2] < 1.0 || rho[3] < 1.0) {
-    faults |= dds::kFaultRotorEfficiency;
+    faults |= ground::kFaultRotorEfficiency;
   }
   if (env_.disturbance != nullptr && onset_ >= 0.0 && t_s >= onset_) {
-    faults |= dds::kFaultDisturbance;
+    faults |= ground::kFaultDisturbance;
   }
   if (mode == hal::TaskMode::Failsafe) {
-    faults |= dds::kFaultFailsafe;
+    faults |= ground::kFaultFailsafe;
   }
   return faults;
 }

@@ -28,9 +28,9 @@
 #include <cstdint>
 #include <string>
 
-#include "funnelfc/dds/types.hpp"
+#include "funnelfc/ground/commands.hpp"
 
-namespace funnelfc::dds {
+namespace funnelfc::ground {
 
 /// Bounds of a SET_SETPOINT; always finite.
 struct CommandLimits {
@@ -81,4 +81,4 @@ class CommandValidator {
   std::string last_reason_;
 };
 
-}  // namespace funnelfc::dds
+}  // namespace funnelfc::ground

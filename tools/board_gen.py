@@ -1,17 +1,22 @@
 #!/usr/bin/env python3
-"""Board generator: turns a vehicle file (board_configs/<vehicle>/board.toml) into a C++ header of constexpr
-data plus a function that builds the control task's TaskConfig from it, for firmware images.
+"""Board generator: turns a vehicle file (board_configs/<vehicle>/board.toml) and the reference of a scenario
+file (sim_host/scenarios/<name>.toml) into a C++ header with the image's configuration as a `constexpr
+task::TaskConfig`, for firmware images.
 
-The file is validated exactly as the host's loader does (sim_host/src/scenario.cpp, loadBoard): the same fields,
-ranges and cross-checks, unknown keys refused. A bad file gets one line naming the file, the field, the value and
-what is allowed, and exit status 1; no header is written.
+This script only parses: the fields it knows, their types (numbers, integers, strings, flags), array lengths,
+unknown keys refused; a file that fails that gets one line naming the file, the field and the value, exit status 1
+and no header. The ranges and cross-checks are the firmware's (firmware/task/include/funnelfc/task/
+config_validation.hpp): the header static_asserts task::validateConfig() on the configuration, so a value that
+breaks a rule fails the image's build with an error naming the files, and a note naming the field, the rule and
+the value (task::ConfigAccepted<...>).
 
-Usage: tools/board_gen.py <board.toml> -o <header.hpp>
+Usage: tools/board_gen.py <board.toml> --scenario <scenario.toml> -o <vehicle.hpp> [--rate-header <rate.hpp>]
 """
 
 import argparse
 import math
 import os
+import struct
 import sys
 import tomllib
 
@@ -38,25 +43,6 @@ def show(v):
     return str(v)
 
 
-class Range:
-    def __init__(self, lo, hi, lo_open, hi_open, text):
-        self.lo, self.hi, self.lo_open, self.hi_open, self.text = lo, hi, lo_open, hi_open, text
-
-    def contains(self, v):
-        if not math.isfinite(v):
-            return False
-        above = v > self.lo if self.lo_open else v >= self.lo
-        below = v < self.hi if self.hi_open else v <= self.hi
-        return above and below
-
-
-POSITIVE = Range(0.0, 1e300, True, False, "a finite number > 0")
-NON_NEGATIVE = Range(0.0, 1e300, False, False, "a finite number >= 0")
-OPEN_UNIT = Range(0.0, 1.0, True, True, "a number in (0, 1)")
-HALF_OPEN_UNIT = Range(0.0, 1.0, True, False, "a number in (0, 1]")
-TILT = Range(0.0, math.pi / 2.0, True, True, "an angle in (0, pi/2) rad")
-
-
 class Table:
     """One TOML table; every key asked for becomes known, finish() refuses the others."""
 
@@ -74,21 +60,20 @@ class Table:
             self.known.append(key)
         return self.data.get(key)
 
-    def number(self, key, rng, default=None):
+    def number(self, key, default=None):
+        """Any number (also inf and nan): its range is task::validateConfig()'s."""
         v = self._get(key)
         if v is None:
             if default is None:
-                self.fail(key, f"missing (expected {rng.text})")
+                self.fail(key, "missing (expected a number)")
             return float(default)
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            self.fail(key, f"value {show(v)} has the wrong type (expected {rng.text})")
-        if not rng.contains(float(v)):
-            self.fail(key, f"value {show(v)} is not allowed (expected {rng.text})")
+            self.fail(key, f"value {show(v)} has the wrong type (expected a number)")
         return float(v)
 
-    def numbers(self, key, rng, count):
+    def numbers(self, key, count):
         v = self._get(key)
-        expected = f"an array of {count} numbers, each {rng.text}"
+        expected = f"an array of {count} numbers"
         if v is None:
             self.fail(key, f"missing (expected {expected})")
         if not isinstance(v, list) or len(v) != count:
@@ -96,22 +81,21 @@ class Table:
         out = []
         for i, item in enumerate(v):
             if isinstance(item, bool) or not isinstance(item, (int, float)):
-                self.fail(key, f"element {i} {show(item)} has the wrong type (expected {rng.text})")
-            if not rng.contains(float(item)):
-                self.fail(key, f"element {i} value {show(item)} is not allowed (expected {rng.text})")
+                self.fail(key, f"element {i} {show(item)} has the wrong type (expected a number)")
             out.append(float(item))
         return out
 
-    def integer(self, key, lo, hi, default=None):
+    def integer(self, key, default=None):
+        """An integer that fits a std::uint32_t: its range is task::validateConfig()'s."""
         v = self._get(key)
-        expected = f"an integer in [{lo}, {hi}]"
+        expected = "an integer in [0, 4294967295]"
         if v is None:
             if default is None:
                 self.fail(key, f"missing (expected {expected})")
             return default
         if isinstance(v, bool) or not isinstance(v, int):
             self.fail(key, f"value {show(v)} has the wrong type (expected {expected})")
-        if v < lo or v > hi:
+        if v < 0 or v > 0xFFFFFFFF:
             self.fail(key, f"value {v} is not allowed (expected {expected})")
         return v
 
@@ -160,17 +144,21 @@ class Table:
                 self.fail(key, "unknown key (allowed here: " + ", ".join(self.known) + ")")
 
 
-def load(path):
-    """Reads and validates @p path; returns a dict of the configuration."""
+def read_toml(path):
     try:
         with open(path, "rb") as f:
-            root = tomllib.load(f)
+            return tomllib.load(f)
     except FileNotFoundError:
         raise BoardError(f"{path}: cannot read the file (no such file)") from None
     except IsADirectoryError:
         raise BoardError(f"{path}: cannot read the file (not a regular file)") from None
     except tomllib.TOMLDecodeError as e:
         raise BoardError(f"{path}: not valid TOML ({e})") from None
+
+
+def load(path):
+    """Parses @p path (types, lengths, unknown keys); returns a dict of the configuration, its values unchecked."""
+    root = read_toml(path)
     top = Table(root, "", path)
     c = {}
 
@@ -182,225 +170,261 @@ def load(path):
     meta.finish()
 
     v = top.table("vehicle", "a [vehicle] table")
-    c["mass_kg"] = v.number("mass_kg", POSITIVE)
-    c["gravity"] = v.number("gravity_m_s2", POSITIVE)
-    c["inertia"] = v.numbers("inertia_kg_m2", POSITIVE, 3)
-    c["arm_m"] = v.number("arm_m", POSITIVE)
-    c["thrust_coeff"] = v.number("thrust_coeff", POSITIVE)
-    c["drag_torque_coeff"] = v.number("drag_torque_coeff", POSITIVE)
-    c["linear_drag"] = v.numbers("linear_drag", NON_NEGATIVE, 3)
-    c["angular_drag"] = v.numbers("angular_drag", NON_NEGATIVE, 3)
+    c["mass_kg"] = v.number("mass_kg")
+    c["gravity"] = v.number("gravity_m_s2")
+    c["inertia"] = v.numbers("inertia_kg_m2", 3)
+    c["arm_m"] = v.number("arm_m")
+    c["thrust_coeff"] = v.number("thrust_coeff")
+    c["drag_torque_coeff"] = v.number("drag_torque_coeff")
+    c["linear_drag"] = v.numbers("linear_drag", 3)
+    c["angular_drag"] = v.numbers("angular_drag", 3)
     v.finish()
 
     r = top.table("rotors", "a [rotors] table")
-    c["omega_min"] = r.number("omega_min_rad_s", NON_NEGATIVE)
-    c["omega_max"] = r.number("omega_max_rad_s", POSITIVE)
-    c["motor_time_constant_s"] = r.number("motor_time_constant_s", NON_NEGATIVE)
-    if c["omega_max"] <= c["omega_min"]:
-        r.fail("omega_max_rad_s", f"value {show(c['omega_max'])} is not allowed "
-                                  f"(expected > omega_min_rad_s = {show(c['omega_min'])})")
-    c["efficiency"] = r.numbers("efficiency_estimate", HALF_OPEN_UNIT, 4)
-    max_thrust = 4.0 * c["thrust_coeff"] * c["omega_max"] ** 2
-    weight = c["mass_kg"] * c["gravity"]
-    if max_thrust <= weight:
-        r.fail("omega_max_rad_s", f"value {show(c['omega_max'])} cannot lift the vehicle (4·b·Ω_max² = "
-                                  f"{max_thrust:g} N, need more than m·g = {weight:g} N)")
+    c["omega_min"] = r.number("omega_min_rad_s")
+    c["omega_max"] = r.number("omega_max_rad_s")
+    r.number("motor_time_constant_s")  # the plant's (SITL) alone: not part of the image
+    c["efficiency"] = r.numbers("efficiency_estimate", 4)
     r.finish()
 
     lim = top.table("limits", "a [limits] table")
-    c["accel_max"] = lim.numbers("accel_max_m_s2", POSITIVE, 3)
-    c["torque_max"] = lim.numbers("torque_max_nm", POSITIVE, 3)
-    c["tilt_max"] = lim.number("tilt_max_rad", TILT)
-    c["min_vertical_accel"] = lim.number("min_vertical_accel_m_s2", POSITIVE)
+    c["accel_max"] = lim.numbers("accel_max_m_s2", 3)
+    c["torque_max"] = lim.numbers("torque_max_nm", 3)
+    c["tilt_max"] = lim.number("tilt_max_rad")
+    c["min_vertical_accel"] = lim.number("min_vertical_accel_m_s2")
     lim.finish()
 
     ctl = top.table("controller", "a [controller] table")
     c["switching"] = ctl.choice("switching", ("sign", "sat", "tanh"))
-    c["epsilon"] = ctl.number("epsilon", POSITIVE)
-    c["funnel_guard"] = ctl.number("funnel_guard", OPEN_UNIT)
-    c["recovery_ratio"] = ctl.number("funnel_recovery_ratio", OPEN_UNIT)
-    if c["recovery_ratio"] >= c["funnel_guard"]:
-        ctl.fail("funnel_recovery_ratio", f"value {show(c['recovery_ratio'])} is not allowed "
-                                          f"(expected < funnel_guard = {show(c['funnel_guard'])})")
+    c["epsilon"] = ctl.number("epsilon")
+    c["funnel_guard"] = ctl.number("funnel_guard")
+    c["recovery_ratio"] = ctl.number("funnel_recovery_ratio")
     c["widen_initial_funnel"] = ctl.flag("widen_initial_funnel")
-    c["filter_natural_frequency"] = ctl.number("filter_natural_frequency_rad_s", POSITIVE)
-    c["filter_damping"] = ctl.number("filter_damping", POSITIVE)
-    rate = ctl.integer("control_rate_hz", 250, 8000)
-    if 1_000_000 % rate != 0:
-        ctl.fail("control_rate_hz", f"value {rate} is not allowed (expected a rate in [250, 8000] Hz whose period "
-                                    "is a whole number of microseconds)")
-    c["rate_hz"] = rate
-    c["position_divider"] = ctl.integer("position_divider", 1, 8, 1)
+    c["filter_natural_frequency"] = ctl.number("filter_natural_frequency_rad_s")
+    c["filter_damping"] = ctl.number("filter_damping")
+    c["rate_hz"] = ctl.integer("control_rate_hz")
+    c["position_divider"] = ctl.integer("position_divider", 1)
     ctl.finish()
 
     gains = top.table("gains", "a table with one sub-table per channel: x, y, z, roll, pitch, yaw")
     c["gains"] = []
     for ch in CHANNELS:
         g = gains.table(ch, "a table of channel gains")
-        d = {k: g.number(k, POSITIVE) for k in ("delta0", "delta_inf", "rate", "alpha", "beta")}
-        d["gamma"] = g.number("gamma", OPEN_UNIT)
-        for k in ("k_s", "k_robust", "boundary"):
-            d[k] = g.number(k, POSITIVE)
-        if d["delta_inf"] > d["delta0"]:
-            g.fail("delta_inf", f"value {show(d['delta_inf'])} is not allowed (expected <= delta0 = {show(d['delta0'])})")
+        c["gains"].append({k: g.number(k) for k in GAIN_FIELDS})
         g.finish()
-        c["gains"].append(d)
     gains.finish()
 
     fs = top.table("failsafe")
     fs_data = {"max_position_m": 1000.0, "max_speed_m_s": 50.0, "max_tilt_rad": 1.3, "max_rate_rad_s": 35.0,
                "stale_timeout_us": 0}
     if fs is not None:
-        fs_data["max_position_m"] = fs.number("max_position_m", POSITIVE, 1000.0)
-        fs_data["max_speed_m_s"] = fs.number("max_speed_m_s", POSITIVE, 50.0)
-        fs_data["max_tilt_rad"] = fs.number("max_tilt_rad", TILT, 1.3)
-        fs_data["max_rate_rad_s"] = fs.number("max_rate_rad_s", POSITIVE, 35.0)
-        fs_data["stale_timeout_us"] = fs.integer("stale_timeout_us", 0, 1_000_000, 0)
+        for k in ("max_position_m", "max_speed_m_s", "max_tilt_rad", "max_rate_rad_s"):
+            fs_data[k] = fs.number(k, fs_data[k])
+        fs_data["stale_timeout_us"] = fs.integer("stale_timeout_us", 0)
         fs.finish()
     c["failsafe"] = fs_data
     top.finish()
     return c
 
 
+GAIN_FIELDS = ("delta0", "delta_inf", "rate", "alpha", "beta", "gamma", "k_s", "k_robust", "boundary")
+AXES = ("x", "y", "z", "yaw")
+AXIS_FIELDS = (("offset", "offset"), ("slope", "slope"), ("amplitude", "amplitude"), ("omega", "omega_rad_s"),
+               ("phase", "phase_rad"))
+# What of a scenario the image takes: the reference it flies and the true efficiencies of its first fault (the
+# on-board model's). Sections that would change the controller are refused: the image flies the vehicle file's.
+SCENARIO_REFUSED = ("controller", "gains", "limits", "failsafe")
+
+
+def load_reference(path):
+    """The reference and the first fault's efficiencies of scenario @p path (types and unknown keys checked)."""
+    root = read_toml(path)
+    top = Table(root, "", path)
+    for section in SCENARIO_REFUSED:
+        if section in root:
+            top.fail(section, "not possible in the image's scenario (the image flies the vehicle file's "
+                              f"[{section}]: change it there, or give the image a scenario without it)")
+    axes = []
+    reference = top.table("reference")
+    for axis in AXES:
+        t = reference.table(axis) if reference is not None else None
+        a = {}
+        for name, key in AXIS_FIELDS:
+            a[name] = t.number(key, 0.0) if t is not None else 0.0
+        if t is not None:
+            t.finish()
+        axes.append(a)
+    if reference is not None:
+        reference.finish()
+    fault = [1.0, 1.0, 1.0, 1.0]
+    faults = root.get("faults", [])
+    if not isinstance(faults, list) or any(not isinstance(x, dict) for x in faults):
+        top.fail("faults", f"value {show(faults)} has the wrong type (expected an array of tables, [[faults]])")
+    if faults:
+        first = min(faults, key=lambda x: x.get("time_s", 0.0) if isinstance(x.get("time_s"), (int, float)) else 0.0)
+        ft = Table(first, "faults[0]", path)
+        ft.number("time_s")
+        fault = ft.numbers("efficiency", 4)
+        ft.finish()
+    return {"axes": axes, "fault_efficiency": fault}
+
+
+FLT_MAX = 3.4028234663852886e38
+
+
 def f(v):
-    """A float literal with the host's rounding: the double the TOML holds, cast to float."""
-    return f"static_cast<float>({float(v)!r})"
+    """A float literal with the host's rounding: the double the TOML holds, cast to float (inf and nan as such)."""
+    v = float(v)
+    if math.isnan(v):
+        return "std::numeric_limits<float>::quiet_NaN()"
+    try:
+        struct.pack("<f", v)  # OverflowError when the double is beyond the float range
+    except OverflowError:
+        v = math.inf if v > 0 else -math.inf
+    if math.isinf(v):
+        return ("-" if v < 0 else "") + "std::numeric_limits<float>::infinity()"
+    return f"static_cast<float>({v!r})"
 
 
 def vec(values):
     return "{" + ", ".join(f(x) for x in values) + "}"
 
 
-def render(c, source):
+def render(c, ref, source, scenario_source):
     name = c["name"]
     switching = {"sign": "Sign", "sat": "Sat", "tanh": "Tanh"}[c["switching"]]
     lines = []
     w = lines.append
     w("#pragma once")
     w("/// @file")
-    w(f"/// Vehicle '{name}' for firmware images: generated by tools/board_gen.py from {source}.")
-    w("/// Do not edit; edit the TOML. The values are constexpr; TaskConfig itself holds Eigen vectors, which are not")
-    w("/// literal types, so taskConfig() assembles it from them at run time (no heap, no I/O).")
+    w(f"/// Vehicle '{name}' for firmware images: generated by tools/board_gen.py from {source} and the reference")
+    w(f"/// of {scenario_source}. Do not edit; edit the TOML. The configuration is constexpr and checked at compile")
+    w("/// time by the firmware's own rules (task::validateConfig).")
     w("")
     w("#include <array>")
     w("#include <cstdint>")
+    w("#include <limits>")
     w("")
+    w('#include "funnelfc/generated/vehicle_rate.hpp"')
+    w('#include "funnelfc/task/config_validation.hpp"')
     w('#include "funnelfc/task/task_config.hpp"')
     w("")
     w("namespace funnelfc::vehicle {")
     w("")
     w(f'inline constexpr const char* kName = "{name}";')
-    w(f"inline constexpr std::uint32_t kFileControlRateHz = {c['rate_hz']};  ///< control_rate_hz of the file (SITL)")
-    w(f"inline constexpr std::uint32_t kPositionDivider = {c['position_divider']};")
-    w(f"inline constexpr float kMassKg = {f(c['mass_kg'])};")
-    w(f"inline constexpr float kGravity = {f(c['gravity'])};")
-    w(f"inline constexpr std::array<float, 3> kInertia = {vec(c['inertia'])};")
-    w(f"inline constexpr std::array<float, 3> kLinearDrag = {vec(c['linear_drag'])};")
-    w(f"inline constexpr std::array<float, 3> kAngularDrag = {vec(c['angular_drag'])};")
-    w(f"inline constexpr float kArmM = {f(c['arm_m'])};")
-    w(f"inline constexpr float kThrustCoeff = {f(c['thrust_coeff'])};")
-    w(f"inline constexpr float kDragTorqueCoeff = {f(c['drag_torque_coeff'])};")
-    w(f"inline constexpr float kOmegaMin = {f(c['omega_min'])};")
-    w(f"inline constexpr float kOmegaMax = {f(c['omega_max'])};")
-    w(f"inline constexpr float kMotorTimeConstantS = {f(c['motor_time_constant_s'])};  ///< plant only")
-    w(f"inline constexpr std::array<float, 4> kEfficiencyEstimate = {vec(c['efficiency'])};")
-    w(f"inline constexpr std::array<float, 3> kAccelMax = {vec(c['accel_max'])};")
-    w(f"inline constexpr std::array<float, 3> kTorqueMax = {vec(c['torque_max'])};")
-    w(f"inline constexpr float kTiltMaxRad = {f(c['tilt_max'])};")
-    w(f"inline constexpr float kMinVerticalAccel = {f(c['min_vertical_accel'])};")
-    w(f"inline constexpr control::Switching kSwitching = control::Switching::{switching};")
-    w(f"inline constexpr float kEpsilon = {f(c['epsilon'])};")
-    w(f"inline constexpr float kFunnelGuard = {f(c['funnel_guard'])};")
-    w(f"inline constexpr float kRecoveryRatio = {f(c['recovery_ratio'])};")
-    w(f"inline constexpr bool kWidenInitialFunnel = {'true' if c['widen_initial_funnel'] else 'false'};")
-    w(f"inline constexpr float kFilterNaturalFrequency = {f(c['filter_natural_frequency'])};")
-    w(f"inline constexpr float kFilterDamping = {f(c['filter_damping'])};")
     w("")
-    w("/// Gains of one channel, in ChannelGains' order.")
-    w("struct GainsData {")
-    w("  float delta0, delta_inf, rate, alpha, beta, gamma, k_s, k_robust, boundary;")
-    w("};")
-    w("/// x, y, z, roll, pitch, yaw.")
-    w("inline constexpr std::array<GainsData, 6> kGains = {{")
+    w("/// What the image flies: the vehicle file's model, limits, gains, rate and failsafe limits, the scenario's")
+    w("/// reference. One aggregate initializer, no assignments: GCC 12's constant evaluation of an assignment to an")
+    w("/// element of a default-initialized std::array member can corrupt that default for the whole translation unit.")
+    w("inline constexpr task::TaskConfig kTaskConfig{")
+    w("    .controller =")
+    w("        {")
+    w(f"            .vehicle = {{.mass_kg = {f(c['mass_kg'])},")
+    w(f"                        .gravity = {f(c['gravity'])},")
+    w(f"                        .inertia = {vec(c['inertia'])},")
+    w(f"                        .linear_drag = {vec(c['linear_drag'])},")
+    w(f"                        .angular_drag = {vec(c['angular_drag'])}}},")
+    w(f"            .mixer = {{.arm_m = {f(c['arm_m'])},")
+    w(f"                      .thrust_coeff = {f(c['thrust_coeff'])},")
+    w(f"                      .drag_torque_coeff = {f(c['drag_torque_coeff'])},")
+    w(f"                      .omega_min = {f(c['omega_min'])},")
+    w(f"                      .omega_max = {f(c['omega_max'])},")
+    w(f"                      .efficiency = {vec(c['efficiency'])}}},")
+    w(f"            .limits = {{.accel_max = {vec(c['accel_max'])},")
+    w(f"                       .torque_max = {vec(c['torque_max'])},")
+    w(f"                       .tilt_max_rad = {f(c['tilt_max'])},")
+    w(f"                       .min_vertical_accel = {f(c['min_vertical_accel'])}}},")
+    w("            .gains = {{")
     for ch, g in zip(CHANNELS, c["gains"]):
-        vals = ", ".join(f(g[k]) for k in ("delta0", "delta_inf", "rate", "alpha", "beta", "gamma", "k_s",
-                                            "k_robust", "boundary"))
-        w(f"    {{{vals}}},  // {ch}")
-    w("}};")
+        w(f"                {{{{{f(g['delta0'])}, {f(g['delta_inf'])}, {f(g['rate'])}}},  // {ch}")
+        w(f"                 {f(g['alpha'])}, {f(g['beta'])}, {f(g['gamma'])},")
+        w(f"                 {f(g['k_s'])}, {f(g['k_robust'])}, {f(g['boundary'])}}},")
+    w("            }},")
+    w(f"            .settings = {{.switching = control::Switching::{switching},")
+    w(f"                         .epsilon = {f(c['epsilon'])},")
+    w(f"                         .funnel_guard = {f(c['funnel_guard'])},")
+    w(f"                         .recovery_ratio = {f(c['recovery_ratio'])},")
+    w(f"                         .widen_initial_funnel = {'true' if c['widen_initial_funnel'] else 'false'}}},")
+    w(f"            .filter_natural_frequency = {f(c['filter_natural_frequency'])},")
+    w(f"            .filter_damping = {f(c['filter_damping'])},")
+    w("        },")
+    w("    .trajectory = {.axes = {{")
+    for axis, a in zip(AXES, ref["axes"]):
+        vals = ", ".join(f(a[k]) for k, _ in AXIS_FIELDS)
+        w(f"                       {{{vals}}},  // {axis}")
+    w("                   }}},")
+    w("    .rate_hz = kControlRateHz,")
+    w(f"    .position_divider = {c['position_divider']}U,")
     fs = c["failsafe"]
+    w(f"    .sensor_limits = {{.max_position_m = {f(fs['max_position_m'])},")
+    w(f"                      .max_speed_m_s = {f(fs['max_speed_m_s'])},")
+    w(f"                      .max_tilt_rad = {f(fs['max_tilt_rad'])},")
+    w(f"                      .max_rate_rad_s = {f(fs['max_rate_rad_s'])},")
+    w(f"                      .stale_timeout_us = {fs['stale_timeout_us']}U}},")
+    w("};")
     w("")
-    w(f"inline constexpr float kFailsafeMaxPositionM = {f(fs['max_position_m'])};")
-    w(f"inline constexpr float kFailsafeMaxSpeedMS = {f(fs['max_speed_m_s'])};")
-    w(f"inline constexpr float kFailsafeMaxTiltRad = {f(fs['max_tilt_rad'])};")
-    w(f"inline constexpr float kFailsafeMaxRateRadS = {f(fs['max_rate_rad_s'])};")
-    w(f"inline constexpr std::uint32_t kFailsafeStaleTimeoutUs = {fs['stale_timeout_us']};")
+    w("/// The true rotor efficiencies of the scenario's first fault (the on-board model's, after the image's fault).")
+    w(f"inline constexpr std::array<float, 4> kFaultEfficiency = {vec(ref['fault_efficiency'])};")
     w("")
-    w("/// The task configuration of this vehicle at @p rate_hz (the board's loop rate); trajectory at its default.")
-    w("[[nodiscard]] inline task::TaskConfig taskConfig(std::uint32_t rate_hz) {")
-    w("  task::TaskConfig t{};")
-    w("  control::ControllerConfig& c = t.controller;")
-    w("  c.vehicle.mass_kg = kMassKg;")
-    w("  c.vehicle.gravity = kGravity;")
-    w("  c.vehicle.inertia = {kInertia[0], kInertia[1], kInertia[2]};")
-    w("  c.vehicle.linear_drag = {kLinearDrag[0], kLinearDrag[1], kLinearDrag[2]};")
-    w("  c.vehicle.angular_drag = {kAngularDrag[0], kAngularDrag[1], kAngularDrag[2]};")
-    w("  c.mixer.arm_m = kArmM;")
-    w("  c.mixer.thrust_coeff = kThrustCoeff;")
-    w("  c.mixer.drag_torque_coeff = kDragTorqueCoeff;")
-    w("  c.mixer.omega_min = kOmegaMin;")
-    w("  c.mixer.omega_max = kOmegaMax;")
-    w("  c.mixer.efficiency = kEfficiencyEstimate;")
-    w("  c.limits.accel_max = {kAccelMax[0], kAccelMax[1], kAccelMax[2]};")
-    w("  c.limits.torque_max = {kTorqueMax[0], kTorqueMax[1], kTorqueMax[2]};")
-    w("  c.limits.tilt_max_rad = kTiltMaxRad;")
-    w("  c.limits.min_vertical_accel = kMinVerticalAccel;")
-    w("  for (std::size_t i = 0; i < kGains.size(); ++i) {")
-    w("    const GainsData& g = kGains[i];")
-    w("    c.gains[i].funnel = {g.delta0, g.delta_inf, g.rate};")
-    w("    c.gains[i].alpha = g.alpha;")
-    w("    c.gains[i].beta = g.beta;")
-    w("    c.gains[i].gamma = g.gamma;")
-    w("    c.gains[i].k_s = g.k_s;")
-    w("    c.gains[i].k_robust = g.k_robust;")
-    w("    c.gains[i].boundary = g.boundary;")
-    w("  }")
-    w("  c.settings.switching = kSwitching;")
-    w("  c.settings.epsilon = kEpsilon;")
-    w("  c.settings.funnel_guard = kFunnelGuard;")
-    w("  c.settings.recovery_ratio = kRecoveryRatio;")
-    w("  c.settings.widen_initial_funnel = kWidenInitialFunnel;")
-    w("  c.filter_natural_frequency = kFilterNaturalFrequency;")
-    w("  c.filter_damping = kFilterDamping;")
-    w("  t.rate_hz = rate_hz;")
-    w("  t.position_divider = kPositionDivider;")
-    w("  t.sensor_limits = {kFailsafeMaxPositionM, kFailsafeMaxSpeedMS, kFailsafeMaxTiltRad, kFailsafeMaxRateRadS,")
-    w("                     kFailsafeStaleTimeoutUs};")
-    w("  return t;")
-    w("}")
+    w("/// The firmware's verdict on kTaskConfig: a refused configuration fails the build, the compiler's note")
+    w("/// naming the field, the rule and the value (task::ConfigAccepted).")
+    w("inline constexpr task::ConfigCheck kConfigCheck = task::validateConfig(kTaskConfig);")
+    w("static_assert(task::ConfigAccepted<task::fieldText(kConfigCheck), task::expectedText(kConfigCheck),")
+    w("                                   kConfigCheck.value, kConfigCheck.integer, kConfigCheck.bound>::ok,")
+    w(f'              "vehicle {name}: {source} with the reference of {scenario_source} breaks a rule of "')
+    w('              "task::validateConfig (field, rule and value: ConfigAccepted<...> above)");')
     w("")
     w("}  // namespace funnelfc::vehicle")
     return "\n".join(lines) + "\n"
 
 
+def render_rate(c, source):
+    return "\n".join([
+        "#pragma once",
+        "/// @file",
+        f"/// The control rate of vehicle '{c['name']}' (controller.control_rate_hz of {source}): generated by",
+        "/// tools/board_gen.py, apart from the vehicle's configuration so that a board manifest can set its control",
+        "/// timer from it without the controller's headers. Do not edit; edit the TOML.",
+        "",
+        "#include <cstdint>",
+        "",
+        "namespace funnelfc::vehicle {",
+        f"inline constexpr std::uint32_t kControlRateHz = {c['rate_hz']}U;  ///< [Hz]",
+        "}  // namespace funnelfc::vehicle",
+        "",
+    ])
+
+
+def write_atomically(path, text):
+    # Written through a temporary file: a failed run never leaves a partial header behind.
+    directory = os.path.dirname(os.path.abspath(path))
+    os.makedirs(directory, exist_ok=True)
+    tmp = path + ".tmp"
+    with open(tmp, "w", encoding="utf-8") as out:
+        out.write(text)
+    os.replace(tmp, path)
+
+
 def main(argv):
     parser = argparse.ArgumentParser(description="Vehicle TOML -> constexpr C++ header for firmware images")
     parser.add_argument("toml", help="board_configs/<vehicle>/board.toml")
+    parser.add_argument("--scenario", required=True, help="the scenario whose reference the image flies")
     parser.add_argument("-o", "--output", required=True, help="header to write")
+    parser.add_argument("--rate-header", help="also write the control-rate header here "
+                                              "(default: vehicle_rate.hpp beside the output)")
     parser.add_argument("--source-name", help="how the header names its source (default: the path given)")
+    parser.add_argument("--scenario-name", help="how the header names the scenario (default: the path given)")
     args = parser.parse_args(argv)
     try:
         config = load(args.toml)
+        reference = load_reference(args.scenario)
     except BoardError as e:
         print(f"board_gen: {e}", file=sys.stderr)
         return 1
-    text = render(config, args.source_name or args.toml)
-    # Written through a temporary file: a failed run never leaves a partial header behind.
-    directory = os.path.dirname(os.path.abspath(args.output))
-    os.makedirs(directory, exist_ok=True)
-    tmp = args.output + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as out:
-        out.write(text)
-    os.replace(tmp, args.output)
+    source = args.source_name or args.toml
+    rate_header = args.rate_header or os.path.join(os.path.dirname(os.path.abspath(args.output)), "vehicle_rate.hpp")
+    write_atomically(rate_header, render_rate(config, source))
+    write_atomically(args.output, render(config, reference, source, args.scenario_name or args.scenario))
     return 0
 
 

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 
+#include "funnelfc/generated/vehicle_rate.hpp"
 #include "funnelfc/hal/stm32/board_spec.hpp"
 #include "funnelfc/hal/stm32/f4/family.hpp"
 
@@ -28,8 +29,9 @@ inline constexpr std::uint32_t kApb2TimerHz = f4::apb2TimerHz(kClockTree);  // 1
 
 inline constexpr s::SysTickSpec kSysTick{.core_hz = kCoreClockHz, .tick_hz = 1000, .priority = 0};
 
-/// The control loop: TIM6 (16-bit basic timer) at 2 kHz: 84 MHz / 2 kHz = 42000, prescaler 0.
-inline constexpr std::uint32_t kControlRateHz = 2000;
+/// The control loop: TIM6 (16-bit basic timer) at the vehicle's rate (controller.control_rate_hz, generated);
+/// FUNNELFC_CHECK_BOARD proves a prescaler/reload pair reaches it (1 kHz: 84 MHz / 1 kHz = 84000, prescaler 2).
+inline constexpr std::uint32_t kControlRateHz = vehicle::kControlRateHz;  // the vehicle file's
 inline constexpr s::ControlTimerSpec kControlTimer{
     .timer = f4::kTim6, .clock_hz = kApb1TimerHz, .rate_hz = kControlRateHz, .priority = 2};
 

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 
+#include "funnelfc/generated/vehicle_rate.hpp"
 #include "funnelfc/hal/stm32/board_spec.hpp"
 #include "funnelfc/hal/stm32/h7/family.hpp"
 
@@ -27,8 +28,9 @@ inline constexpr std::uint32_t kTimerHz = h7::timerHz(kClockTree);          // 2
 
 inline constexpr s::SysTickSpec kSysTick{.core_hz = kCoreClockHz, .tick_hz = 1000, .priority = 0};
 
-/// The control loop: TIM6 at 2 kHz: 240 MHz / 2 kHz = 120000 does not fit 16 bits, so prescaler 2, reload 60000.
-inline constexpr std::uint32_t kControlRateHz = 2000;
+/// The control loop: TIM6 at the vehicle's rate (controller.control_rate_hz, generated); FUNNELFC_CHECK_BOARD
+/// proves a prescaler/reload pair reaches it (1 kHz: 240 MHz / 1 kHz = 240000 needs a prescaler of 4).
+inline constexpr std::uint32_t kControlRateHz = vehicle::kControlRateHz;  // the vehicle file's
 inline constexpr s::ControlTimerSpec kControlTimer{
     .timer = h7::kTim6, .clock_hz = kTimerHz, .rate_hz = kControlRateHz, .priority = 2};
 

@@ -14,6 +14,7 @@
 #include <array>
 #include <cstdint>
 
+#include "funnelfc/generated/vehicle_rate.hpp"
 #include "funnelfc/hal/stm32/board_spec.hpp"
 #include "funnelfc/hal/stm32/f4/family.hpp"
 
@@ -36,8 +37,8 @@ inline constexpr std::uint32_t kQemuTimerClockHz = 1'000'000'000;            // 
 /// The HAL clock: SysTick on the 168 MHz core clock, 1 kHz wrap.
 inline constexpr s::SysTickSpec kSysTick{.core_hz = kCoreClockHz, .tick_hz = 1000, .priority = 0};
 
-/// The control loop: TIM2 (32-bit) update interrupt at 1 kHz, the paper quad's rate.
-inline constexpr std::uint32_t kControlRateHz = 1000;
+/// The control loop: TIM2 (32-bit) update interrupt at the vehicle's rate (controller.control_rate_hz, generated).
+inline constexpr std::uint32_t kControlRateHz = vehicle::kControlRateHz;  // the vehicle file's
 inline constexpr s::ControlTimerSpec kControlTimer{
     .timer = f4::kTim2, .clock_hz = kQemuTimerClockHz, .rate_hz = kControlRateHz, .priority = 2};
 

@@ -7,19 +7,27 @@ find_program(FUNNELFC_PYTHON python3 REQUIRED)
 set(FUNNELFC_PYTHON ${FUNNELFC_PYTHON} PARENT_SCOPE)
 include(${PROJECT_SOURCE_DIR}/cmake/funnelfc_image.cmake)
 
-# The vehicle (limits, gains) from its TOML, as a constexpr header, regenerated when the file changes.
+# The vehicle (model, limits, gains, rate) from its TOML and the reference from the board's scenario
+# (FUNNELFC_SCENARIO), as a constexpr TaskConfig that the firmware's rules check at compile time; regenerated
+# when a file changes. The rate also goes to a header of its own, for the board manifest's control timer.
 set(_vehicle_rel board_configs/${FUNNELFC_VEHICLE}/board.toml)
+if(NOT DEFINED FUNNELFC_SCENARIO)
+  set(FUNNELFC_SCENARIO sim_host/scenarios/paper.toml)
+endif()
 set(_generated ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set(_vehicle_header ${_generated}/funnelfc/generated/vehicle.hpp)
+set(_rate_header ${_generated}/funnelfc/generated/vehicle_rate.hpp)
 add_custom_command(
-  OUTPUT ${_vehicle_header}
+  OUTPUT ${_vehicle_header} ${_rate_header}
   COMMAND ${FUNNELFC_PYTHON} ${PROJECT_SOURCE_DIR}/tools/board_gen.py ${PROJECT_SOURCE_DIR}/${_vehicle_rel}
-          -o ${_vehicle_header} --source-name ${_vehicle_rel}
+          --scenario ${PROJECT_SOURCE_DIR}/${FUNNELFC_SCENARIO} -o ${_vehicle_header} --rate-header ${_rate_header}
+          --source-name ${_vehicle_rel} --scenario-name ${FUNNELFC_SCENARIO}
   DEPENDS ${PROJECT_SOURCE_DIR}/tools/board_gen.py ${PROJECT_SOURCE_DIR}/${_vehicle_rel}
-  COMMENT "Vehicle ${FUNNELFC_VEHICLE}: ${_vehicle_rel} -> generated/funnelfc/generated/vehicle.hpp"
+          ${PROJECT_SOURCE_DIR}/${FUNNELFC_SCENARIO}
+  COMMENT "Vehicle ${FUNNELFC_VEHICLE}: ${_vehicle_rel} + ${FUNNELFC_SCENARIO} -> generated/funnelfc/generated/"
   VERBATIM)
 
-add_library(funnelfc_image STATIC src/image.cpp ${_vehicle_header})
+add_library(funnelfc_image STATIC src/image.cpp ${_vehicle_header} ${_rate_header})
 target_include_directories(funnelfc_image PUBLIC include ${_generated} ${PROJECT_SOURCE_DIR}/board_configs/${FUNNELFC_BOARD})
 target_link_libraries(funnelfc_image PUBLIC funnelfc_task funnelfc_control funnelfc_hal_stm32 PRIVATE funnelfc_firmware_flags)
 

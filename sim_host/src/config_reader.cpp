@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 
 namespace funnelfc::sim {
@@ -69,6 +70,9 @@ std::string showNumber(float v) {
 }
 
 bool Range::contains(double v) const {
+  if (any_number) {
+    return true;
+  }
   if (!std::isfinite(v)) {
     return false;
   }
@@ -168,6 +172,26 @@ std::int64_t TableReader::integer(std::string_view key, std::int64_t lo, std::in
     fail(key, "value " + std::to_string(i->get()) + " is not allowed (expected " + expected + ")");
   }
   return i->get();
+}
+
+std::uint32_t TableReader::integerFor(std::string_view key, task::ConfigRule rule,
+                                      std::optional<std::uint32_t> fallback) {
+  const toml::node* node = lookup(key);
+  const std::string expected = task::ruleText(rule);
+  if (node == nullptr) {
+    if (!fallback) {
+      fail(key, "missing (expected " + expected + ")");
+    }
+    return *fallback;
+  }
+  const auto* i = node->as_integer();
+  if (i == nullptr) {
+    fail(key, "value " + describe(*node) + " has the wrong type (expected " + expected + ")");
+  }
+  if (i->get() < 0 || i->get() > static_cast<std::int64_t>(std::numeric_limits<std::uint32_t>::max())) {
+    fail(key, "value " + std::to_string(i->get()) + " is not allowed (expected " + expected + ")");
+  }
+  return static_cast<std::uint32_t>(i->get());
 }
 
 bool TableReader::flag(std::string_view key, std::optional<bool> fallback) {
@@ -283,6 +307,64 @@ void TableReader::finish() const {
       throw ConfigError(file_ + ": field '" + field(key.str()) + "': unknown key (allowed here: " + allowed + ")");
     }
   }
+}
+
+std::string configKeyText(const task::ConfigKey& key) {
+  std::string out = key.section != nullptr ? key.section : "?";
+  if (key.sub != nullptr) {
+    out += std::string(".") + key.sub;
+  }
+  return out + "." + (key.name != nullptr ? key.name : "?");
+}
+
+std::string configCheckText(const task::ConfigCheck& check, const toml::table* written) {
+  using R = task::ConfigRule;
+  const std::string expected = task::ruleText(check.rule);
+  switch (check.rule) {
+    case R::RateRange:
+    case R::RatePeriod:
+    case R::DividerRange:
+    case R::StaleTimeout:
+    case R::SwitchingKnown:
+      return "value " + std::to_string(check.integer) + " is not allowed (expected " + expected + ")";
+    case R::None:
+      return "valid";
+    default:
+      break;
+  }
+  // The value as the file wrote it when it is there (a float would show 0.3 as 0.3, but 1e300 as inf).
+  std::string value = showNumber(check.value);
+  if (written != nullptr) {
+    toml::node_view<const toml::node> node = written->at_path(configKeyText(check.key));
+    if (check.element >= 0) {
+      node = node[static_cast<std::size_t>(check.element)];
+    }
+    if (const std::optional<double> v = node.value<double>()) {
+      value = showNumber(*v);
+      const bool became_inf = std::isfinite(*v) && !std::isfinite(check.value);
+      const bool became_zero = std::fpclassify(*v) != FP_ZERO && std::fpclassify(check.value) == FP_ZERO;
+      if (became_inf || became_zero) {
+        value += " (" + showNumber(check.value) + " as a float)";
+      }
+    }
+  }
+  const std::string element = check.element >= 0 ? "element " + std::to_string(check.element) + " " : "";
+  switch (check.rule) {
+    case R::AboveOther:
+    case R::AtMostOther:
+    case R::BelowOther:
+      return element + "value " + value + " is not allowed (expected " + expected + " " + check.other + " = " +
+             showNumber(check.bound) + ")";
+    case R::Lift:
+      return "value " + value + " cannot lift the vehicle (4·b·Ω_max² = " + showNumber(check.aux) +
+             " N, need more than m·g = " + showNumber(check.bound) + " N)";
+    default:
+      return element + "value " + value + " is not allowed (expected " + expected + ")";
+  }
+}
+
+std::string configCheckLine(const std::string& file, const task::ConfigCheck& check, const toml::table* root) {
+  return file + ": field '" + configKeyText(check.key) + "': " + configCheckText(check, root);
 }
 
 toml::table parseTomlFile(const std::string& file) {

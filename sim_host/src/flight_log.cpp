@@ -115,10 +115,10 @@ class Fingerprint {
     bytes(b.data(), b.size());
   }
   void f32(float v) { u32(std::bit_cast<std::uint32_t>(v)); }
-  void vec3(const Eigen::Vector3f& v) {
-    f32(v.x());
-    f32(v.y());
-    f32(v.z());
+  void vec3(const std::array<float, 3>& v) {
+    f32(v[0]);
+    f32(v[1]);
+    f32(v[2]);
   }
   void tag(const char* name) {  // field names keep two layouts that happen to give equal bytes apart
     bytes(reinterpret_cast<const std::uint8_t*>(name), std::strlen(name) + 1);
@@ -438,6 +438,8 @@ const char* taskErrorName(task::TaskError e) {
       return "InvalidRate";
     case task::TaskError::InvalidDivider:
       return "InvalidDivider";
+    case task::TaskError::InvalidConfig:
+      return "InvalidConfig";
     case task::TaskError::NotDisarmed:
       return "NotDisarmed";
     case task::TaskError::SensorUnavailable:

@@ -20,11 +20,10 @@ using Clock = std::chrono::steady_clock;
 
 RunMetrics runPil(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink) {
   const PilOptions& po = *opt.pil;
-  const std::uint32_t period_us = task::periodUs(cfg.rate_hz);
-  if (period_us == 0) {
-    throw RunError(sc.source.string() + ": field 'controller.control_rate_hz': value " + std::to_string(cfg.rate_hz) +
-                   " is not allowed (expected a rate in [250, 8000] Hz)");
+  if (const task::ConfigCheck check = task::validateConfig(cfg); !check.ok()) {
+    throw RunError(configCheckLine(sc.source.string(), check));
   }
+  const std::uint32_t period_us = task::periodUs(cfg.rate_hz);
   RunCore core(sc, opt, cfg, period_us);
 
   pil::PilOptions link_options;

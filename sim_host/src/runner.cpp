@@ -46,8 +46,9 @@ std::string startErrorLine(const Scenario& sc, const task::TaskConfig& cfg, task
   const std::string head = sc.source.string() + ": ";
   switch (error) {
     case task::TaskError::InvalidRate:
-      return head + "field 'controller.control_rate_hz': value " + std::to_string(cfg.rate_hz) +
-             " is not allowed (expected a rate in [250, 8000] Hz)";
+    case task::TaskError::InvalidDivider:
+    case task::TaskError::InvalidConfig:
+      return configCheckLine(sc.source.string(), task::validateConfig(cfg));
     case task::TaskError::SensorUnavailable:
     case task::TaskError::NonFiniteInput:
       return head + "field 'initial': the initial state is not finite (expected finite numbers)";
@@ -456,15 +457,15 @@ void setConfigOverrides(RunOptions& options, const std::string& switching, std::
   if (!switching.empty()) {
     options.switching = parseSwitching(switching, "--switching");
   }
-  if (rate_hz && task::periodUs(*rate_hz) == 0) {
-    throw ConfigError("--rate-hz: value " + std::to_string(*rate_hz) +
-                      " is not allowed (expected a rate in [250, 8000] Hz whose period is a whole number of "
-                      "microseconds)");
+  if (rate_hz) {
+    if (const task::ConfigCheck check = task::checkRate(*rate_hz); !check.ok()) {
+      throw ConfigError("--rate-hz: " + configCheckText(check));
+    }
   }
-  if (position_divider && (*position_divider < 1 || *position_divider > task::kMaxPositionDivider)) {
-    throw ConfigError("--position-divider: value " + std::to_string(*position_divider) +
-                      " is not allowed (expected an integer in [1, " + std::to_string(task::kMaxPositionDivider) +
-                      "])");
+  if (position_divider) {
+    if (const task::ConfigCheck check = task::checkDivider(*position_divider); !check.ok()) {
+      throw ConfigError("--position-divider: " + configCheckText(check));
+    }
   }
   options.rate_hz = rate_hz;
   options.position_divider = position_divider;

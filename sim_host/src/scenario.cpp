@@ -24,29 +24,50 @@ struct Fill {
 
 std::array<double, 3> toArray(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 Eigen::Vector3d toVector(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
-Eigen::Vector3f toFloat(const Eigen::Vector3d& v) { return v.cast<float>(); }
-
-void readVehicle(TableReader& t, PlantParams& p, Fill fill) {
-  p.mass_kg = t.number("mass_kg", kPositive, fill(p.mass_kg));
-  p.gravity = t.number("gravity_m_s2", kPositive, fill(p.gravity));
-  p.inertia = toVector(t.numbers<3>("inertia_kg_m2", kPositive, fill(toArray(p.inertia))));
-  p.arm_m = t.number("arm_m", kPositive, fill(p.arm_m));
-  p.thrust_coeff = t.number("thrust_coeff", kPositive, fill(p.thrust_coeff));
-  p.drag_torque_coeff = t.number("drag_torque_coeff", kPositive, fill(p.drag_torque_coeff));
-  p.linear_drag = toVector(t.numbers<3>("linear_drag", kNonNegative, fill(toArray(p.linear_drag))));
-  p.angular_drag = toVector(t.numbers<3>("angular_drag", kNonNegative, fill(toArray(p.angular_drag))));
+std::array<float, 3> toFloat(const Eigen::Vector3d& v) {
+  return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())};
+}
+std::array<double, 3> toDouble(const std::array<float, 3>& v) {
+  return {static_cast<double>(v[0]), static_cast<double>(v[1]), static_cast<double>(v[2])};
 }
 
-void readRotorRange(TableReader& t, PlantParams& p, Fill fill) {
-  p.omega_min = t.number("omega_min_rad_s", kNonNegative, fill(p.omega_min));
-  p.omega_max = t.number("omega_max_rad_s", kPositive, fill(p.omega_max));
+using task::ConfigRule;
+
+/// How a [vehicle]/[rotors] table is read. A board's is the controller's model as well as the plant: its
+/// ranges are task::validateConfig()'s, checked there on the model (here only the types). A scenario's [plant]
+/// is the true vehicle alone, a host fact: its ranges are checked here.
+enum class VehicleTable : std::uint8_t { Model, TruePlant };
+
+Range vehicleRange(VehicleTable table, ConfigRule rule, const Range& plant_range) {
+  return table == VehicleTable::Model ? validatedBy(rule) : plant_range;
+}
+
+void readVehicle(TableReader& t, PlantParams& p, Fill fill, VehicleTable table) {
+  const Range positive = vehicleRange(table, ConfigRule::Positive, kPositive);
+  const Range non_negative = vehicleRange(table, ConfigRule::NonNegative, kNonNegative);
+  p.mass_kg = t.number("mass_kg", positive, fill(p.mass_kg));
+  p.gravity = t.number("gravity_m_s2", positive, fill(p.gravity));
+  p.inertia = toVector(t.numbers<3>("inertia_kg_m2", positive, fill(toArray(p.inertia))));
+  p.arm_m = t.number("arm_m", positive, fill(p.arm_m));
+  p.thrust_coeff = t.number("thrust_coeff", positive, fill(p.thrust_coeff));
+  p.drag_torque_coeff = t.number("drag_torque_coeff", positive, fill(p.drag_torque_coeff));
+  p.linear_drag = toVector(t.numbers<3>("linear_drag", non_negative, fill(toArray(p.linear_drag))));
+  p.angular_drag = toVector(t.numbers<3>("angular_drag", non_negative, fill(toArray(p.angular_drag))));
+}
+
+void readRotorRange(TableReader& t, PlantParams& p, Fill fill, VehicleTable table) {
+  p.omega_min = t.number("omega_min_rad_s", vehicleRange(table, ConfigRule::NonNegative, kNonNegative),
+                         fill(p.omega_min));
+  p.omega_max = t.number("omega_max_rad_s", vehicleRange(table, ConfigRule::Positive, kPositive), fill(p.omega_max));
+  // The motor lag is the plant's alone (the controller has no model of it): checked here for both tables.
   p.motor_time_constant_s = t.number("motor_time_constant_s", kNonNegative, fill(p.motor_time_constant_s));
-  if (p.omega_max <= p.omega_min) {
+  if (table == VehicleTable::TruePlant && p.omega_max <= p.omega_min) {
     t.fail("omega_max_rad_s", "value " + showNumber(p.omega_max) + " is not allowed (expected > omega_min_rad_s = " +
                                   showNumber(p.omega_min) + ")");
   }
 }
 
+/// The true plant's lift (the model's is task::validateConfig()'s, in float).
 void checkLift(TableReader& t, const PlantParams& p) {
   const double max_thrust = 4.0 * p.thrust_coeff * p.omega_max * p.omega_max;
   const double weight = p.mass_kg * p.gravity;
@@ -59,19 +80,16 @@ void checkLift(TableReader& t, const PlantParams& p) {
 
 void readGains(TableReader& t, ChannelGains& g, Fill fill) {
   auto f = [&](float v) { return fill(static_cast<double>(v)); };
-  g.funnel.delta0 = static_cast<float>(t.number("delta0", kPositive, f(g.funnel.delta0)));
-  g.funnel.delta_inf = static_cast<float>(t.number("delta_inf", kPositive, f(g.funnel.delta_inf)));
-  g.funnel.rate = static_cast<float>(t.number("rate", kPositive, f(g.funnel.rate)));
-  g.alpha = static_cast<float>(t.number("alpha", kPositive, f(g.alpha)));
-  g.beta = static_cast<float>(t.number("beta", kPositive, f(g.beta)));
-  g.gamma = static_cast<float>(t.number("gamma", kOpenUnit, f(g.gamma)));
-  g.k_s = static_cast<float>(t.number("k_s", kPositive, f(g.k_s)));
-  g.k_robust = static_cast<float>(t.number("k_robust", kPositive, f(g.k_robust)));
-  g.boundary = static_cast<float>(t.number("boundary", kPositive, f(g.boundary)));
-  if (g.funnel.delta_inf > g.funnel.delta0) {
-    t.fail("delta_inf", "value " + showNumber(g.funnel.delta_inf) + " is not allowed (expected <= delta0 = " +
-                            showNumber(g.funnel.delta0) + ")");
-  }
+  const Range positive = validatedBy(ConfigRule::Positive);
+  g.funnel.delta0 = static_cast<float>(t.number("delta0", positive, f(g.funnel.delta0)));
+  g.funnel.delta_inf = static_cast<float>(t.number("delta_inf", positive, f(g.funnel.delta_inf)));
+  g.funnel.rate = static_cast<float>(t.number("rate", positive, f(g.funnel.rate)));
+  g.alpha = static_cast<float>(t.number("alpha", positive, f(g.alpha)));
+  g.beta = static_cast<float>(t.number("beta", positive, f(g.beta)));
+  g.gamma = static_cast<float>(t.number("gamma", validatedBy(ConfigRule::OpenUnit), f(g.gamma)));
+  g.k_s = static_cast<float>(t.number("k_s", positive, f(g.k_s)));
+  g.k_robust = static_cast<float>(t.number("k_robust", positive, f(g.k_robust)));
+  g.boundary = static_cast<float>(t.number("boundary", positive, f(g.boundary)));
   t.finish();
 }
 
@@ -102,54 +120,43 @@ void readControllerSettings(TableReader& t, task::TaskConfig& task, Fill fill) {
   c.settings.switching =
       parseSwitching(t.choice("switching", {"sign", "sat", "tanh"}, fill(std::string(switchingName(c.settings.switching)))),
                      t.field("switching"));
-  c.settings.epsilon = static_cast<float>(t.number("epsilon", kPositive, f(c.settings.epsilon)));
-  c.settings.funnel_guard = static_cast<float>(t.number("funnel_guard", kOpenUnit, f(c.settings.funnel_guard)));
+  const Range positive = validatedBy(ConfigRule::Positive);
+  const Range open_unit = validatedBy(ConfigRule::OpenUnit);
+  c.settings.epsilon = static_cast<float>(t.number("epsilon", positive, f(c.settings.epsilon)));
+  c.settings.funnel_guard = static_cast<float>(t.number("funnel_guard", open_unit, f(c.settings.funnel_guard)));
   c.settings.recovery_ratio =
-      static_cast<float>(t.number("funnel_recovery_ratio", kOpenUnit, f(c.settings.recovery_ratio)));
-  if (c.settings.recovery_ratio >= c.settings.funnel_guard) {
-    t.fail("funnel_recovery_ratio", "value " + showNumber(c.settings.recovery_ratio) +
-                                        " is not allowed (expected < funnel_guard = " +
-                                        showNumber(c.settings.funnel_guard) + ")");
-  }
+      static_cast<float>(t.number("funnel_recovery_ratio", open_unit, f(c.settings.recovery_ratio)));
   c.settings.widen_initial_funnel = t.flag("widen_initial_funnel", fill(c.settings.widen_initial_funnel));
   c.filter_natural_frequency =
-      static_cast<float>(t.number("filter_natural_frequency_rad_s", kPositive, f(c.filter_natural_frequency)));
-  c.filter_damping = static_cast<float>(t.number("filter_damping", kPositive, f(c.filter_damping)));
-  const std::int64_t rate = t.integer("control_rate_hz", task::kMinRateHz, task::kMaxRateHz,
-                                      fill(static_cast<std::int64_t>(task.rate_hz)));
-  if (task::periodUs(static_cast<std::uint32_t>(rate)) == 0) {
-    t.fail("control_rate_hz", "value " + std::to_string(rate) + " is not allowed (expected a rate in [250, 8000] Hz "
-                                                                "whose period is a whole number of microseconds)");
-  }
-  task.rate_hz = static_cast<std::uint32_t>(rate);
+      static_cast<float>(t.number("filter_natural_frequency_rad_s", positive, f(c.filter_natural_frequency)));
+  c.filter_damping = static_cast<float>(t.number("filter_damping", positive, f(c.filter_damping)));
+  task.rate_hz = t.integerFor("control_rate_hz", ConfigRule::RateRange, fill(task.rate_hz));
   // Optional everywhere: 1 (the position loop at the control rate) unless a file says otherwise.
-  task.position_divider = static_cast<std::uint32_t>(
-      t.integer("position_divider", 1, task::kMaxPositionDivider, static_cast<std::int64_t>(task.position_divider)));
+  task.position_divider = t.integerFor("position_divider", ConfigRule::DividerRange, task.position_divider);
   t.finish();
 }
 
 /// [failsafe]: the sensor plausibility limits and the stale timeout; optional, every field defaults.
 void readFailsafe(TableReader& t, task::SensorLimits& l) {
   auto f = [](float v) { return std::optional<double>(static_cast<double>(v)); };
-  l.max_position_m = static_cast<float>(t.number("max_position_m", kPositive, f(l.max_position_m)));
-  l.max_speed_m_s = static_cast<float>(t.number("max_speed_m_s", kPositive, f(l.max_speed_m_s)));
-  const Range tilt{0.0, std::numbers::pi / 2.0, true, true, "an angle in (0, pi/2) rad"};
-  l.max_tilt_rad = static_cast<float>(t.number("max_tilt_rad", tilt, f(l.max_tilt_rad)));
-  l.max_rate_rad_s = static_cast<float>(t.number("max_rate_rad_s", kPositive, f(l.max_rate_rad_s)));
-  l.stale_timeout_us = static_cast<std::uint32_t>(
-      t.integer("stale_timeout_us", 0, 1'000'000, static_cast<std::int64_t>(l.stale_timeout_us)));
+  const Range positive = validatedBy(ConfigRule::Positive);
+  l.max_position_m = static_cast<float>(t.number("max_position_m", positive, f(l.max_position_m)));
+  l.max_speed_m_s = static_cast<float>(t.number("max_speed_m_s", positive, f(l.max_speed_m_s)));
+  l.max_tilt_rad = static_cast<float>(t.number("max_tilt_rad", validatedBy(ConfigRule::Tilt), f(l.max_tilt_rad)));
+  l.max_rate_rad_s = static_cast<float>(t.number("max_rate_rad_s", positive, f(l.max_rate_rad_s)));
+  l.stale_timeout_us = t.integerFor("stale_timeout_us", ConfigRule::StaleTimeout, l.stale_timeout_us);
   t.finish();
 }
 
 void readLimits(TableReader& t, ControllerConfig& c, Fill fill) {
-  auto f3 = [&](const Eigen::Vector3f& v) { return fill(toArray(v.cast<double>())); };
-  c.limits.accel_max = toFloat(toVector(t.numbers<3>("accel_max_m_s2", kPositive, f3(c.limits.accel_max))));
-  c.limits.torque_max = toFloat(toVector(t.numbers<3>("torque_max_nm", kPositive, f3(c.limits.torque_max))));
-  const Range tilt{0.0, std::numbers::pi / 2.0, true, true, "an angle in (0, pi/2) rad"};
-  c.limits.tilt_max_rad =
-      static_cast<float>(t.number("tilt_max_rad", tilt, fill(static_cast<double>(c.limits.tilt_max_rad))));
+  auto f3 = [&](const std::array<float, 3>& v) { return fill(toDouble(v)); };
+  const Range positive = validatedBy(ConfigRule::Positive);
+  c.limits.accel_max = toFloat(toVector(t.numbers<3>("accel_max_m_s2", positive, f3(c.limits.accel_max))));
+  c.limits.torque_max = toFloat(toVector(t.numbers<3>("torque_max_nm", positive, f3(c.limits.torque_max))));
+  c.limits.tilt_max_rad = static_cast<float>(
+      t.number("tilt_max_rad", validatedBy(ConfigRule::Tilt), fill(static_cast<double>(c.limits.tilt_max_rad))));
   c.limits.min_vertical_accel = static_cast<float>(
-      t.number("min_vertical_accel_m_s2", kPositive, fill(static_cast<double>(c.limits.min_vertical_accel))));
+      t.number("min_vertical_accel_m_s2", positive, fill(static_cast<double>(c.limits.min_vertical_accel))));
   t.finish();
 }
 
@@ -180,11 +187,12 @@ TableReader required(TableReader& parent, std::string_view key, const char* what
 
 control::AxisTrajectory readAxis(TableReader& t) {
   control::AxisTrajectory a{};
-  a.offset = static_cast<float>(t.number("offset", kFinite, 0.0));
-  a.slope = static_cast<float>(t.number("slope", kFinite, 0.0));
-  a.amplitude = static_cast<float>(t.number("amplitude", kFinite, 0.0));
-  a.omega = static_cast<float>(t.number("omega_rad_s", kNonNegative, 0.0));
-  a.phase = static_cast<float>(t.number("phase_rad", kFinite, 0.0));
+  const Range finite = validatedBy(ConfigRule::Finite);
+  a.offset = static_cast<float>(t.number("offset", finite, 0.0));
+  a.slope = static_cast<float>(t.number("slope", finite, 0.0));
+  a.amplitude = static_cast<float>(t.number("amplitude", finite, 0.0));
+  a.omega = static_cast<float>(t.number("omega_rad_s", validatedBy(ConfigRule::NonNegative), 0.0));
+  a.phase = static_cast<float>(t.number("phase_rad", finite, 0.0));
   t.finish();
   return a;
 }
@@ -285,13 +293,13 @@ BoardConfig loadBoard(const std::filesystem::path& file) {
   meta.finish();
 
   TableReader vehicle = required(top, "vehicle", "a [vehicle] table");
-  readVehicle(vehicle, board.vehicle, all);
+  readVehicle(vehicle, board.vehicle, all, VehicleTable::Model);
   vehicle.finish();
 
   TableReader rotors = required(top, "rotors", "a [rotors] table");
-  readRotorRange(rotors, board.vehicle, all);
-  const std::array<double, 4> estimate = rotors.numbers<4>("efficiency_estimate", kHalfOpenUnit);
-  checkLift(rotors, board.vehicle);
+  readRotorRange(rotors, board.vehicle, all, VehicleTable::Model);
+  const std::array<double, 4> estimate =
+      rotors.numbers<4>("efficiency_estimate", validatedBy(ConfigRule::HalfOpenUnit));
   rotors.finish();
   applyVehicle(board.vehicle, estimate, board.task.controller);
 
@@ -304,6 +312,10 @@ BoardConfig loadBoard(const std::filesystem::path& file) {
     readFailsafe(*failsafe, board.task.sensor_limits);
   }
   top.finish();
+  // The ranges of everything above that the controller holds: the firmware's rules, on its float values.
+  if (const task::ConfigCheck check = task::validateConfig(board.task); !check.ok()) {
+    throw ConfigError(configCheckLine(file.string(), check, &root));
+  }
   return board;
 }
 
@@ -343,8 +355,8 @@ Scenario loadScenario(const std::filesystem::path& file) {
     readFailsafe(*failsafe, sc.task.sensor_limits);
   }
   if (std::optional<TableReader> plant = top.table("plant")) {
-    readVehicle(*plant, sc.plant, overrides);
-    readRotorRange(*plant, sc.plant, overrides);
+    readVehicle(*plant, sc.plant, overrides, VehicleTable::TruePlant);
+    readRotorRange(*plant, sc.plant, overrides, VehicleTable::TruePlant);
     checkLift(*plant, sc.plant);
     plant->finish();
   }
@@ -373,6 +385,10 @@ Scenario loadScenario(const std::filesystem::path& file) {
       }
     }
     reference->finish();
+  }
+  // The board alone passed; what fails now comes from this file's overrides or reference.
+  if (const task::ConfigCheck check = task::validateConfig(sc.task); !check.ok()) {
+    throw ConfigError(configCheckLine(where, check, &root));
   }
 
   for (TableReader& fault : top.tables("faults")) {

@@ -7,7 +7,9 @@
 #    4,000 instructions per step (fw_cost.json in this test's build folder);
 #  - firmware.board.*: every board manifest compiles; a board with an impossible loop rate or a pin used twice
 #    is refused with a message naming the board and the problem;
-#  - firmware.board_gen: the vehicle generator turns the paper quad into a header and refuses bad files with one line.
+#  - firmware.board_gen: the vehicle generator turns the paper quad into a header and refuses bad files with one line;
+#  - firmware.vehicle.*: the generated configuration compiles, and one that breaks a rule of the firmware's
+#    task::validateConfig fails the build with a note naming the field, the rule and the value.
 set(_fw ${CMAKE_CURRENT_SOURCE_DIR})
 set(_root ${PROJECT_SOURCE_DIR})
 set(_netduino_elf ${_root}/build/fw-netduinoplus2/funnelfc-netduinoplus2.elf)
@@ -36,9 +38,14 @@ set_tests_properties(firmware.cost.netduinoplus2_chain_within_target PROPERTIES 
 # Board manifests, checked with the host compiler (they are constexpr data; no cross toolchain needed).
 set(_hal_includes ${_root}/hal/include ${_root}/hal/stm32/common/include ${_root}/hal/stm32/f4/include
                   ${_root}/hal/stm32/h7/include)
+# Every board manifest sets its control timer from the vehicle's rate (generated): the checks generate the vehicle
+# headers first (expect_compile.cmake, VEHICLE).
+set(_vehicle_args -DVEHICLE=${_root}/board_configs/paper_quad/board.toml
+                  -DSCENARIO=${_root}/sim_host/scenarios/paper.toml -DPYTHON=/usr/bin/python3
+                  -DGENERATOR=${_root}/tools/board_gen.py)
 function(funnelfc_board_check name board source)
   cmake_parse_arguments(ARG "" "EXPECT_ERROR;EXPECT_NOTE" "" ${ARGN})
-  set(extra)
+  set(extra ${_vehicle_args} -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/board_check/${name})
   if(ARG_EXPECT_ERROR)
     list(APPEND extra "-DEXPECT_ERROR=${ARG_EXPECT_ERROR}")
   endif()
@@ -61,6 +68,43 @@ funnelfc_board_check(pin_used_twice_fails_the_build netduinoplus2 pin_twice.cpp
                      EXPECT_NOTE "PinUsedTwice<funnelfc::hal::stm32::Port::B, 6>")
 
 add_test(NAME firmware.board_gen COMMAND /usr/bin/python3 ${_fw}/test_board_gen.py)
+
+# The vehicle's generated configuration against the firmware's rules, at compile time (host compiler).
+get_target_property(_eigen_includes Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+function(funnelfc_vehicle_check name)
+  cmake_parse_arguments(ARG "" "EDIT_OLD;EDIT_NEW;EXPECT_ERROR;EXPECT_NOTE" "" ${ARGN})
+  set(extra ${_vehicle_args} -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/vehicle_check/${name})
+  if(ARG_EDIT_OLD)
+    list(APPEND extra "-DEDIT_OLD=${ARG_EDIT_OLD}" "-DEDIT_NEW=${ARG_EDIT_NEW}")
+  endif()
+  if(ARG_EXPECT_ERROR)
+    list(APPEND extra "-DEXPECT_ERROR=${ARG_EXPECT_ERROR}" "-DEXPECT_NOTE=${ARG_EXPECT_NOTE}")
+  endif()
+  string(REPLACE ";" "|" includes "${_root}/firmware/task/include;${_root}/firmware/control/include;${_hal_includes};${_eigen_includes}")
+  add_test(NAME firmware.vehicle.${name}
+           COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DSOURCE=${_fw}/bad_vehicles/vehicle.cpp
+                   "-DINCLUDES=${includes}" ${extra} -P ${_fw}/expect_compile.cmake)
+endfunction()
+set(_refused "breaks a rule of task::validateConfig")
+funnelfc_vehicle_check(paper_quad_is_valid)
+funnelfc_vehicle_check(negative_funnel_width_fails_the_build EDIT_OLD "delta0 = 0.3" EDIT_NEW "delta0 = -0.3"
+                       EXPECT_ERROR "${_refused}"
+                       EXPECT_NOTE "DiagnosticText{\"gains.yaw.delta0\"}, funnelfc::task::DiagnosticText{\"expected a finite number > 0\"}, -3[.0-9]*e-1f")
+funnelfc_vehicle_check(rate_without_whole_microsecond_period_fails_the_build
+                       EDIT_OLD "control_rate_hz = 1000" EDIT_NEW "control_rate_hz = 3000" EXPECT_ERROR "${_refused}"
+                       EXPECT_NOTE "\"controller.control_rate_hz\"}.*whose period is a whole number of microseconds\"}, [^,]*, 3000")
+funnelfc_vehicle_check(rotors_that_cannot_lift_fail_the_build
+                       EDIT_OLD "omega_max_rad_s = 1400.0" EDIT_NEW "omega_max_rad_s = 900.0" EXPECT_ERROR "${_refused}"
+                       EXPECT_NOTE "\"rotors.omega_max_rad_s\"}.*lift 4.b.omega_max.2 > m.g\"}, 9.0e.2f")
+funnelfc_vehicle_check(recovery_above_guard_fails_the_build
+                       EDIT_OLD "funnel_recovery_ratio = 0.6" EDIT_NEW "funnel_recovery_ratio = 0.995"
+                       EXPECT_ERROR "${_refused}"
+                       EXPECT_NOTE "\"controller.funnel_recovery_ratio\"}.*expected < funnel_guard\"}, 9.9")
+funnelfc_vehicle_check(mass_beyond_the_float_range_fails_the_build EDIT_OLD "mass_kg = 0.8" EDIT_NEW "mass_kg = 1e300"
+                       EXPECT_ERROR "${_refused}" EXPECT_NOTE "\"vehicle.mass_kg\"}.*> 0\"}, [+]Inf")
+funnelfc_vehicle_check(nan_inertia_fails_the_build EDIT_OLD "inertia_kg_m2 = [0.082, 0.082, 0.149]"
+                       EDIT_NEW "inertia_kg_m2 = [0.082, nan, 0.149]" EXPECT_ERROR "${_refused}"
+                       EXPECT_NOTE "\"vehicle.inertia_kg_m2.1.\"}.*QNaN")
 
 # The images' powf against double precision (host build of the same header).
 funnelfc_add_gtest(test_fast_powf SOURCES test_fast_powf.cpp LIBS funnelfc_firmware_flags)

@@ -1,9 +1,12 @@
 # cmake -DCXX=<compiler> -DSOURCE=<file.cpp> -DINCLUDES=<dir|dir> [-DEXPECT_ERROR=<regex> [-DEXPECT_NOTE=<regex>]]
+#       [-DVEHICLE=<board.toml> -DSCENARIO=<scenario.toml> -DPYTHON=<python3> -DGENERATOR=<board_gen.py>
+#        -DWORKDIR=<dir> [-DEDIT_OLD=<text> -DEDIT_NEW=<text>]]
 #       -P expect_compile.cmake
 #
 # Compiles SOURCE (syntax only). With EXPECT_ERROR: the compile must fail and its output match the regex (a bad
 # board is refused with a message naming it and the problem), and EXPECT_NOTE too when given (the values).
-# Without: it must succeed.
+# Without: it must succeed. With VEHICLE: first generates the vehicle headers (funnelfc/generated/vehicle.hpp,
+# vehicle_rate.hpp) from VEHICLE, with EDIT_OLD replaced by EDIT_NEW, into WORKDIR, which joins the includes.
 foreach(var CXX SOURCE INCLUDES)
   if(NOT DEFINED ${var})
     message(FATAL_ERROR "expect_compile.cmake: ${var} is not set")
@@ -11,6 +14,25 @@ foreach(var CXX SOURCE INCLUDES)
 endforeach()
 set(args -std=c++20 -fsyntax-only -Wall -Wextra -Werror)
 string(REPLACE "|" ";" INCLUDES "${INCLUDES}")
+if(DEFINED VEHICLE)
+  file(READ ${VEHICLE} vehicle_text)
+  if(DEFINED EDIT_OLD)
+    string(FIND "${vehicle_text}" "${EDIT_OLD}" at)
+    if(at EQUAL -1)
+      message(FATAL_ERROR "${VEHICLE}: '${EDIT_OLD}' not found (the test's edit no longer applies)")
+    endif()
+    string(REPLACE "${EDIT_OLD}" "${EDIT_NEW}" vehicle_text "${vehicle_text}")
+  endif()
+  file(MAKE_DIRECTORY ${WORKDIR})
+  file(WRITE ${WORKDIR}/board.toml "${vehicle_text}")
+  execute_process(COMMAND ${PYTHON} ${GENERATOR} ${WORKDIR}/board.toml --scenario ${SCENARIO}
+                          -o ${WORKDIR}/generated/funnelfc/generated/vehicle.hpp --source-name board.toml
+                  RESULT_VARIABLE gen_rc ERROR_VARIABLE gen_err)
+  if(NOT gen_rc EQUAL 0)
+    message(FATAL_ERROR "${VEHICLE}: the generator refused it: ${gen_err}")
+  endif()
+  list(APPEND INCLUDES ${WORKDIR}/generated)
+endif()
 foreach(dir ${INCLUDES})
   list(APPEND args -I${dir})
 endforeach()

@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
-"""tools/board_gen.py: the paper quad becomes a header with its values; a bad file is refused with one line that
-names the field, and no header is written."""
+"""tools/board_gen.py: the paper quad and the paper scenario's reference become a header with a constexpr
+TaskConfig; a file that does not parse (type, unknown key, missing table, not TOML) is refused with one line that
+names the field, and no header is written. Values that break a rule are the firmware's to refuse: they fail the
+image's build (tests/firmware/CMakeLists.txt, firmware.vehicle.*)."""
 
 import os
 import subprocess
@@ -11,18 +13,29 @@ import unittest
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 GEN = os.path.join(ROOT, "tools", "board_gen.py")
 PAPER = os.path.join(ROOT, "board_configs", "paper_quad", "board.toml")
+SCENARIO = os.path.join(ROOT, "sim_host", "scenarios", "paper.toml")
 
 
-def generate(toml_text=None, path=None):
+def generate(toml_text=None, path=None, scenario_text=None, with_rate=False):
     with tempfile.TemporaryDirectory() as tmp:
         src = path
         if toml_text is not None:
             src = os.path.join(tmp, "board.toml")
             with open(src, "w", encoding="utf-8") as f:
                 f.write(toml_text)
+        scenario = SCENARIO
+        if scenario_text is not None:
+            scenario = os.path.join(tmp, "scenario.toml")
+            with open(scenario, "w", encoding="utf-8") as f:
+                f.write(scenario_text)
         out = os.path.join(tmp, "vehicle.hpp")
-        proc = subprocess.run([sys.executable, GEN, src, "-o", out], capture_output=True, text=True)
+        rate = os.path.join(tmp, "vehicle_rate.hpp")
+        proc = subprocess.run([sys.executable, GEN, src, "--scenario", scenario, "-o", out, "--rate-header", rate],
+                              capture_output=True, text=True)
         header = open(out, encoding="utf-8").read() if os.path.exists(out) else None
+        rate_header = open(rate, encoding="utf-8").read() if os.path.exists(rate) else None
+        if with_rate:
+            return proc, header, rate_header
         return proc, header
 
 
@@ -33,8 +46,8 @@ def paper_with(old, new):
 
 
 class BoardGen(unittest.TestCase):
-    def assertRefused(self, toml_text, field, *fragments):
-        proc, header = generate(toml_text)
+    def assertRefused(self, toml_text, field, *fragments, scenario_text=None):
+        proc, header = generate(toml_text, scenario_text=scenario_text)
         self.assertEqual(proc.returncode, 1, proc.stderr)
         lines = proc.stderr.strip().splitlines()
         self.assertEqual(len(lines), 1, proc.stderr)
@@ -44,22 +57,62 @@ class BoardGen(unittest.TestCase):
         self.assertIsNone(header, "no header may be written for a bad file")
 
     def test_PaperQuadBecomesAHeaderWithItsGains(self):
-        proc, header = generate(path=PAPER)
+        proc, header, rate = generate(path=PAPER, with_rate=True)
         self.assertEqual(proc.returncode, 0, proc.stderr)
         self.assertIn('kName = "paper_quad"', header)
-        self.assertIn("kMassKg = static_cast<float>(0.8)", header)
-        self.assertIn("kThrustCoeff = static_cast<float>(2e-06)", header)
+        self.assertIn(".mass_kg = static_cast<float>(0.8)", header)
+        self.assertIn(".thrust_coeff = static_cast<float>(2e-06)", header)
         self.assertIn("control::Switching::Sat", header)
-        self.assertIn("taskConfig(std::uint32_t rate_hz)", header)
+        self.assertIn("inline constexpr task::TaskConfig kTaskConfig", header)
         self.assertIn("// yaw", header)
+        self.assertIn("kControlRateHz = 1000U", rate)
 
-    def test_NegativeFunnelWidthIsRefused(self):
-        self.assertRefused(paper_with("delta0 = 0.3", "delta0 = -0.3"), "gains.yaw.delta0", "value -0.3",
-                           "> 0")
+    def test_TheHeaderCarriesTheScenariosReferenceAndFault(self):
+        proc, header = generate(path=PAPER)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        # x = cos 0.5t: amplitude 1, omega 0.5, phase pi/2.
+        self.assertIn("{static_cast<float>(0.0), static_cast<float>(0.0), static_cast<float>(1.0), "
+                      "static_cast<float>(0.5), static_cast<float>(1.5707963267948966)},  // x", header)
+        self.assertIn("kFaultEfficiency = {static_cast<float>(0.85), static_cast<float>(0.8), "
+                      "static_cast<float>(0.75), static_cast<float>(0.7)}", header)
 
-    def test_RateWithoutWholeMicrosecondPeriodIsRefused(self):
-        self.assertRefused(paper_with("control_rate_hz = 1000", "control_rate_hz = 3000"),
-                           "controller.control_rate_hz", "3000")
+    def test_TheHeaderStaticAssertsTheFirmwaresValidation(self):
+        proc, header = generate(path=PAPER)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn("task::validateConfig(kTaskConfig)", header)
+        self.assertIn("static_assert(task::ConfigAccepted<", header)
+
+    def test_ValuesThatBreakARuleAreLeftToTheFirmwaresStaticAssert(self):
+        # Parsed, not judged here: one home for the rules (firmware.vehicle.* tests see the build fail).
+        for old, new in (("delta0 = 0.3", "delta0 = -0.3"), ("control_rate_hz = 1000", "control_rate_hz = 3000"),
+                         ("omega_max_rad_s = 1400.0", "omega_max_rad_s = 900.0"), ("mass_kg = 0.8", "mass_kg = nan"),
+                         ("mass_kg = 0.8", "mass_kg = 1e300")):
+            proc, header = generate(paper_with(old, new))
+            self.assertEqual(proc.returncode, 0, proc.stderr)
+            self.assertIsNotNone(header)
+
+    def test_ADoubleBeyondTheFloatRangeBecomesInfinityNotAnOverflow(self):
+        proc, header = generate(paper_with("mass_kg = 0.8", "mass_kg = 1e300"))
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn(".mass_kg = std::numeric_limits<float>::infinity()", header)
+
+    def test_ARateThatIsNotAnIntegerIsRefused(self):
+        self.assertRefused(paper_with("control_rate_hz = 1000", "control_rate_hz = 1000.5"),
+                           "controller.control_rate_hz", "1000.5", "wrong type")
+
+    def test_ANegativeRateIsRefusedAsNotRepresentable(self):
+        self.assertRefused(paper_with("control_rate_hz = 1000", "control_rate_hz = -1000"),
+                           "controller.control_rate_hz", "-1000", "an integer in [0, 4294967295]")
+
+    def test_AScenarioThatWouldChangeTheControllerIsRefused(self):
+        scenario = open(SCENARIO, encoding="utf-8").read() + "\n[gains.x]\nalpha = 2.0\n"
+        self.assertRefused(open(PAPER, encoding="utf-8").read(), "gains", "not possible in the image's scenario",
+                           scenario_text=scenario)
+
+    def test_AnUnknownReferenceKeyIsRefused(self):
+        scenario = open(SCENARIO, encoding="utf-8").read().replace("[reference.z]", "[reference.z]\nslop = 1.0")
+        self.assertRefused(open(PAPER, encoding="utf-8").read(), "reference.z.slop", "unknown key",
+                           scenario_text=scenario)
 
     def test_UnknownKeyIsRefused(self):
         self.assertRefused(paper_with("[vehicle]\n", "[vehicle]\nmass_lb = 2\n"), "vehicle.mass_lb", "unknown key")
@@ -71,14 +124,6 @@ class BoardGen(unittest.TestCase):
 
     def test_WrongTypeIsRefused(self):
         self.assertRefused(paper_with('switching = "sat"', "switching = 1"), "controller.switching", "wrong type")
-
-    def test_RotorsThatCannotLiftAreRefused(self):
-        self.assertRefused(paper_with("omega_max_rad_s = 1400.0", "omega_max_rad_s = 900.0"),
-                           "rotors.omega_max_rad_s", "cannot lift")
-
-    def test_RecoveryAboveGuardIsRefused(self):
-        self.assertRefused(paper_with("funnel_recovery_ratio = 0.6", "funnel_recovery_ratio = 0.995"),
-                           "controller.funnel_recovery_ratio", "funnel_guard")
 
     def test_NotTomlIsOneLine(self):
         proc, header = generate("[vehicle\n")

@@ -86,10 +86,10 @@ class ChainParts {
     mixer_.configure(c.mixer);
     tan_tilt_max_ = std::tan(c.limits.tilt_max_rad);
     const control::VehicleModel& v = c.vehicle;
-    const Eigen::Vector3f& in = v.inertia;
-    drag_per_mass_ = v.linear_drag / v.mass_kg;
+    const Eigen::Vector3f in = control::toEigen(v.inertia);
+    drag_per_mass_ = control::toEigen(v.linear_drag) / v.mass_kg;
     gyro_ = {(in.y() - in.z()) / in.x(), (in.z() - in.x()) / in.y(), (in.x() - in.y()) / in.z()};
-    angular_drag_ = v.angular_drag.cwiseQuotient(in);
+    angular_drag_ = control::toEigen(v.angular_drag).cwiseQuotient(in);
   }
 
   bool start(float t, const control::VehicleState& s, const control::Trajectory& traj) {
@@ -122,7 +122,7 @@ class ChainParts {
       const control::ChannelPlant plant{-drag_per_mass_(axis) * s.velocity(axis), 1.0F};
       const float raw = laws_[u].update(t, s.position(axis) - ref.value, s.velocity(axis) - ref.rate, ref.accel,
                                         plant, status_[u]);
-      accel_(axis) = clampAbs(raw, config_.limits.accel_max(axis));
+      accel_(axis) = clampAbs(raw, config_.limits.accel_max[u]);
     }
   }
 
@@ -137,7 +137,7 @@ class ChainParts {
   /// Part 3: the attitude channels' laws with the model's drift and their limits.
   void attitudeLoop(float t, const control::VehicleState& s) {
     const Eigen::Vector3f& rate = s.attitude_rate;
-    const Eigen::Vector3f& inertia = config_.vehicle.inertia;
+    const control::Vec3& inertia = config_.vehicle.inertia;
     const std::array<float, 3> drift = {
         rate.y() * rate.z() * gyro_.x() - angular_drag_.x() * rate.x(),
         rate.x() * rate.z() * gyro_.y() - angular_drag_.y() * rate.y(),
@@ -152,10 +152,10 @@ class ChainParts {
       if (axis == 2) {
         e = control::wrapAngle(e);
       }
-      const control::ChannelPlant plant{drift[u], inertia(axis)};
+      const control::ChannelPlant plant{drift[u], inertia[u]};
       const float raw =
           laws_[3 + u].update(t, e, rate(axis) - ref[u].rate, ref[u].accel, plant, status_[3 + u]);
-      torque_(axis) = clampAbs(raw, config_.limits.torque_max(axis));
+      torque_(axis) = clampAbs(raw, config_.limits.torque_max[u]);
     }
   }
 
@@ -275,8 +275,7 @@ extern "C" [[noreturn]] void funnelfcAppMain() {
   g_overhead = calibrateOverhead();
   const std::uint32_t nops = measureNops();
 
-  g_config = vehicle::taskConfig(bsp::kControlRateHz);
-  g_config.trajectory = paperReference();
+  g_config = vehicle::kTaskConfig;
   McuBoard& b = mcuBoard();
   b.sensors().model().configure(g_config.controller);
   b.sensors().model().reset(ModelState{});

@@ -217,8 +217,7 @@ extern "C" [[noreturn]] void funnelfcAppMain() {
   const hal::stm32::ClockStatus clock_status = startImage();
   printBoot("flight", clock_status);
 
-  task::TaskConfig config = vehicle::taskConfig(bsp::kControlRateHz);
-  config.trajectory = paperReference();
+  const task::TaskConfig& config = vehicle::kTaskConfig;
   McuBoard& b = mcuBoard();
   b.sensors().model().configure(config.controller);
   b.sensors().model().reset(ModelState{});  // at rest at the origin, level (SPEC §4)

@@ -170,8 +170,7 @@ extern "C" [[noreturn]] void funnelfcAppMain() {
   using namespace funnelfc::app;
   (void)startImage();  // nothing but frames on the wire: the clock status is not printed
 
-  task::TaskConfig config = vehicle::taskConfig(vehicle::kFileControlRateHz);
-  config.trajectory = paperReference();
+  const task::TaskConfig& config = vehicle::kTaskConfig;
   if (const task::TaskError e = g_task.configure(config); e != task::TaskError::None) {
     failEarly("pil", "configure", static_cast<unsigned>(e));
   }

@@ -48,10 +48,10 @@ void ControlChain::configure(const ControllerConfig& config) {
   mixer_.configure(config.mixer);
   tan_tilt_max_ = std::tan(config.limits.tilt_max_rad);
   const VehicleModel& v = config.vehicle;
-  const Eigen::Vector3f& in = v.inertia;
-  drag_per_mass_ = v.linear_drag / v.mass_kg;
+  const Eigen::Vector3f in = toEigen(v.inertia);
+  drag_per_mass_ = toEigen(v.linear_drag) / v.mass_kg;
   gyro_coupling_ = {(in.y() - in.z()) / in.x(), (in.z() - in.x()) / in.y(), (in.x() - in.y()) / in.z()};
-  angular_drag_per_inertia_ = v.angular_drag.cwiseQuotient(in);
+  angular_drag_per_inertia_ = toEigen(v.angular_drag).cwiseQuotient(in);
 }
 
 ChainStartResult ControlChain::start(float t_s, const VehicleState& state, const Trajectory& trajectory,
@@ -100,7 +100,7 @@ ControlChain::PositionResult ControlChain::positionLoop(float t_s, const Vehicle
     const ChannelPlant plant{-drag_per_mass_(axis) * state.velocity(axis), 1.0F};
     const float u_raw = laws_[u].update(t_s, state.position(axis) - ref.value, state.velocity(axis) - ref.rate,
                                         ref.accel, plant, status.channels[u]);
-    result.accel_cmd(axis) = clampAbs(u_raw, config_.limits.accel_max(axis), result.limited);
+    result.accel_cmd(axis) = clampAbs(u_raw, config_.limits.accel_max[u], result.limited);
     status.reference[u] = ref.value;
   }
   return result;
@@ -111,7 +111,7 @@ Eigen::Vector3f ControlChain::attitudeLoop(float t_s, const VehicleState& state,
                                            bool& limited) {
   const VehicleModel& v = config_.vehicle;
   const Eigen::Vector3f& rate = state.attitude_rate;
-  const Eigen::Vector3f& inertia = v.inertia;
+  const Vec3& inertia = v.inertia;
   const Eigen::Vector3f& gyro = gyro_coupling_;
   const Eigen::Vector3f& drag = angular_drag_per_inertia_;
   // Eqs. (4)–(6) without the control term: gyroscopic coupling and rotational drag.
@@ -128,10 +128,10 @@ Eigen::Vector3f ControlChain::attitudeLoop(float t_s, const VehicleState& state,
     if (axis == 2) {
       e = wrapAngle(e);  // yaw error on the shortest way round
     }
-    const ChannelPlant plant{drift[u], inertia(axis)};
+    const ChannelPlant plant{drift[u], inertia[u]};
     const float u_raw = laws_[channel].update(t_s, e, rate(axis) - ref[u].rate, ref[u].accel, plant,
                                               status.channels[channel]);
-    torque(axis) = clampAbs(u_raw, config_.limits.torque_max(axis), limited);
+    torque(axis) = clampAbs(u_raw, config_.limits.torque_max[u], limited);
     status.reference[channel] = ref[u].value;
   }
   return torque;

@@ -14,6 +14,7 @@
 
 #include <toml++/toml.h>
 
+#include "funnelfc/task/config_validation.hpp"
 #include "funnelfc/text/printable.hpp"
 
 namespace funnelfc::sim {
@@ -31,8 +32,15 @@ struct Range {
   bool lo_open;
   bool hi_open;
   const char* text;  ///< how the interval is shown to the user
+  bool any_number = false;  ///< every number passes (also inf, nan): the rule is checked elsewhere
   [[nodiscard]] bool contains(double v) const;
 };
+
+/// A field of the task configuration: the loader checks only its type (any number, also inf and nan, passes);
+/// task::validateConfig() holds its @p rule, whose text the "missing" and "wrong type" messages show.
+[[nodiscard]] constexpr Range validatedBy(task::ConfigRule rule) {
+  return {0.0, 0.0, false, false, task::ruleText(rule), true};
+}
 
 inline constexpr Range kFinite{-1e300, 1e300, false, false, "a finite number"};
 inline constexpr Range kPositive{0.0, 1e300, true, false, "a finite number > 0"};
@@ -65,6 +73,10 @@ class TableReader {
   }
   std::int64_t integer(std::string_view key, std::int64_t lo, std::int64_t hi,
                        std::optional<std::int64_t> fallback = std::nullopt);
+  /// An integer that fits a std::uint32_t, for a field task::validateConfig() holds the rule of: @p rule's text
+  /// is what every message of this field says is expected.
+  std::uint32_t integerFor(std::string_view key, task::ConfigRule rule,
+                           std::optional<std::uint32_t> fallback = std::nullopt);
   bool flag(std::string_view key, std::optional<bool> fallback = std::nullopt);
   std::string text(std::string_view key, std::optional<std::string> fallback = std::nullopt);
   /// A string that must be one of @p allowed.
@@ -102,6 +114,16 @@ class TableReader {
 [[nodiscard]] std::string showNumber(double v);
 /// The same for a float: 0.05F shows as 0.05.
 [[nodiscard]] std::string showNumber(float v);
+
+/// The TOML key of @p key: "gains.roll.delta0".
+[[nodiscard]] std::string configKeyText(const task::ConfigKey& key);
+/// What @p check says is wrong, after "field '<key>': ": "value 3 is not allowed (expected <= delta0 = 2)". The
+/// value is shown as written in @p written (the file's value at the key, when it is there), else as the float.
+[[nodiscard]] std::string configCheckText(const task::ConfigCheck& check, const toml::table* written = nullptr);
+/// The one line of a refused configuration read from @p file (@p root: its contents):
+/// "<file>: field '<key>': <configCheckText>".
+[[nodiscard]] std::string configCheckLine(const std::string& file, const task::ConfigCheck& check,
+                                          const toml::table* root = nullptr);
 
 /// Parses @p file; syntax errors become one ConfigError line with the position.
 toml::table parseTomlFile(const std::string& file);

@@ -33,9 +33,9 @@ using Uart = hal::stm32::UartTx<bsp::kTelemetryUart, Family, bsp::kUartTxBytes>;
 using ControlTimer = hal::stm32::ControlTimer<bsp::kControlTimer, Family>;
 using CycleCounter = hal::stm32::CycleCounter<bsp::kCycleTimer, bsp::kCycleTimerClockHz, Family>;
 
-static_assert(bsp::kControlRateHz >= task::kMinRateHz && bsp::kControlRateHz <= task::kMaxRateHz &&
-                  1'000'000U % bsp::kControlRateHz == 0U,
-              "the board's control rate is outside what the control task supports (250..8000 Hz, whole-µs period)");
+// The control timer runs at the rate the configuration was validated with (vehicle::kConfigCheck).
+static_assert(bsp::kControlTimer.rate_hz == vehicle::kTaskConfig.rate_hz,
+              "the board's control timer does not run at the vehicle's controller.control_rate_hz");
 
 /// The board bundle of an image (hal::Board): SysTick clock, the on-board model as sensors, PWM motors and the
 /// telemetry queue. The task is `task::ControlTask<McuBoard>`, the same template SITL instantiates.
@@ -55,19 +55,8 @@ class McuBoard {
 
 static_assert(hal::Board<McuBoard>);
 
-/// The paper scenario's reference (SPEC §4, sim_host/scenarios/paper.toml): x = cos 0.5t, y = sin 0.5t,
-/// z = 1 + 0.1t, ψ = 0.2 sin 0.1t.
-[[nodiscard]] inline control::Trajectory paperReference() {
-  control::Trajectory t{};
-  t.axes[0] = {0.0F, 0.0F, 1.0F, 0.5F, 1.5707963267948966F};
-  t.axes[1] = {0.0F, 0.0F, 1.0F, 0.5F, 0.0F};
-  t.axes[2] = {1.0F, 0.1F, 0.0F, 0.0F, 0.0F};
-  t.axes[3] = {0.0F, 0.0F, 0.2F, 0.1F, 0.0F};
-  return t;
-}
-
-/// The rotor fault of the paper scenario: true efficiencies after the step.
-inline constexpr std::array<float, 4> kFaultEfficiency = {0.85F, 0.80F, 0.75F, 0.70F};
+/// The rotor fault of the image's scenario (FUNNELFC_SCENARIO, generated): true efficiencies after the step.
+inline constexpr std::array<float, 4> kFaultEfficiency = vehicle::kFaultEfficiency;
 
 using TextLine = Line<640>;
 

@@ -33,11 +33,11 @@ class OnboardModel {
     gravity_ = v.gravity;
     for (int i = 0; i < 3; ++i) {
       const auto u = static_cast<unsigned>(i);
-      lin_drag_[u] = v.linear_drag(i) * inv_mass_;
-      inv_inertia_[u] = 1.0F / v.inertia(i);
-      ang_drag_[u] = v.angular_drag(i) / v.inertia(i);
+      lin_drag_[u] = v.linear_drag[u] * inv_mass_;
+      inv_inertia_[u] = 1.0F / v.inertia[u];
+      ang_drag_[u] = v.angular_drag[u] / v.inertia[u];
     }
-    const Eigen::Vector3f& in = v.inertia;
+    const Eigen::Vector3f in = control::toEigen(v.inertia);
     gyro_ = {(in.y() - in.z()) / in.x(), (in.z() - in.x()) / in.y(), (in.x() - in.y()) / in.z()};
     arm_ = c.mixer.arm_m;
     thrust_coeff_ = c.mixer.thrust_coeff;

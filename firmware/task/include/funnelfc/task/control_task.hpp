@@ -8,6 +8,7 @@
 #include "funnelfc/control/control_chain.hpp"
 #include "funnelfc/hal/concepts.hpp"
 #include "funnelfc/hal/types.hpp"
+#include "funnelfc/task/config_validation.hpp"
 #include "funnelfc/task/task_config.hpp"
 
 namespace funnelfc::task {
@@ -26,15 +27,20 @@ class ControlTask {
  public:
   explicit ControlTask(B& board) : board_(board) {}
 
-  /// Takes @p config; refuses unsupported rates and dividers. The task is Disarmed afterwards.
+  /// Takes @p config after validateConfig(): a config that breaks a rule is refused (InvalidRate,
+  /// InvalidDivider or InvalidConfig; configCheck() names the field), the previous one is dropped and arm()
+  /// refuses until a valid one is given. The task is Disarmed afterwards either way.
   [[nodiscard]] TaskError configure(const TaskConfig& config) {
+    snapshot_.mode = hal::TaskMode::Disarmed;
+    config_check_ = validateConfig(config);
+    if (!config_check_.ok()) {
+      if (config_check_.key.is("controller.control_rate_hz")) {
+        return TaskError::InvalidRate;
+      }
+      return config_check_.key.is("controller.position_divider") ? TaskError::InvalidDivider
+                                                                 : TaskError::InvalidConfig;
+    }
     const std::uint32_t period = task::periodUs(config.rate_hz);
-    if (period == 0) {
-      return TaskError::InvalidRate;
-    }
-    if (config.position_divider < 1 || config.position_divider > kMaxPositionDivider) {
-      return TaskError::InvalidDivider;
-    }
     config_ = config;
     period_us_ = period;
     period_s_ = static_cast<float>(period) * 1e-6F;
@@ -48,6 +54,9 @@ class ControlTask {
   [[nodiscard]] TaskError arm() {
     if (snapshot_.mode != hal::TaskMode::Disarmed) {
       return TaskError::NotDisarmed;
+    }
+    if (!config_check_.ok()) {
+      return TaskError::InvalidConfig;
     }
     hal::SensorSnapshot sample{};
     if (!board_.sensors().read(sample)) {
@@ -115,6 +124,8 @@ class ControlTask {
   [[nodiscard]] const control::ChainStatus& chainStatus() const { return status_; }
   [[nodiscard]] const control::ChainOutput& chainOutput() const { return output_; }
   [[nodiscard]] std::uint32_t periodUs() const { return period_us_; }
+  /// The verdict of the last configure() (ok() before any): which field broke which rule.
+  [[nodiscard]] const ConfigCheck& configCheck() const { return config_check_; }
   /// Clock time of the last successful arm() [µs]: the origin of the controller's time.
   [[nodiscard]] std::uint64_t armedAtUs() const { return start_us_; }
 
@@ -179,6 +190,7 @@ class ControlTask {
 
   B& board_;
   TaskConfig config_{};
+  ConfigCheck config_check_{};
   control::ControlChain chain_{};
   control::ChainOutput output_{};
   control::ChainStatus status_{};

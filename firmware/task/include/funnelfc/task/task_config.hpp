@@ -38,6 +38,7 @@ enum class TaskError : std::uint8_t {
   NonFiniteInput,             ///< the sample at arming is not finite
   InputOutOfRange,            ///< the sample at arming is beyond the plausibility limits
   InitialErrorOutsideFunnel,  ///< δ0 ≤ |e(0)| on some channel and widening is off
+  InvalidConfig,              ///< another field breaks a rule of validateConfig() (ControlTask::configCheck())
 };
 
 inline constexpr std::uint32_t kMinRateHz = 250;

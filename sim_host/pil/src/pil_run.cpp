@@ -34,11 +34,10 @@ void ImageTask::checkOptions(const sim::RunOptions& opt) const {
 
 sim::RunMetrics ImageTask::fly(const sim::Scenario& sc, const sim::RunOptions& opt, const task::TaskConfig& cfg,
                                sim::detail::RunSink& sink) {
-  const std::uint32_t period_us = task::periodUs(cfg.rate_hz);
-  if (period_us == 0) {
-    throw RunError(sc.source.string() + ": field 'controller.control_rate_hz': value " + std::to_string(cfg.rate_hz) +
-                   " is not allowed (expected a rate in [250, 8000] Hz)");
+  if (const task::ConfigCheck check = task::validateConfig(cfg); !check.ok()) {
+    throw RunError(sim::configCheckLine(sc.source.string(), check));
   }
+  const std::uint32_t period_us = task::periodUs(cfg.rate_hz);
   sim::detail::RunCore core(sc, opt, cfg, period_us);
 
   PilOptions link_options = options_;

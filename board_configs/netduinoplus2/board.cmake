@@ -5,7 +5,7 @@ set(FUNNELFC_MCU_FPU fpv4-sp-d16)
 set(FUNNELFC_MCU_FAMILY f4)
 set(FUNNELFC_MCU_NAME stm32f405rg)
 set(FUNNELFC_LINKER_SCRIPT stm32f405xg.ld)   # in hal/stm32/<family>/
-set(FUNNELFC_VEHICLE paper_quad)             # board_configs/<vehicle>/board.toml: vehicle, limits, gains
+set(FUNNELFC_VEHICLE paper_quad)             # board_configs/<vehicle>/vehicle.toml: vehicle, limits, gains
 set(FUNNELFC_SCENARIO sim_host/scenarios/paper.toml)  # the reference (and fault) the images fly
 set(FUNNELFC_FLASH_BUDGET_BYTES 131072)      # issue 5: flash <= 128 KiB
 set(FUNNELFC_RAM_BUDGET_BYTES 32768)         # issue 5: static RAM (.data + .bss) <= 32 KiB

@@ -10,7 +10,7 @@ include(${PROJECT_SOURCE_DIR}/cmake/funnelfc_image.cmake)
 # The vehicle (model, limits, gains, rate) from its TOML and the reference from the board's scenario
 # (FUNNELFC_SCENARIO), as a constexpr TaskConfig that the firmware's rules check at compile time; regenerated
 # when a file changes. The rate also goes to a header of its own, for the board manifest's control timer.
-set(_vehicle_rel board_configs/${FUNNELFC_VEHICLE}/board.toml)
+set(_vehicle_rel board_configs/${FUNNELFC_VEHICLE}/vehicle.toml)
 if(NOT DEFINED FUNNELFC_SCENARIO)
   set(FUNNELFC_SCENARIO sim_host/scenarios/paper.toml)
 endif()
@@ -19,10 +19,10 @@ set(_vehicle_header ${_generated}/funnelfc/generated/vehicle.hpp)
 set(_rate_header ${_generated}/funnelfc/generated/vehicle_rate.hpp)
 add_custom_command(
   OUTPUT ${_vehicle_header} ${_rate_header}
-  COMMAND ${FUNNELFC_PYTHON} ${PROJECT_SOURCE_DIR}/tools/board_gen.py ${PROJECT_SOURCE_DIR}/${_vehicle_rel}
+  COMMAND ${FUNNELFC_PYTHON} ${PROJECT_SOURCE_DIR}/tools/vehicle_gen.py ${PROJECT_SOURCE_DIR}/${_vehicle_rel}
           --scenario ${PROJECT_SOURCE_DIR}/${FUNNELFC_SCENARIO} -o ${_vehicle_header} --rate-header ${_rate_header}
           --source-name ${_vehicle_rel} --scenario-name ${FUNNELFC_SCENARIO}
-  DEPENDS ${PROJECT_SOURCE_DIR}/tools/board_gen.py ${PROJECT_SOURCE_DIR}/${_vehicle_rel}
+  DEPENDS ${PROJECT_SOURCE_DIR}/tools/vehicle_gen.py ${PROJECT_SOURCE_DIR}/${_vehicle_rel}
           ${PROJECT_SOURCE_DIR}/${FUNNELFC_SCENARIO}
   COMMENT "Vehicle ${FUNNELFC_VEHICLE}: ${_vehicle_rel} + ${FUNNELFC_SCENARIO} -> generated/funnelfc/generated/"
   VERBATIM)

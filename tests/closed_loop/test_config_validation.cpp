@@ -238,7 +238,7 @@ TEST(ConfigValidation, TheRateRuleHasOneMessage) {
             "value 999 is not allowed (expected a rate in [250, 8000] Hz whose period is a whole number of "
             "microseconds)");
   EXPECT_EQ(sim::configCheckText(checkRate(100)), "value 100 is not allowed (expected an integer in [250, 8000])");
-  EXPECT_EQ(sim::configCheckLine("board.toml", checkRate(999)).rfind("board.toml: field 'controller.control_rate_hz': "
+  EXPECT_EQ(sim::configCheckLine("vehicle.toml", checkRate(999)).rfind("vehicle.toml: field 'controller.control_rate_hz': "
                                                                      "value 999",
                                                                      0),
             0U);

@@ -7,7 +7,7 @@
 #    4,000 instructions per step (fw_cost.json in this test's build folder);
 #  - firmware.board.*: every board manifest compiles; a board with an impossible loop rate or a pin used twice
 #    is refused with a message naming the board and the problem;
-#  - firmware.board_gen: the vehicle generator turns the paper quad into a header and refuses bad files with one line;
+#  - firmware.vehicle_gen: the vehicle generator turns the paper quad into a header and refuses bad files with one line;
 #  - firmware.vehicle.*: the generated configuration compiles, and one that breaks a rule of the firmware's
 #    task::validateConfig fails the build with a note naming the field, the rule and the value.
 set(_fw ${CMAKE_CURRENT_SOURCE_DIR})
@@ -40,9 +40,9 @@ set(_hal_includes ${_root}/hal/include ${_root}/hal/stm32/common/include ${_root
                   ${_root}/hal/stm32/h7/include)
 # Every board manifest sets its control timer from the vehicle's rate (generated): the checks generate the vehicle
 # headers first (expect_compile.cmake, VEHICLE).
-set(_vehicle_args -DVEHICLE=${_root}/board_configs/paper_quad/board.toml
+set(_vehicle_args -DVEHICLE=${_root}/board_configs/paper_quad/vehicle.toml
                   -DSCENARIO=${_root}/sim_host/scenarios/paper.toml -DPYTHON=/usr/bin/python3
-                  -DGENERATOR=${_root}/tools/board_gen.py)
+                  -DGENERATOR=${_root}/tools/vehicle_gen.py)
 function(funnelfc_board_check name board source)
   cmake_parse_arguments(ARG "" "EXPECT_ERROR;EXPECT_NOTE" "" ${ARGN})
   set(extra ${_vehicle_args} -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/board_check/${name})
@@ -67,7 +67,7 @@ funnelfc_board_check(pin_used_twice_fails_the_build netduinoplus2 pin_twice.cpp
                      EXPECT_ERROR "board bad_pin_twice: a pin is used twice"
                      EXPECT_NOTE "PinUsedTwice<funnelfc::hal::stm32::Port::B, 6>")
 
-add_test(NAME firmware.board_gen COMMAND /usr/bin/python3 ${_fw}/test_board_gen.py)
+add_test(NAME firmware.vehicle_gen COMMAND /usr/bin/python3 ${_fw}/test_vehicle_gen.py)
 
 # The vehicle's generated configuration against the firmware's rules, at compile time (host compiler).
 get_target_property(_eigen_includes Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)

@@ -1,5 +1,5 @@
 # cmake -DCXX=<compiler> -DSOURCE=<file.cpp> -DINCLUDES=<dir|dir> [-DEXPECT_ERROR=<regex> [-DEXPECT_NOTE=<regex>]]
-#       [-DVEHICLE=<board.toml> -DSCENARIO=<scenario.toml> -DPYTHON=<python3> -DGENERATOR=<board_gen.py>
+#       [-DVEHICLE=<vehicle.toml> -DSCENARIO=<scenario.toml> -DPYTHON=<python3> -DGENERATOR=<vehicle_gen.py>
 #        -DWORKDIR=<dir> [-DEDIT_OLD=<text> -DEDIT_NEW=<text>]]
 #       -P expect_compile.cmake
 #
@@ -24,9 +24,9 @@ if(DEFINED VEHICLE)
     string(REPLACE "${EDIT_OLD}" "${EDIT_NEW}" vehicle_text "${vehicle_text}")
   endif()
   file(MAKE_DIRECTORY ${WORKDIR})
-  file(WRITE ${WORKDIR}/board.toml "${vehicle_text}")
-  execute_process(COMMAND ${PYTHON} ${GENERATOR} ${WORKDIR}/board.toml --scenario ${SCENARIO}
-                          -o ${WORKDIR}/generated/funnelfc/generated/vehicle.hpp --source-name board.toml
+  file(WRITE ${WORKDIR}/vehicle.toml "${vehicle_text}")
+  execute_process(COMMAND ${PYTHON} ${GENERATOR} ${WORKDIR}/vehicle.toml --scenario ${SCENARIO}
+                          -o ${WORKDIR}/generated/funnelfc/generated/vehicle.hpp --source-name vehicle.toml
                   RESULT_VARIABLE gen_rc ERROR_VARIABLE gen_err)
   if(NOT gen_rc EQUAL 0)
     message(FATAL_ERROR "${VEHICLE}: the generator refused it: ${gen_err}")

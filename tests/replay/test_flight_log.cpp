@@ -549,7 +549,7 @@ TEST(ConfigFingerprint, ChangesWhenAnyOneFieldChanges) {
 TEST(ConfigFingerprint, ChangesWithAGainOverrideInTheScenarioFile) {
   TempDir dir;
   TomlText scenario = paperScenario();
-  writeText(dir / "board.toml", paperBoard().str());
+  writeText(dir / "vehicle.toml", paperVehicle().str());
   writeText(dir / "same.toml", scenario.str());
   scenario.set("[gains.x]", "alpha", "1.5");
   writeText(dir / "changed.toml", scenario.str());

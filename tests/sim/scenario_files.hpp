@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Test helpers: variants of the reference scenario and board written into a fresh folder per test, and the
+/// Test helpers: variants of the reference scenario and vehicle written into a fresh folder per test, and the
 /// matcher for SPEC §6's "one clear line naming the field, the value and what is allowed".
 
 #include <gmock/gmock.h>
@@ -19,7 +19,7 @@ namespace funnelfc::test {
 
 inline const std::filesystem::path kSourceDir{FUNNELFC_SOURCE_DIR};
 inline const std::filesystem::path kPaperScenario = kSourceDir / "sim_host/scenarios/paper.toml";
-inline const std::filesystem::path kPaperBoard = kSourceDir / "board_configs/paper_quad/board.toml";
+inline const std::filesystem::path kPaperVehicle = kSourceDir / "board_configs/paper_quad/vehicle.toml";
 
 inline std::string readText(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
@@ -168,30 +168,30 @@ class TomlText {
   std::vector<std::string> lines_;
 };
 
-/// The reference scenario, pointing at a board file next to it.
+/// The reference scenario, pointing at a vehicle file next to it.
 inline TomlText paperScenario() {
   TomlText t(readText(kPaperScenario));
-  t.set("[scenario]", "board", "\"board.toml\"");
+  t.set("[scenario]", "vehicle", "\"vehicle.toml\"");
   return t;
 }
 
-inline TomlText paperBoard() { return TomlText(readText(kPaperBoard)); }
+inline TomlText paperVehicle() { return TomlText(readText(kPaperVehicle)); }
 
-/// Fixture: a fresh folder with editable copies of the reference scenario and board.
+/// Fixture: a fresh folder with editable copies of the reference scenario and vehicle.
 class ScenarioFiles : public ::testing::Test {
  protected:
-  /// Writes board.toml and scenario.toml into the folder; returns the scenario's path.
+  /// Writes vehicle.toml and scenario.toml into the folder; returns the scenario's path.
   std::filesystem::path writeFiles() {
-    writeText(boardPath(), board.str());
+    writeText(vehiclePath(), vehicle.str());
     writeText(scenarioPath(), scenario.str());
     return scenarioPath();
   }
   [[nodiscard]] std::filesystem::path scenarioPath() const { return dir / "scenario.toml"; }
-  [[nodiscard]] std::filesystem::path boardPath() const { return dir / "board.toml"; }
+  [[nodiscard]] std::filesystem::path vehiclePath() const { return dir / "vehicle.toml"; }
 
   TempDir dir;
   TomlText scenario = paperScenario();
-  TomlText board = paperBoard();
+  TomlText vehicle = paperVehicle();
 };
 
 /// SPEC §6: one line that names the file, the field (quoted, full dotted path), the offending value and what is

@@ -100,10 +100,10 @@ TEST_F(FunnelSimCli, NanGainIsRefusedWithStatusTwoAndOneLine) {
 }
 
 TEST_F(FunnelSimCli, NegativeMassIsRefusedWithStatusTwoAndOneLine) {
-  board.set("[vehicle]", "mass_kg", "-0.8");
+  vehicle.set("[vehicle]", "mass_kg", "-0.8");
   const CliResult r = runScenario();
   expectRefusedOnOneLine(r);
-  EXPECT_THAT(r.err, AllOf(HasSubstr(boardPath().string()), HasSubstr("'vehicle.mass_kg'"), HasSubstr("-0.8")));
+  EXPECT_THAT(r.err, AllOf(HasSubstr(vehiclePath().string()), HasSubstr("'vehicle.mass_kg'"), HasSubstr("-0.8")));
 }
 
 TEST_F(FunnelSimCli, InitialErrorOutsideTheFunnelIsRefusedWithStatusTwoAndOneLine) {

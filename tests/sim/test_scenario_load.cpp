@@ -1,4 +1,4 @@
-// Bad board and scenario files are refused by loadScenario/loadBoard with one ConfigError line naming the file,
+// Bad vehicle and scenario files are refused by loadScenario/loadVehicle with one ConfigError line naming the file,
 // the full dotted field, the value and what is allowed (SPEC §6).
 
 #include <gmock/gmock.h>
@@ -38,15 +38,15 @@ std::string configErrorOf(const std::function<void()>& load) {
 
 class ScenarioFile : public test::ScenarioFiles {
  protected:
-  /// Writes both files and loads the scenario (and through it the board); returns the error line.
+  /// Writes both files and loads the scenario (and through it the vehicle); returns the error line.
   std::string scenarioError() {
     const std::filesystem::path file = writeFiles();
     return configErrorOf([&] { (void)loadScenario(file); });
   }
-  /// Writes both files and loads the board alone; returns the error line.
+  /// Writes both files and loads the vehicle alone; returns the error line.
   std::string boardError() {
     writeFiles();
-    return configErrorOf([&] { (void)loadBoard(boardPath()); });
+    return configErrorOf([&] { (void)loadVehicle(vehiclePath()); });
   }
 };
 
@@ -58,7 +58,7 @@ TEST(PaperScenario, LoadsWithTheReferenceRunsValues) {
   EXPECT_EQ(sc.name, "paper");
   EXPECT_DOUBLE_EQ(sc.duration_s, 80.0);
   EXPECT_EQ(sc.task.rate_hz, 1000U);
-  EXPECT_EQ(sc.board.name, "paper_quad");
+  EXPECT_EQ(sc.vehicle.name, "paper_quad");
   EXPECT_DOUBLE_EQ(sc.plant.mass_kg, 0.8);
   ASSERT_EQ(sc.faults.steps.size(), 1U);
   EXPECT_DOUBLE_EQ(sc.faults.steps[0].time_s, 40.0);
@@ -75,7 +75,7 @@ TEST(PaperScenario, LoadsWithTheReferenceRunsValues) {
 TEST_F(ScenarioFile, UneditedCopiesLoad) {
   const std::filesystem::path file = writeFiles();
   EXPECT_NO_THROW((void)loadScenario(file));
-  EXPECT_NO_THROW((void)loadBoard(boardPath()));
+  EXPECT_NO_THROW((void)loadVehicle(vehiclePath()));
 }
 
 // --- Unknown keys: named, with the keys allowed there ------------------------------------------------------------
@@ -101,8 +101,8 @@ TEST_F(ScenarioFile, UnknownKeyInChannelGainsIsRefusedListingTheAllowedKeys) {
 }
 
 TEST_F(ScenarioFile, UnknownKeyInBoardChannelGainsNamesTheBoardFile) {
-  board.set("[gains.yaw]", "k_robustness", "4.0");
-  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(boardPath(), "gains.yaw.k_robustness", "unknown key",
+  vehicle.set("[gains.yaw]", "k_robustness", "4.0");
+  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(vehiclePath(), "gains.yaw.k_robustness", "unknown key",
                                                      "allowed here:"),
                                      HasSubstr("k_robust")));
 }
@@ -146,14 +146,14 @@ TEST_F(ScenarioFile, WholeNumberWrittenAsFloatWhereAnIntegerIsExpectedIsShownAsW
 }
 
 TEST_F(ScenarioFile, InertiaWithTwoElementsIsRefused) {
-  board.set("[vehicle]", "inertia_kg_m2", "[0.082, 0.082]");
+  vehicle.set("[vehicle]", "inertia_kg_m2", "[0.082, 0.082]");
   EXPECT_THAT(scenarioError(),
-              isOneLineNaming(boardPath(), "vehicle.inertia_kg_m2", "value", "an array of 3 numbers"));
+              isOneLineNaming(vehiclePath(), "vehicle.inertia_kg_m2", "value", "an array of 3 numbers"));
 }
 
 TEST_F(ScenarioFile, ArrayOfWrongLengthIsReportedWithWhatWasGiven) {
   // "value an array is not allowed (expected an array of 3 numbers ...)" does not say what is wrong with it.
-  board.set("[vehicle]", "inertia_kg_m2", "[0.082, 0.082]");
+  vehicle.set("[vehicle]", "inertia_kg_m2", "[0.082, 0.082]");
   EXPECT_THAT(scenarioError(), AnyOf(HasSubstr("2 element"), HasSubstr("0.082, 0.082")));
 }
 
@@ -178,8 +178,8 @@ TEST_F(ScenarioFile, InfiniteGainIsRefused) {
 }
 
 TEST_F(ScenarioFile, InfiniteBoardGainIsRefused) {
-  board.set("[gains.roll]", "k_s", "+inf");
-  EXPECT_THAT(scenarioError(), isOneLineNaming(boardPath(), "gains.roll.k_s", "value inf", "a finite number > 0"));
+  vehicle.set("[gains.roll]", "k_s", "+inf");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(vehiclePath(), "gains.roll.k_s", "value inf", "a finite number > 0"));
 }
 
 TEST_F(ScenarioFile, MinusInfiniteInitialPositionIsRefused) {
@@ -197,8 +197,8 @@ TEST_F(ScenarioFile, NanInitialVelocityIsRefused) {
 // --- Physical values out of range ---------------------------------------------------------------------------
 
 TEST_F(ScenarioFile, NegativeMassIsRefused) {
-  board.set("[vehicle]", "mass_kg", "-0.8");
-  EXPECT_THAT(scenarioError(), isOneLineNaming(boardPath(), "vehicle.mass_kg", "-0.8", "a finite number > 0"));
+  vehicle.set("[vehicle]", "mass_kg", "-0.8");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(vehiclePath(), "vehicle.mass_kg", "-0.8", "a finite number > 0"));
 }
 
 TEST_F(ScenarioFile, NegativeMassOfTheTruePlantIsRefused) {
@@ -207,24 +207,24 @@ TEST_F(ScenarioFile, NegativeMassOfTheTruePlantIsRefused) {
 }
 
 TEST_F(ScenarioFile, NegativeInertiaElementIsRefused) {
-  board.set("[vehicle]", "inertia_kg_m2", "[0.082, -0.5, 0.149]");
+  vehicle.set("[vehicle]", "inertia_kg_m2", "[0.082, -0.5, 0.149]");
   EXPECT_THAT(scenarioError(),
-              isOneLineNaming(boardPath(), "vehicle.inertia_kg_m2", "element 1 value -0.5", "a finite number > 0"));
+              isOneLineNaming(vehiclePath(), "vehicle.inertia_kg_m2", "element 1 value -0.5", "a finite number > 0"));
 }
 
 TEST_F(ScenarioFile, ZeroArmLengthIsRefused) {
-  board.set("[vehicle]", "arm_m", "0");
-  EXPECT_THAT(scenarioError(), isOneLineNaming(boardPath(), "vehicle.arm_m", "value 0 ", "a finite number > 0"));
+  vehicle.set("[vehicle]", "arm_m", "0");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(vehiclePath(), "vehicle.arm_m", "value 0 ", "a finite number > 0"));
 }
 
 TEST_F(ScenarioFile, NegativeThrustCoefficientIsRefused) {
-  board.set("[vehicle]", "thrust_coeff", "-0.5");
-  EXPECT_THAT(scenarioError(), isOneLineNaming(boardPath(), "vehicle.thrust_coeff", "-0.5", "a finite number > 0"));
+  vehicle.set("[vehicle]", "thrust_coeff", "-0.5");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(vehiclePath(), "vehicle.thrust_coeff", "-0.5", "a finite number > 0"));
 }
 
 TEST_F(ScenarioFile, RefusedValueIsShownAsWrittenWithoutBinaryRoundingNoise) {
   // 2e-6 has no exact binary form; printing it with 17 digits gives -1.9999999999999999e-06.
-  board.set("[vehicle]", "thrust_coeff", "-2e-6");
+  vehicle.set("[vehicle]", "thrust_coeff", "-2e-6");
   EXPECT_THAT(scenarioError(), AllOf(AnyOf(HasSubstr("value -2e-06 "), HasSubstr("value -2e-6 ")),
                                      Not(HasSubstr("99999"))));
 }
@@ -235,12 +235,12 @@ TEST_F(ScenarioFile, ZeroFunnelRateIsRefused) {
 }
 
 TEST_F(ScenarioFile, NegativeFunnelRateIsRefused) {
-  board.set("[gains.pitch]", "rate", "-3.0");
-  EXPECT_THAT(scenarioError(), isOneLineNaming(boardPath(), "gains.pitch.rate", "-3", "a finite number > 0"));
+  vehicle.set("[gains.pitch]", "rate", "-3.0");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(vehiclePath(), "gains.pitch.rate", "-3", "a finite number > 0"));
 }
 
 TEST_F(ScenarioFile, FinalFunnelWidthAboveInitialWidthIsRefused) {
-  scenario.set("[gains.x]", "delta_inf", "3.0");  // delta0 = 2 on the board
+  scenario.set("[gains.x]", "delta_inf", "3.0");  // delta0 = 2 in the vehicle file
   EXPECT_THAT(scenarioError(), isOneLineNaming(scenarioPath(), "gains.x.delta_inf", "3", "<= delta0 = 2"));
 }
 
@@ -257,8 +257,8 @@ TEST_F(ScenarioFile, GammaOfOneIsRefused) {
 }
 
 TEST_F(ScenarioFile, GammaOfZeroIsRefused) {
-  board.set("[gains.yaw]", "gamma", "0.0");
-  EXPECT_THAT(scenarioError(), isOneLineNaming(boardPath(), "gains.yaw.gamma", "value 0 ", "(0, 1)"));
+  vehicle.set("[gains.yaw]", "gamma", "0.0");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(vehiclePath(), "gains.yaw.gamma", "value 0 ", "(0, 1)"));
 }
 
 TEST_F(ScenarioFile, FaultEfficiencyAboveOneIsRefused) {
@@ -280,21 +280,21 @@ TEST_F(ScenarioFile, FaultWithThreeEfficienciesIsRefused) {
 }
 
 TEST_F(ScenarioFile, ZeroEfficiencyEstimateIsRefused) {
-  board.set("[rotors]", "efficiency_estimate", "[1.0, 0.0, 1.0, 1.0]");
+  vehicle.set("[rotors]", "efficiency_estimate", "[1.0, 0.0, 1.0, 1.0]");
   EXPECT_THAT(scenarioError(),
-              isOneLineNaming(boardPath(), "rotors.efficiency_estimate", "element 1 value 0 ", "(0, 1]"));
+              isOneLineNaming(vehiclePath(), "rotors.efficiency_estimate", "element 1 value 0 ", "(0, 1]"));
 }
 
 TEST_F(ScenarioFile, MaximumRotorSpeedBelowMinimumIsRefused) {
-  board.set("[rotors]", "omega_min_rad_s", "1500.0");  // omega_max_rad_s = 1400
+  vehicle.set("[rotors]", "omega_min_rad_s", "1500.0");  // omega_max_rad_s = 1400
   EXPECT_THAT(scenarioError(),
-              isOneLineNaming(boardPath(), "rotors.omega_max_rad_s", "1400", "> omega_min_rad_s = 1500"));
+              isOneLineNaming(vehiclePath(), "rotors.omega_max_rad_s", "1400", "> omega_min_rad_s = 1500"));
 }
 
 TEST_F(ScenarioFile, MaximumRotorSpeedEqualToMinimumIsRefused) {
-  board.set("[rotors]", "omega_min_rad_s", "1400.0");
+  vehicle.set("[rotors]", "omega_min_rad_s", "1400.0");
   EXPECT_THAT(scenarioError(),
-              isOneLineNaming(boardPath(), "rotors.omega_max_rad_s", "1400", "> omega_min_rad_s = 1400"));
+              isOneLineNaming(vehiclePath(), "rotors.omega_max_rad_s", "1400", "> omega_min_rad_s = 1400"));
 }
 
 TEST_F(ScenarioFile, TruePlantRotorRangeBelowItsMinimumIsRefused) {
@@ -311,16 +311,16 @@ TEST_F(ScenarioFile, ZeroDurationIsRefused) {
 
 TEST_F(ScenarioFile, RotorRangeThatCannotLiftTheVehicleIsRefused) {
   // 4 b Ω² = 4 · 2e-6 · 300² = 0.72 N against m g = 0.8 · 9.81 = 7.85 N.
-  board.set("[rotors]", "omega_max_rad_s", "300.0");
+  vehicle.set("[rotors]", "omega_max_rad_s", "300.0");
   EXPECT_THAT(scenarioError(),
-              AllOf(isOneLineNaming(boardPath(), "rotors.omega_max_rad_s", "300", "cannot lift the vehicle"),
+              AllOf(isOneLineNaming(vehiclePath(), "rotors.omega_max_rad_s", "300", "cannot lift the vehicle"),
                     HasSubstr("m·g")));
 }
 
 TEST_F(ScenarioFile, LiftShortfallShowsTheThrustWithoutRoundingItToZero) {
   // 4 b Ω² = 4 · 2e-6 · 0.1² = 8e-8 N; six decimals would show it as 0.000000 N.
-  board.set("[rotors]", "omega_max_rad_s", "0.1");
-  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(boardPath(), "rotors.omega_max_rad_s", "0.1",
+  vehicle.set("[rotors]", "omega_max_rad_s", "0.1");
+  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(vehiclePath(), "rotors.omega_max_rad_s", "0.1",
                                                      "cannot lift the vehicle"),
                                      Not(HasSubstr("= 0.000000 N"))));
 }
@@ -341,8 +341,8 @@ TEST_F(ScenarioFile, UnknownSwitchingNameIsRefused) {
 }
 
 TEST_F(ScenarioFile, UnknownSwitchingNameOnTheBoardIsRefused) {
-  board.set("[controller]", "switching", "\"Sign\"");
-  EXPECT_THAT(scenarioError(), isOneLineNaming(boardPath(), "controller.switching", "\"Sign\"",
+  vehicle.set("[controller]", "switching", "\"Sign\"");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(vehiclePath(), "controller.switching", "\"Sign\"",
                                                "one of \"sign\", \"sat\", \"tanh\""));
 }
 
@@ -373,8 +373,8 @@ TEST_F(ScenarioFile, ControlRateWhosePeriodIsNotWholeMicrosecondsIsRefused) {
 }
 
 TEST_F(ScenarioFile, BoardControlRateWhosePeriodIsNotWholeMicrosecondsIsRefused) {
-  board.set("[controller]", "control_rate_hz", "999");
-  EXPECT_THAT(scenarioError(), isOneLineNaming(boardPath(), "controller.control_rate_hz", "value 999 ",
+  vehicle.set("[controller]", "control_rate_hz", "999");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(vehiclePath(), "controller.control_rate_hz", "value 999 ",
                                                "whole number of microseconds"));
 }
 
@@ -387,10 +387,10 @@ TEST_F(ScenarioFile, ControlRateAboveTheMaximumIsRefused) {
 // --- Files that are missing, unreadable or not TOML --------------------------------------------------------------
 
 TEST_F(ScenarioFile, MissingBoardFileIsRefusedNamingThePathTried) {
-  scenario.set("[scenario]", "board", "\"no_such_board.toml\"");
+  scenario.set("[scenario]", "vehicle", "\"no_such_vehicle.toml\"");
   EXPECT_THAT(scenarioError(),
-              AllOf(isOneLineNaming(scenarioPath(), "scenario.board", "\"no_such_board.toml\"", "a board file"),
-                    HasSubstr((dir / "no_such_board.toml").string()), HasSubstr("does not exist")));
+              AllOf(isOneLineNaming(scenarioPath(), "scenario.vehicle", "\"no_such_vehicle.toml\"", "a vehicle file"),
+                    HasSubstr((dir / "no_such_vehicle.toml").string()), HasSubstr("does not exist")));
 }
 
 TEST_F(ScenarioFile, MissingScenarioFileIsRefusedNamingIt) {
@@ -400,8 +400,8 @@ TEST_F(ScenarioFile, MissingScenarioFileIsRefusedNamingIt) {
 }
 
 TEST_F(ScenarioFile, MissingBoardFileGivenDirectlyIsRefusedNamingIt) {
-  const std::filesystem::path absent = dir / "absent_board.toml";
-  EXPECT_THAT(configErrorOf([&] { (void)loadBoard(absent); }),
+  const std::filesystem::path absent = dir / "absent_vehicle.toml";
+  EXPECT_THAT(configErrorOf([&] { (void)loadVehicle(absent); }),
               AllOf(Not(HasSubstr("\n")), StartsWith(absent.string() + ":"), HasSubstr("cannot read")));
 }
 
@@ -423,9 +423,9 @@ TEST_F(ScenarioFile, MalformedScenarioIsRefusedWithLineAndColumn) {
 }
 
 TEST_F(ScenarioFile, MalformedBoardIsRefusedWithItsPathLineAndColumn) {
-  board.append("[vehicle");  // unterminated header on the last line
+  vehicle.append("[vehicle");  // unterminated header on the last line
   const std::string message = scenarioError();
-  EXPECT_THAT(message, AllOf(Not(HasSubstr("\n")), StartsWith(boardPath().string() + ":"),
+  EXPECT_THAT(message, AllOf(Not(HasSubstr("\n")), StartsWith(vehiclePath().string() + ":"),
                              HasSubstr("not valid TOML")));
   EXPECT_THAT(message, ContainsRegex(":[0-9]+:[0-9]+: not valid TOML"));
 }

@@ -12,7 +12,7 @@ namespace {
 using control::ChannelGains;
 using control::ControllerConfig;
 
-/// Fallback for a field: none when the section is required (board files), the current value otherwise
+/// Fallback for a field: none when the section is required (vehicle files), the current value otherwise
 /// (scenario overrides).
 struct Fill {
   bool required;
@@ -33,7 +33,7 @@ std::array<double, 3> toDouble(const std::array<float, 3>& v) {
 
 using task::ConfigRule;
 
-/// How a [vehicle]/[rotors] table is read. A board's is the controller's model as well as the plant: its
+/// How a [vehicle]/[rotors] table is read. A vehicle file's is the controller's model as well as the plant: its
 /// ranges are task::validateConfig()'s, checked there on the model (here only the types). A scenario's [plant]
 /// is the true vehicle alone, a host fact: its ranges are checked here.
 enum class VehicleTable : std::uint8_t { Model, TruePlant };
@@ -280,43 +280,40 @@ double Scenario::onsetS() const {
   return onset;
 }
 
-BoardConfig loadBoard(const std::filesystem::path& file) {
+VehicleConfig loadVehicle(const std::filesystem::path& file) {
   const toml::table root = parseTomlFile(file.string());
   TableReader top(root, "", file.string());
-  BoardConfig board{};
-  board.source = file;
+  VehicleConfig config{};
+  config.source = file;
   const Fill all{true};
 
-  TableReader meta = required(top, "board", "a [board] table with name");
-  board.name = meta.text("name");
-  meta.text("description", "");
-  meta.finish();
-
-  TableReader vehicle = required(top, "vehicle", "a [vehicle] table");
-  readVehicle(vehicle, board.vehicle, all, VehicleTable::Model);
+  TableReader vehicle = required(top, "vehicle", "a [vehicle] table with name");
+  config.name = vehicle.text("name");
+  vehicle.text("description", "");
+  readVehicle(vehicle, config.plant, all, VehicleTable::Model);
   vehicle.finish();
 
   TableReader rotors = required(top, "rotors", "a [rotors] table");
-  readRotorRange(rotors, board.vehicle, all, VehicleTable::Model);
+  readRotorRange(rotors, config.plant, all, VehicleTable::Model);
   const std::array<double, 4> estimate =
       rotors.numbers<4>("efficiency_estimate", validatedBy(ConfigRule::HalfOpenUnit));
   rotors.finish();
-  applyVehicle(board.vehicle, estimate, board.task.controller);
+  applyVehicle(config.plant, estimate, config.task.controller);
 
   TableReader limits = required(top, "limits", "a [limits] table");
-  readLimits(limits, board.task.controller, all);
+  readLimits(limits, config.task.controller, all);
   TableReader controller = required(top, "controller", "a [controller] table");
-  readControllerSettings(controller, board.task, all);
-  readAllGains(top, board.task.controller, all);
+  readControllerSettings(controller, config.task, all);
+  readAllGains(top, config.task.controller, all);
   if (std::optional<TableReader> failsafe = top.table("failsafe")) {
-    readFailsafe(*failsafe, board.task.sensor_limits);
+    readFailsafe(*failsafe, config.task.sensor_limits);
   }
   top.finish();
   // The ranges of everything above that the controller holds: the firmware's rules, on its float values.
-  if (const task::ConfigCheck check = task::validateConfig(board.task); !check.ok()) {
+  if (const task::ConfigCheck check = task::validateConfig(config.task); !check.ok()) {
     throw ConfigError(configCheckLine(file.string(), check, &root));
   }
-  return board;
+  return config;
 }
 
 Scenario loadScenario(const std::filesystem::path& file) {
@@ -327,22 +324,23 @@ Scenario loadScenario(const std::filesystem::path& file) {
   sc.source = file;
   const Fill overrides{false};
 
-  TableReader meta = required(top, "scenario", "a [scenario] table with name, board and duration_s");
+  TableReader meta = required(top, "scenario", "a [scenario] table with name, vehicle and duration_s");
   sc.name = meta.text("name");
   sc.description = meta.text("description", "");
-  const std::string board_ref = meta.text("board");
-  const std::filesystem::path board_path = file.parent_path() / board_ref;
-  if (!std::filesystem::is_regular_file(board_path)) {
-    meta.fail("board", "value \"" + board_ref + "\" is not allowed (expected a board file, relative to the scenario; " +
-                           board_path.string() + " does not exist)");
+  const std::string vehicle_ref = meta.text("vehicle");
+  const std::filesystem::path vehicle_path = file.parent_path() / vehicle_ref;
+  if (!std::filesystem::is_regular_file(vehicle_path)) {
+    meta.fail("vehicle", "value \"" + vehicle_ref +
+                             "\" is not allowed (expected a vehicle file, relative to the scenario; " +
+                             vehicle_path.string() + " does not exist)");
   }
   sc.duration_s = meta.number("duration_s", Range{0.0, 1e6, true, false, "a duration in (0, 1e6] s"});
   sc.plant_substeps = static_cast<int>(meta.integer("plant_substeps", 1, 64, 4));
   meta.finish();
 
-  sc.board = loadBoard(board_path);
-  sc.task = sc.board.task;
-  sc.plant = sc.board.vehicle;
+  sc.vehicle = loadVehicle(vehicle_path);
+  sc.task = sc.vehicle.task;
+  sc.plant = sc.vehicle.plant;
 
   if (std::optional<TableReader> controller = top.table("controller")) {
     readControllerSettings(*controller, sc.task, overrides);

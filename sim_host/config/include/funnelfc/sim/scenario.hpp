@@ -11,23 +11,23 @@
 
 namespace funnelfc::sim {
 
-/// A board configuration: the vehicle as the controller models it, its limits and gains, and the rate.
-struct BoardConfig {
+/// A vehicle file: the vehicle as the controller models it, its limits and gains, and the control rate.
+struct VehicleConfig {
   std::string name;
   std::filesystem::path source;
   task::TaskConfig task{};  ///< trajectory left at its default; scenarios set it
-  PlantParams vehicle{};    ///< the same vehicle in double, the plant's default
+  PlantParams plant{};      ///< the same vehicle in double: the plant, unless a scenario's [plant] changes it
 };
 
-/// One simulation run: board, true plant, initial state, reference, faults and disturbances.
+/// One simulation run: vehicle, true plant, initial state, reference, faults and disturbances.
 struct Scenario {
   std::string name;
   std::string description;
   std::filesystem::path source;
-  BoardConfig board;
+  VehicleConfig vehicle;  ///< the vehicle file named by the scenario
   double duration_s = 10.0;
   int plant_substeps = 4;
-  task::TaskConfig task{};   ///< the board's configuration with the scenario's overrides and trajectory
+  task::TaskConfig task{};   ///< the vehicle's configuration with the scenario's overrides and trajectory
   PlantParams plant{};       ///< the true plant
   PlantState initial{};
   EfficiencySchedule faults; ///< true rotor efficiency over time
@@ -36,10 +36,10 @@ struct Scenario {
   [[nodiscard]] double onsetS() const;
 };
 
-/// Loads a board file; throws ConfigError with one line naming the field, the value and what is allowed.
-[[nodiscard]] BoardConfig loadBoard(const std::filesystem::path& file);
+/// Loads a vehicle file; throws ConfigError with one line naming the field, the value and what is allowed.
+[[nodiscard]] VehicleConfig loadVehicle(const std::filesystem::path& file);
 
-/// Loads a scenario file and the board it names (a path relative to the scenario file).
+/// Loads a scenario file and the vehicle file it names (a path relative to the scenario file).
 [[nodiscard]] Scenario loadScenario(const std::filesystem::path& file);
 
 /// Name of a switching function as used in files and on the command line ("sign", "sat", "tanh").

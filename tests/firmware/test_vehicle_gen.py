@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""tools/board_gen.py: the paper quad and the paper scenario's reference become a header with a constexpr
+"""tools/vehicle_gen.py: the paper quad and the paper scenario's reference become a header with a constexpr
 TaskConfig; a file that does not parse (type, unknown key, missing table, not TOML) is refused with one line that
 names the field, and no header is written. Values that break a rule are the firmware's to refuse: they fail the
 image's build (tests/firmware/CMakeLists.txt, firmware.vehicle.*)."""
@@ -11,8 +11,8 @@ import tempfile
 import unittest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-GEN = os.path.join(ROOT, "tools", "board_gen.py")
-PAPER = os.path.join(ROOT, "board_configs", "paper_quad", "board.toml")
+GEN = os.path.join(ROOT, "tools", "vehicle_gen.py")
+PAPER = os.path.join(ROOT, "board_configs", "paper_quad", "vehicle.toml")
 SCENARIO = os.path.join(ROOT, "sim_host", "scenarios", "paper.toml")
 
 
@@ -20,7 +20,7 @@ def generate(toml_text=None, path=None, scenario_text=None, with_rate=False):
     with tempfile.TemporaryDirectory() as tmp:
         src = path
         if toml_text is not None:
-            src = os.path.join(tmp, "board.toml")
+            src = os.path.join(tmp, "vehicle.toml")
             with open(src, "w", encoding="utf-8") as f:
                 f.write(toml_text)
         scenario = SCENARIO

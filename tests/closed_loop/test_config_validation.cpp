@@ -13,6 +13,7 @@
 
 #include "funnelfc/hal/concepts.hpp"
 #include "funnelfc/sim/config_reader.hpp"
+#include "funnelfc/task/config_fingerprint.hpp"
 #include "funnelfc/task/config_validation.hpp"
 #include "funnelfc/task/control_task.hpp"
 
@@ -254,6 +255,40 @@ TEST(ConfigKey, MatchesOnlyItsOwnDottedName) {
   static_assert(flat.is("vehicle.mass_kg"));
   EXPECT_FALSE(flat.is("vehicle..mass_kg"));
   EXPECT_FALSE(ConfigKey{}.is(""));
+}
+
+// --- The fingerprint of what a task flies ----------------------------------------------------------------------
+
+static_assert(fingerprintOf(TaskConfig{}) == fingerprintOf(TaskConfig{}));
+
+TEST(ConfigFingerprint, EachSectionChangesWithItsOwnFieldsOnly) {
+  const ConfigFingerprint base = fingerprintOf(TaskConfig{});
+  auto changed = [&](const Edit& edit) {
+    TaskConfig c{};
+    edit(c);
+    return fingerprintOf(c);
+  };
+  const ConfigFingerprint gain = changed([](TaskConfig& c) { c.controller.gains[5].boundary = 0.06F; });
+  EXPECT_NE(gain.gains, base.gains);
+  EXPECT_EQ(gain.vehicle, base.vehicle);
+  EXPECT_EQ(gain.reference, base.reference);
+  EXPECT_NE(gain.whole(), base.whole());
+  const ConfigFingerprint rate = changed([](TaskConfig& c) { c.rate_hz = 500; });
+  EXPECT_EQ(rate.rate_hz, 500U);
+  EXPECT_EQ(rate.gains, base.gains);
+  EXPECT_NE(rate.whole(), base.whole());
+  EXPECT_NE(changed([](TaskConfig& c) { c.trajectory.axes[2].offset = 1.0F; }).reference, base.reference);
+  EXPECT_NE(changed([](TaskConfig& c) { c.controller.mixer.efficiency[3] = 0.9F; }).vehicle, base.vehicle);
+  EXPECT_NE(changed([](TaskConfig& c) { c.controller.limits.torque_max[2] = 0.6F; }).limits, base.limits);
+  EXPECT_NE(changed([](TaskConfig& c) { c.position_divider = 2; }).settings, base.settings);
+  EXPECT_NE(changed([](TaskConfig& c) { c.sensor_limits.stale_timeout_us = 5; }).failsafe, base.failsafe);
+}
+
+TEST(ConfigFingerprint, FloatsCountByTheirBits) {
+  const ConfigFingerprint plus = fingerprintOf(TaskConfig{});
+  TaskConfig c{};
+  c.trajectory.axes[0].phase = -0.0F;  // == 0.0F, other bits
+  EXPECT_NE(fingerprintOf(c).reference, plus.reference);
 }
 
 // --- The control task refuses what breaks a rule ---------------------------------------------------------------

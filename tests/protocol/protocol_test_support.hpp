@@ -182,11 +182,12 @@ inline std::uint32_t rejectedCandidates(const protocol::DecoderCounters& c) {
 inline DecodeResult referenceDecode(const Bytes& s, const protocol::DecoderConfig& config) {
   DecodeResult r;
   protocol::DecoderCounters& c = r.counters;
-  const std::array<bool, 3> accepted = {config.accept_sensor, config.accept_motor, config.accept_telemetry};
-  const std::array<std::uint32_t, 3> step = {std::max(config.sensor_step, 1U), std::max(config.motor_step, 1U),
-                                             std::max(config.telemetry_step, 1U)};
-  std::array<std::uint32_t, 3> previous{};
-  std::array<bool, 3> has_previous{};
+  const std::array<bool, 4> accepted = {config.accept_sensor, config.accept_motor, config.accept_telemetry,
+                                        config.accept_hello};
+  const std::array<std::uint32_t, 4> step = {std::max(config.sensor_step, 1U), std::max(config.motor_step, 1U),
+                                             std::max(config.telemetry_step, 1U), std::max(config.hello_step, 1U)};
+  std::array<std::uint32_t, 4> previous{};
+  std::array<bool, 4> has_previous{};
   std::size_t delivered_bytes = 0;
   const std::size_t n = s.size();
   std::size_t pos = 0;
@@ -204,7 +205,7 @@ inline DecodeResult referenceDecode(const Bytes& s, const protocol::DecoderConfi
       ++c.version_errors;
       continue;
     }
-    if (available > 3 && (s[p + 3] < 1 || s[p + 3] > 3 || !accepted[s[p + 3] - 1U])) {
+    if (available > 3 && (s[p + 3] < 1 || s[p + 3] > 4 || !accepted[s[p + 3] - 1U])) {
       ++c.type_errors;
       continue;
     }

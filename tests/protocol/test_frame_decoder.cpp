@@ -39,6 +39,12 @@ Bytes frameOfType(FrameType type, std::uint32_t sequence, std::uint64_t variant 
       f.thrust_n = 7.5F;
       return encoded(f, sequence);
     }
+    case FrameType::Hello: {
+      protocol::HelloFrame f;
+      f.rate_hz = 1000;
+      f.gains = static_cast<std::uint32_t>(variant);
+      return encoded(f, sequence);
+    }
   }
   return {};
 }
@@ -299,14 +305,15 @@ void expectHeaderEditRejected(FrameType type, std::size_t offset, std::uint8_t v
   EXPECT_EQ(r.counters.bytes_discarded, bad.size());
 }
 
+// (Version 1 is the protocol before HELLO: its frames are refused as well.)
 TEST(FrameDecoder, WrongVersionIsRejectedAndTheNextFrameDelivered) {
-  expectHeaderEditRejected(FrameType::Motor, 2, 2, &protocol::DecoderCounters::version_errors);
+  expectHeaderEditRejected(FrameType::Motor, 2, 1, &protocol::DecoderCounters::version_errors);
   expectHeaderEditRejected(FrameType::Telemetry, 2, 0, &protocol::DecoderCounters::version_errors);
 }
 
 TEST(FrameDecoder, UnknownTypeIsRejectedAndTheNextFrameDelivered) {
   expectHeaderEditRejected(FrameType::Sensor, 3, 0, &protocol::DecoderCounters::type_errors);
-  expectHeaderEditRejected(FrameType::Sensor, 3, 4, &protocol::DecoderCounters::type_errors);
+  expectHeaderEditRejected(FrameType::Sensor, 3, 5, &protocol::DecoderCounters::type_errors);
   expectHeaderEditRejected(FrameType::Motor, 3, 0xFF, &protocol::DecoderCounters::type_errors);
 }
 

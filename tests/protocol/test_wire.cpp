@@ -128,12 +128,46 @@ TEST(WireFrames, SizesAreAsDocumented) {
 
 TEST(WireFrames, HeaderIsSyncVersionTypeSequenceAndLengthInLittleEndian) {
   const Bytes f = encoded(protocol::MotorFrame{}, kSequence);
-  const Bytes expected_header = {0xA5, 0x5A, 0x01, 0x02, 0x01, 0x02, 0x03, 0x04, 52, 0x00};
+  const Bytes expected_header = {0xA5, 0x5A, 0x02, 0x02, 0x01, 0x02, 0x03, 0x04, 52, 0x00};
   EXPECT_EQ(Bytes(f.begin(), f.begin() + 10), expected_header);
   EXPECT_EQ(encoded(protocol::SensorFrame{}, 1)[3], 1U);
   EXPECT_EQ(encoded(protocol::TelemetryFrame{}, 1)[3], 3U);
   const Bytes t = encoded(protocol::TelemetryFrame{}, 1);
   EXPECT_EQ(t[8] | t[9] << 8U, 300);
+}
+
+TEST(WireFrames, HelloCarriesTheConfigFingerprintAtTheDocumentedOffsetsAndSurvivesTheWire) {
+  const protocol::HelloFrame hello{1000, 0x11111111, 0x22222222, 0x33333333, 0x44444444, 0x55555555, 0x66666666,
+                                   0x77777777};
+  const Bytes f = encoded(hello, 0);
+  ASSERT_EQ(f.size(), protocol::kHelloFrameBytes);
+  EXPECT_EQ(f.size(), 70U);
+  EXPECT_EQ(f[3], 4U);
+  EXPECT_EQ(f[8] | f[9] << 8U, 56);
+  const std::uint8_t* p = f.data() + protocol::kHeaderBytes;
+  EXPECT_EQ(le32(p + 0), 1000U);
+  EXPECT_EQ(le32(p + 12), 0x33333333U);  // gains
+  EXPECT_EQ(le32(p + 24), 0x66666666U);  // reference
+  EXPECT_EQ(le32(p + 28), 0x77777777U);  // whole
+  for (std::size_t i = 32; i < 56; ++i) {
+    EXPECT_EQ(p[i], 0U) << "reserved byte " << i;
+  }
+  protocol::FrameDecoder d(protocol::kHostReceiver);
+  bool delivered = false;
+  for (const std::uint8_t b : f) {
+    delivered = d.push(b);
+  }
+  ASSERT_TRUE(delivered);
+  const std::optional<protocol::HelloFrame> back = d.helloFrame();
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(back->gains, hello.gains);
+  EXPECT_EQ(back->whole, hello.whole);
+  EXPECT_FALSE(d.motorFrame().has_value());
+  // The firmware's receiver does not take it.
+  protocol::FrameDecoder firmware(protocol::kFirmwareReceiver);
+  for (const std::uint8_t b : f) {
+    EXPECT_FALSE(firmware.push(b));
+  }
 }
 
 TEST(WireFrames, CrcIsZlibsCrc32FromVersionThroughPayloadInLittleEndian) {

@@ -115,6 +115,19 @@ constexpr void visitPayload(Io& io, F& f) {
   io.field(f.efficiency);
 }
 
+template <typename Io, FrameOf<HelloFrame> F>
+constexpr void visitPayload(Io& io, F& f) {
+  io.field(f.rate_hz);
+  io.field(f.vehicle);
+  io.field(f.limits);
+  io.field(f.gains);
+  io.field(f.settings);
+  io.field(f.failsafe);
+  io.field(f.reference);
+  io.field(f.whole);
+  io.reserved(24);
+}
+
 template <typename Io, FrameOf<MotorFrame> F>
 constexpr void visitPayload(Io& io, F& f) {
   io.field(f.mode);
@@ -176,6 +189,7 @@ consteval std::size_t describedPayloadBytes() {
 static_assert(describedPayloadBytes<SensorFrame>() == kSensorPayloadBytes);
 static_assert(describedPayloadBytes<MotorFrame>() == kMotorPayloadBytes);
 static_assert(describedPayloadBytes<TelemetryFrame>() == kTelemetryPayloadBytes);
+static_assert(describedPayloadBytes<HelloFrame>() == kHelloPayloadBytes);
 
 template <typename Frame>
 struct FrameTraits;
@@ -190,6 +204,10 @@ struct FrameTraits<MotorFrame> {
 template <>
 struct FrameTraits<TelemetryFrame> {
   static constexpr FrameType type = FrameType::Telemetry;
+};
+template <>
+struct FrameTraits<HelloFrame> {
+  static constexpr FrameType type = FrameType::Hello;
 };
 
 template <typename Frame>
@@ -223,13 +241,14 @@ Frame decodePayload(const std::uint8_t* payload) {
 
 // Types by index (type − 1).
 constexpr std::array<std::size_t, kFrameTypeCount> kFrameBytesOf = {kSensorFrameBytes, kMotorFrameBytes,
-                                                                    kTelemetryFrameBytes};
+                                                                    kTelemetryFrameBytes, kHelloFrameBytes};
 constexpr std::array<std::size_t, kFrameTypeCount> kPayloadBytesOf = {kSensorPayloadBytes, kMotorPayloadBytes,
-                                                                      kTelemetryPayloadBytes};
+                                                                      kTelemetryPayloadBytes, kHelloPayloadBytes};
 // End checks run longest frame first: when frames of two types end at the same byte, the one that began first
 // wins and the other lies inside it.
-constexpr std::array<std::size_t, kFrameTypeCount> kLongestFirst = {2, 0, 1};
-static_assert(kFrameBytesOf[2] > kFrameBytesOf[0] && kFrameBytesOf[0] > kFrameBytesOf[1]);
+constexpr std::array<std::size_t, kFrameTypeCount> kLongestFirst = {2, 0, 3, 1};
+static_assert(kFrameBytesOf[2] > kFrameBytesOf[0] && kFrameBytesOf[0] > kFrameBytesOf[3] &&
+              kFrameBytesOf[3] > kFrameBytesOf[1]);
 
 /// Bytes a type's CRC covers: version through payload.
 constexpr std::size_t crcWindowBytes(std::size_t frame_bytes) { return frame_bytes - 2 - kCrcBytes; }
@@ -284,7 +303,7 @@ consteval RollingTables makeRollingTables() {
   return t;
 }
 
-constexpr RollingTables kRolling = makeRollingTables();  // 3 KiB of flash
+constexpr RollingTables kRolling = makeRollingTables();  // 4 KiB of flash
 
 // Candidate verdicts in status_: none, the first check that failed, or a header that passed / a CRC that failed
 // for a frame of type index i (the type matters: each type's frame ends elsewhere).
@@ -396,12 +415,16 @@ std::size_t encode(const TelemetryFrame& frame, std::uint32_t sequence, std::spa
   return encodeFrame(frame, sequence, out);
 }
 
+std::size_t encode(const HelloFrame& frame, std::uint32_t sequence, std::span<std::uint8_t> out) {
+  return encodeFrame(frame, sequence, out);
+}
+
 // --- Decoder -----------------------------------------------------------------------------------------------------
 
 FrameDecoder::FrameDecoder(const DecoderConfig& config)
     : config_(config),
-      accepted_{config.accept_sensor, config.accept_motor, config.accept_telemetry},
-      step_{config.sensor_step, config.motor_step, config.telemetry_step} {
+      accepted_{config.accept_sensor, config.accept_motor, config.accept_telemetry, config.accept_hello},
+      step_{config.sensor_step, config.motor_step, config.telemetry_step, config.hello_step} {
   window_ = kHeaderBytes;  // a candidate's header is judged before its first byte is settled
   for (std::size_t i = 0; i < kFrameTypeCount; ++i) {
     step_[i] = step_[i] == 0 ? 1 : step_[i];
@@ -680,6 +703,13 @@ std::optional<TelemetryFrame> FrameDecoder::telemetryFrame() const {
     return std::nullopt;
   }
   return decodePayload<TelemetryFrame>(frameBytes().data() + kHeaderBytes);
+}
+
+std::optional<HelloFrame> FrameDecoder::helloFrame() const {
+  if (frame_size_ == 0 || frame_.type != FrameType::Hello) {
+    return std::nullopt;
+  }
+  return decodePayload<HelloFrame>(frameBytes().data() + kHeaderBytes);
 }
 
 }  // namespace funnelfc::protocol

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The processor-in-the-loop (PIL) wire protocol, version 1: the frames the host simulator and the firmware image
+/// The processor-in-the-loop (PIL) wire protocol, version 2: the frames the host simulator and the firmware image
 /// exchange over a UART in lockstep, their encoder, and a streaming decoder. Firmware code: no heap, no
 /// exceptions, fixed sizes; shared by the image and the host.
 ///
@@ -12,8 +12,8 @@
 ///
 ///     offset  field            type   value
 ///          0  sync             2 × u8 0xA5 0x5A
-///          2  version          u8     kProtocolVersion = 1
-///          3  type             u8     1 SENSOR (host → firmware), 2 MOTOR, 3 TELEMETRY (firmware → host)
+///          2  version          u8     kProtocolVersion = 2
+///          3  type             u8     1 SENSOR (host → firmware), 2 MOTOR, 3 TELEMETRY, 4 HELLO (firmware → host)
 ///          4  sequence         u32    SENSOR: the host's period counter, 1 for the first period, +1 per frame.
 ///                                     MOTOR and TELEMETRY: the sequence of the SENSOR frame they answer.
 ///          8  payload_length   u16    the fixed payload size of the type (anything else is a rejected frame)
@@ -38,6 +38,10 @@
 ///    200 accel_cmd_m_s2 3 × f32, 212 thrust_n f32, 216 torque_nm 3 × f32, 228 rotor_speed_rad_s 4 × f32,
 ///    244 normalized 4 × f32, 260 efficiency 4 × f32, 276 funnel_events u32, 280 saturated_steps u32,
 ///    284 telemetry_drops u32, 288 exec_max_ns u32, 292 exec_last_ns u32, 296 overruns u32
+/// HELLO payload, 56 bytes (frame 70), sent once at boot with sequence 0 before the boot MOTOR and TELEMETRY:
+///      0 rate_hz u32, 4 vehicle u32, 8 limits u32, 12 gains u32, 16 settings u32, 20 failsafe u32,
+///     24 reference u32, 28 whole u32 (task::ConfigFingerprint of the configuration the image flies),
+///     32 reserved 24 × u8
 ///
 /// Reserved bytes are sent as zero and ignored on receipt. Field values (command, mode, failsafe_reason) are
 /// delivered as received: the decoder checks the framing, the receiver checks the meaning.
@@ -55,11 +59,11 @@ namespace funnelfc::protocol {
 
 inline constexpr std::uint8_t kSyncByte0 = 0xA5;
 inline constexpr std::uint8_t kSyncByte1 = 0x5A;
-inline constexpr std::uint8_t kProtocolVersion = 1;
+inline constexpr std::uint8_t kProtocolVersion = 2;
 
 /// What a frame carries; the value is the `type` byte.
-enum class FrameType : std::uint8_t { Sensor = 1, Motor = 2, Telemetry = 3 };
-inline constexpr std::size_t kFrameTypeCount = 3;
+enum class FrameType : std::uint8_t { Sensor = 1, Motor = 2, Telemetry = 3, Hello = 4 };
+inline constexpr std::size_t kFrameTypeCount = 4;
 
 /// What a TELEMETRY frame answers: whether the task ran a step for it (a row of telemetry.csv) or not.
 enum class AnswerKind : std::uint8_t {
@@ -83,14 +87,18 @@ inline constexpr std::size_t kFrameOverheadBytes = kHeaderBytes + kCrcBytes;
 inline constexpr std::size_t kSensorPayloadBytes = 76;
 inline constexpr std::size_t kMotorPayloadBytes = 52;
 inline constexpr std::size_t kTelemetryPayloadBytes = 300;
+inline constexpr std::size_t kHelloPayloadBytes = 56;
 
 inline constexpr std::size_t kSensorFrameBytes = kFrameOverheadBytes + kSensorPayloadBytes;        // 90
 inline constexpr std::size_t kMotorFrameBytes = kFrameOverheadBytes + kMotorPayloadBytes;          // 66
 inline constexpr std::size_t kTelemetryFrameBytes = kFrameOverheadBytes + kTelemetryPayloadBytes;  // 314
+inline constexpr std::size_t kHelloFrameBytes = kFrameOverheadBytes + kHelloPayloadBytes;          // 70
 inline constexpr std::size_t kMaxFrameBytes = kTelemetryFrameBytes;  ///< the longest frame of any type
 inline constexpr std::size_t kMinFrameBytes = kMotorFrameBytes;      ///< the shortest frame of any type
 
-static_assert(kSensorFrameBytes == 90 && kMotorFrameBytes == 66 && kTelemetryFrameBytes == 314);
+static_assert(kSensorFrameBytes == 90 && kMotorFrameBytes == 66 && kTelemetryFrameBytes == 314 &&
+              kHelloFrameBytes == 70);
+static_assert(kMinFrameBytes <= kHelloFrameBytes && kHelloFrameBytes <= kMaxFrameBytes);
 static_assert(kMaxFrameBytes >= kSensorFrameBytes && kMaxFrameBytes >= kMotorFrameBytes);
 static_assert(kMinFrameBytes <= kSensorFrameBytes && kMinFrameBytes <= kTelemetryFrameBytes);
 
@@ -103,6 +111,8 @@ constexpr std::size_t payloadBytes(FrameType type) {
       return kMotorPayloadBytes;
     case FrameType::Telemetry:
       return kTelemetryPayloadBytes;
+    case FrameType::Hello:
+      return kHelloPayloadBytes;
   }
   return 0;
 }
@@ -174,6 +184,19 @@ struct TelemetryFrame {
   std::uint32_t overruns = 0;      ///< hal::LoopStats::overruns
 };
 
+/// HELLO (firmware → host, once at boot): what the image flies, as task::ConfigFingerprint (the protocol does not
+/// depend on the task: the fields are plain values).
+struct HelloFrame {
+  std::uint32_t rate_hz = 0;  ///< the control rate [Hz]
+  std::uint32_t vehicle = 0;
+  std::uint32_t limits = 0;
+  std::uint32_t gains = 0;
+  std::uint32_t settings = 0;
+  std::uint32_t failsafe = 0;
+  std::uint32_t reference = 0;
+  std::uint32_t whole = 0;  ///< all of the above in one value
+};
+
 static_assert(std::is_trivially_copyable_v<SensorFrame>);
 static_assert(std::is_trivially_copyable_v<MotorFrame>);
 static_assert(std::is_trivially_copyable_v<TelemetryFrame>);
@@ -196,6 +219,8 @@ static_assert(std::is_trivially_copyable_v<TelemetryFrame>);
 [[nodiscard]] std::size_t encode(const MotorFrame& frame, std::uint32_t sequence, std::span<std::uint8_t> out);
 /// Encodes @p frame; returns kTelemetryFrameBytes, or 0 when @p out is too short.
 [[nodiscard]] std::size_t encode(const TelemetryFrame& frame, std::uint32_t sequence, std::span<std::uint8_t> out);
+/// Encodes @p frame; returns kHelloFrameBytes, or 0 when @p out is too short.
+[[nodiscard]] std::size_t encode(const HelloFrame& frame, std::uint32_t sequence, std::span<std::uint8_t> out);
 
 // --- Decoder -----------------------------------------------------------------------------------------------------
 
@@ -214,9 +239,11 @@ struct DecoderConfig {
   bool accept_sensor = true;  ///< a frame of a type not accepted is rejected as a type error
   bool accept_motor = true;
   bool accept_telemetry = true;
+  bool accept_hello = true;
   std::uint32_t sensor_step = 1;  ///< expected sequence increment per frame of the type (0 is taken as 1)
   std::uint32_t motor_step = 1;
   std::uint32_t telemetry_step = 1;
+  std::uint32_t hello_step = 1;
   /// false: every valid frame is delivered with its SequenceCheck (the caller decides); the next frame of the type
   /// is expected after the first frame, an InOrder or a Gap one (not after a Duplicate or Reordered one).
   /// true: only InOrder frames are delivered, and only they move the expectation on; any other is withheld and
@@ -226,11 +253,17 @@ struct DecoderConfig {
 
 /// The firmware's receiver: SENSOR frames only, and only in sequence, so that a lost, repeated or late frame
 /// never reaches the control chain.
-inline constexpr DecoderConfig kFirmwareReceiver{
-    .accept_sensor = true, .accept_motor = false, .accept_telemetry = false, .reject_out_of_order = true};
-/// The host's receiver: MOTOR and TELEMETRY frames, sequence reported per frame.
-inline constexpr DecoderConfig kHostReceiver{
-    .accept_sensor = false, .accept_motor = true, .accept_telemetry = true, .reject_out_of_order = false};
+inline constexpr DecoderConfig kFirmwareReceiver{.accept_sensor = true,
+                                                .accept_motor = false,
+                                                .accept_telemetry = false,
+                                                .accept_hello = false,
+                                                .reject_out_of_order = true};
+/// The host's receiver: MOTOR, TELEMETRY and HELLO frames, sequence reported per frame.
+inline constexpr DecoderConfig kHostReceiver{.accept_sensor = false,
+                                            .accept_motor = true,
+                                            .accept_telemetry = true,
+                                            .accept_hello = true,
+                                            .reject_out_of_order = false};
 
 /// What a FrameDecoder has counted since it was made. Counters wrap modulo 2³².
 ///
@@ -318,6 +351,7 @@ class FrameDecoder {
   [[nodiscard]] std::optional<SensorFrame> sensorFrame() const;
   [[nodiscard]] std::optional<MotorFrame> motorFrame() const;
   [[nodiscard]] std::optional<TelemetryFrame> telemetryFrame() const;
+  [[nodiscard]] std::optional<HelloFrame> helloFrame() const;
 
   [[nodiscard]] const DecoderCounters& counters() const { return counters_; }
   /// Bytes taken but not yet settled (at most the longest accepted frame).

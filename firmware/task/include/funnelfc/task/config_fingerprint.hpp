@@ -1,0 +1,146 @@
+#pragma once
+/// @file
+/// A fingerprint of what a task flies: FNV-1a (32 bit) over the fields of a TaskConfig in a fixed order, floats
+/// by their bit patterns, integers little-endian, one value per section so that a mismatch can say where it
+/// lies. `constexpr`: a generated image knows its own at compile time, the host computes the same from a
+/// scenario (funnel-sim --pil refuses an image that flies another configuration).
+
+#include <array>
+#include <bit>
+#include <cstdint>
+
+#include "funnelfc/task/task_config.hpp"
+
+namespace funnelfc::task {
+
+/// The fingerprint of a configuration by section, and its rate.
+struct ConfigFingerprint {
+  std::uint32_t rate_hz = 0;    ///< the control rate itself [Hz]
+  std::uint32_t vehicle = 0;    ///< VehicleModel and MixerConfig (geometry, coefficients, rotor range, ρ̂)
+  std::uint32_t limits = 0;     ///< ControlLimits
+  std::uint32_t gains = 0;      ///< the six ChannelGains
+  std::uint32_t settings = 0;   ///< ChannelSettings, command filter, position divider
+  std::uint32_t failsafe = 0;   ///< SensorLimits
+  std::uint32_t reference = 0;  ///< Trajectory
+
+  /// All sections and the rate in one value.
+  [[nodiscard]] constexpr std::uint32_t whole() const;
+  [[nodiscard]] constexpr bool operator==(const ConfigFingerprint&) const = default;
+};
+
+namespace detail {
+
+/// FNV-1a, 32 bit, fed little-endian words.
+class Fnv32 {
+ public:
+  constexpr void u8(std::uint8_t v) {
+    state_ ^= v;
+    state_ *= 16777619U;
+  }
+  constexpr void u32(std::uint32_t v) {
+    for (unsigned shift = 0; shift < 32U; shift += 8U) {
+      u8(static_cast<std::uint8_t>(v >> shift));
+    }
+  }
+  constexpr void f32(float v) { u32(std::bit_cast<std::uint32_t>(v)); }
+  template <std::size_t N>
+  constexpr void f32s(const std::array<float, N>& v) {
+    for (const float x : v) {
+      f32(x);
+    }
+  }
+  [[nodiscard]] constexpr std::uint32_t value() const { return state_; }
+
+ private:
+  std::uint32_t state_ = 2166136261U;
+};
+
+}  // namespace detail
+
+constexpr std::uint32_t ConfigFingerprint::whole() const {
+  detail::Fnv32 h;
+  for (const std::uint32_t v : {rate_hz, vehicle, limits, gains, settings, failsafe, reference}) {
+    h.u32(v);
+  }
+  return h.value();
+}
+
+/// The fingerprint of @p c (fields in declaration order, section by section).
+[[nodiscard]] constexpr ConfigFingerprint fingerprintOf(const TaskConfig& c) {
+  const control::ControllerConfig& cc = c.controller;
+  ConfigFingerprint f{};
+  f.rate_hz = c.rate_hz;
+  {
+    detail::Fnv32 h;
+    h.f32(cc.vehicle.mass_kg);
+    h.f32(cc.vehicle.gravity);
+    h.f32s(cc.vehicle.inertia);
+    h.f32s(cc.vehicle.linear_drag);
+    h.f32s(cc.vehicle.angular_drag);
+    h.f32(cc.mixer.arm_m);
+    h.f32(cc.mixer.thrust_coeff);
+    h.f32(cc.mixer.drag_torque_coeff);
+    h.f32(cc.mixer.omega_min);
+    h.f32(cc.mixer.omega_max);
+    h.f32s(cc.mixer.efficiency);
+    f.vehicle = h.value();
+  }
+  {
+    detail::Fnv32 h;
+    h.f32s(cc.limits.accel_max);
+    h.f32s(cc.limits.torque_max);
+    h.f32(cc.limits.tilt_max_rad);
+    h.f32(cc.limits.min_vertical_accel);
+    f.limits = h.value();
+  }
+  {
+    detail::Fnv32 h;
+    for (const control::ChannelGains& g : cc.gains) {
+      h.f32(g.funnel.delta0);
+      h.f32(g.funnel.delta_inf);
+      h.f32(g.funnel.rate);
+      h.f32(g.alpha);
+      h.f32(g.beta);
+      h.f32(g.gamma);
+      h.f32(g.k_s);
+      h.f32(g.k_robust);
+      h.f32(g.boundary);
+    }
+    f.gains = h.value();
+  }
+  {
+    detail::Fnv32 h;
+    h.u8(static_cast<std::uint8_t>(cc.settings.switching));
+    h.f32(cc.settings.epsilon);
+    h.f32(cc.settings.funnel_guard);
+    h.f32(cc.settings.recovery_ratio);
+    h.u8(cc.settings.widen_initial_funnel ? 1U : 0U);
+    h.f32(cc.filter_natural_frequency);
+    h.f32(cc.filter_damping);
+    h.u32(c.position_divider);
+    f.settings = h.value();
+  }
+  {
+    detail::Fnv32 h;
+    h.f32(c.sensor_limits.max_position_m);
+    h.f32(c.sensor_limits.max_speed_m_s);
+    h.f32(c.sensor_limits.max_tilt_rad);
+    h.f32(c.sensor_limits.max_rate_rad_s);
+    h.u32(c.sensor_limits.stale_timeout_us);
+    f.failsafe = h.value();
+  }
+  {
+    detail::Fnv32 h;
+    for (const control::AxisTrajectory& a : c.trajectory.axes) {
+      h.f32(a.offset);
+      h.f32(a.slope);
+      h.f32(a.amplitude);
+      h.f32(a.omega);
+      h.f32(a.phase);
+    }
+    f.reference = h.value();
+  }
+  return f;
+}
+
+}  // namespace funnelfc::task

@@ -2,19 +2,56 @@
 // frame per period answered by one MOTOR and one TELEMETRY frame (sim_host/pil, firmware/protocol).
 
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <cstdio>
+#include <tuple>
 #include <string>
 #include <vector>
 
 #include "funnelfc/pil/pil_link.hpp"
 #include "funnelfc/protocol/wire.hpp"
 #include "funnelfc/sim/config_reader.hpp"
+#include "funnelfc/task/config_fingerprint.hpp"
 #include "run_core.hpp"
 
 namespace funnelfc::sim::detail {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+std::string hex(std::uint32_t v) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "0x%08x", v);
+  return buf;
+}
+
+/// What differs between the configuration the image announced in its HELLO and the scenario's, or empty.
+std::string fingerprintMismatch(const protocol::HelloFrame& image, const task::ConfigFingerprint& scenario) {
+  std::string out;
+  auto add = [&out](const std::string& what) { out += (out.empty() ? "" : "; ") + what; };
+  if (image.rate_hz != scenario.rate_hz) {
+    add("control rate differs: image " + std::to_string(image.rate_hz) + " Hz, scenario " +
+        std::to_string(scenario.rate_hz) + " Hz");
+  }
+  const std::array<std::tuple<const char*, std::uint32_t, std::uint32_t>, 6> sections = {{
+      {"vehicle", image.vehicle, scenario.vehicle},
+      {"limits", image.limits, scenario.limits},
+      {"gains", image.gains, scenario.gains},
+      {"settings", image.settings, scenario.settings},
+      {"failsafe", image.failsafe, scenario.failsafe},
+      {"reference", image.reference, scenario.reference},
+  }};
+  for (const auto& [name, in_image, in_scenario] : sections) {
+    if (in_image != in_scenario) {
+      add(std::string(name) + " differ: image " + hex(in_image) + ", scenario " + hex(in_scenario));
+    }
+  }
+  if (out.empty() && image.whole != scenario.whole()) {
+    add("fingerprint differs: image " + hex(image.whole) + ", scenario " + hex(scenario.whole()));
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -45,6 +82,11 @@ RunMetrics runPil(const Scenario& sc, const RunOptions& opt, const task::TaskCon
     link.emplace(link_options);
   } catch (const std::runtime_error& e) {
     throw RunError(std::string("--pil: ") + e.what());
+  }
+  // The image flies its built-in configuration: refuse a scenario that describes another one.
+  if (const std::string mismatch = fingerprintMismatch(link->hello(), task::fingerprintOf(cfg)); !mismatch.empty()) {
+    throw RunError("--pil: the image flies another configuration than " + sc.source.string() + " (" + mismatch +
+                   ")");
   }
 
   std::vector<std::uint64_t> exchange_ns;

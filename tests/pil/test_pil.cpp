@@ -22,6 +22,7 @@
 #include "funnelfc/protocol/crc32.hpp"
 #include "funnelfc/sim/plant.hpp"
 #include "funnelfc/sim/scenario.hpp"
+#include "funnelfc/task/config_fingerprint.hpp"
 #include "funnelfc/task/control_task.hpp"
 
 namespace funnelfc::pil {
@@ -119,6 +120,22 @@ std::string startError(const PilOptions& o) {
     return e.what();
   }
   return "";
+}
+
+TEST(PilLink, TheImageAnnouncesTheFingerprintOfThePaperConfigurationItFlies) {
+  // GIVEN the image built from the paper quad and the paper scenario's reference
+  PilLink link(options());
+  // THEN its HELLO carries what the host computes of the same files
+  const task::ConfigFingerprint expected = task::fingerprintOf(paper().task);
+  const protocol::HelloFrame& hello = link.hello();
+  EXPECT_EQ(hello.rate_hz, 1000U);
+  EXPECT_EQ(hello.vehicle, expected.vehicle);
+  EXPECT_EQ(hello.limits, expected.limits);
+  EXPECT_EQ(hello.gains, expected.gains);
+  EXPECT_EQ(hello.settings, expected.settings);
+  EXPECT_EQ(hello.failsafe, expected.failsafe);
+  EXPECT_EQ(hello.reference, expected.reference);
+  EXPECT_EQ(hello.whole, expected.whole());
 }
 
 TEST(PilImage, ArmsFromArmFrameAndAnswersEveryStepWithOneMotorAndOneTelemetryFrameOfItsSequence) {
@@ -428,9 +445,9 @@ TEST(PilLink, CapturesEveryByteInBothDirections) {
     }
   }
   EXPECT_EQ(std::filesystem::file_size(o.capture_to_firmware), 6U * protocol::kSensorFrameBytes);
-  // The hello and six answers.
+  // The HELLO frame, the boot MOTOR and TELEMETRY pair and six answers.
   EXPECT_EQ(std::filesystem::file_size(o.capture_from_firmware),
-            7U * (protocol::kMotorFrameBytes + protocol::kTelemetryFrameBytes));
+            protocol::kHelloFrameBytes + 7U * (protocol::kMotorFrameBytes + protocol::kTelemetryFrameBytes));
   std::filesystem::remove(o.capture_to_firmware);
   std::filesystem::remove(o.capture_from_firmware);
 }

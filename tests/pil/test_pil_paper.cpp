@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -133,6 +134,60 @@ TEST(PilRun, SettingsTheImageCannotFollowAreRefusedWithOneLine) {
   EXPECT_EQ(missing.status, 2);
   EXPECT_EQ(lines(missing.err).size(), 1U) << missing.err;
   EXPECT_NE(missing.err.find("no such file"), std::string::npos) << missing.err;
+  std::filesystem::remove_all(dir);
+}
+
+/// The paper scenario with @p replace_old replaced by @p replace_new and @p extra appended, written to @p file.
+void writePaperVariant(const std::filesystem::path& file, const std::string& replace_old,
+                       const std::string& replace_new, const std::string& extra) {
+  std::string text = fileText(kPaper);
+  const std::string board_line = "board = \"../../board_configs/paper_quad/board.toml\"";
+  text.replace(text.find(board_line), board_line.size(),
+               "board = \"" + std::string(FUNNELFC_SOURCE_DIR) + "/board_configs/paper_quad/board.toml\"");
+  if (!replace_old.empty()) {
+    ASSERT_NE(text.find(replace_old), std::string::npos) << replace_old;
+    text.replace(text.find(replace_old), replace_old.size(), replace_new);
+  }
+  std::ofstream(file) << text << extra;
+}
+
+TEST(PilRun, AScenarioTheImageDoesNotFlyIsRefusedInOneLineNamingWhatDiffers) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("funnelfc_pil_fingerprint_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  struct Case {
+    const char* name;
+    std::string old_text, new_text, extra;
+    std::string named;  // what the line must say differs
+  };
+  const std::vector<Case> cases = {
+      {"another_gain", "", "", "\n[gains.x]\nalpha = 2.0\n", "(gains differ: image 0x"},
+      {"another_rate", "", "", "\n[controller]\ncontrol_rate_hz = 500\n",
+       "(control rate differs: image 1000 Hz, scenario 500 Hz)"},
+      {"another_reference", "offset = 1.0\nslope = 0.1", "offset = 1.5\nslope = 0.1", "", "(reference differ: image 0x"},
+  };
+  for (const Case& c : cases) {
+    const std::filesystem::path file = dir / (std::string(c.name) + ".toml");
+    writePaperVariant(file, c.old_text, c.new_text, c.extra);
+    const auto start = std::chrono::steady_clock::now();
+
+    const CliResult r = runTool(FUNNEL_SIM_EXE, {"--scenario", file.string(), "--pil", kPilImage.string(), "--quiet"},
+                                dir);
+
+    const auto took = std::chrono::steady_clock::now() - start;
+    EXPECT_EQ(r.status, 2) << c.name << ": " << r.err;
+    EXPECT_EQ(lines(r.err).size(), 1U) << r.err;
+    EXPECT_NE(r.err.find("--pil: the image flies another configuration than " + file.string()), std::string::npos)
+        << r.err;
+    EXPECT_NE(r.err.find(c.named), std::string::npos) << r.err;
+    EXPECT_LT(took, std::chrono::seconds(10)) << c.name;
+  }
+  // The scenario the image was built from is accepted: the same fingerprint (a 0.1 s run).
+  const std::filesystem::path same = dir / "same.toml";
+  writePaperVariant(same, "duration_s = 80.0", "duration_s = 0.1", "");
+  const CliResult ok = runTool(FUNNEL_SIM_EXE, {"--scenario", same.string(), "--pil", kPilImage.string(), "--quiet"},
+                               dir);
+  EXPECT_EQ(ok.status, 0) << ok.err;
   std::filesystem::remove_all(dir);
 }
 

@@ -5,16 +5,16 @@
 /// exactly one MOTOR and one TELEMETRY frame that carry its sequence.
 ///
 /// The board bundle (pil_board.hpp) takes its sample and its clock from the frame, so controller time is the
-/// host's plant time, as in SITL. The configuration is the vehicle's (generated from its TOML) at the vehicle's
-/// control_rate_hz, the rate SITL runs (not the board's control timer, which this image does not use), with the
-/// paper scenario's reference.
+/// host's plant time, as in SITL. The configuration is vehicle::kTaskConfig: the vehicle's (generated from its
+/// TOML, at its control_rate_hz, as SITL runs) with the reference of the board's scenario (FUNNELFC_SCENARIO).
 ///
 /// Commands: ARM sets the sample and arms the task; STEP sets the sample and runs one period; DISARM disarms and
 /// runs one period (motors stopped); any other value is counted as a rejected frame and answered with the
 /// current state, the task untouched. Only frames the decoder delivers (in sequence, CRC good) reach the task.
 ///
-/// At boot, once the UART is up, the image sends one MOTOR and one TELEMETRY frame with sequence 0 (disarmed,
-/// counters zero): the hello that tells the host it may start sending.
+/// At boot, once the UART is up, the image sends one HELLO frame with the fingerprint of the configuration it flies
+/// (task::fingerprintOf, computed at compile time), then one MOTOR and one TELEMETRY frame with sequence 0
+/// (disarmed, counters zero): the hello that tells the host it may start sending.
 ///
 /// The UART's receive interrupt moves each byte into a ring; the main loop decodes, answers (a blocking write of
 /// each frame: in lockstep nothing else waits), and sleeps in WFI when there is nothing left. Spinning on the
@@ -34,6 +34,7 @@
 #include "funnelfc/app/pil_board.hpp"
 #include "funnelfc/hal/stm32/cortex_m.hpp"
 #include "funnelfc/protocol/wire.hpp"
+#include "funnelfc/task/config_fingerprint.hpp"
 #include "funnelfc/task/control_task.hpp"
 
 namespace funnelfc::app {
@@ -175,6 +176,11 @@ extern "C" [[noreturn]] void funnelfcAppMain() {
     failEarly("pil", "configure", static_cast<unsigned>(e));
   }
   g_rx.start(kRxPriority);
+  constexpr task::ConfigFingerprint kFingerprint = task::fingerprintOf(vehicle::kTaskConfig);
+  constexpr protocol::HelloFrame kHello{kFingerprint.rate_hz,  kFingerprint.vehicle,  kFingerprint.limits,
+                                        kFingerprint.gains,    kFingerprint.settings, kFingerprint.failsafe,
+                                        kFingerprint.reference, kFingerprint.whole()};
+  send(protocol::encode(kHello, 0, g_tx));
   answer(0, 0, protocol::AnswerKind::Hello);
 
   for (;;) {

@@ -177,7 +177,8 @@ void PilLink::start() {
   };
   bool motor = false;
   bool telemetry = false;
-  while (!(motor && telemetry)) {
+  bool hello = false;
+  while (!(motor && telemetry && hello)) {
     const Wait w = nextFrame(deadline);
     if (w == Wait::Closed) {
       throw std::runtime_error("PIL image " + options_.image.string() + ": " + qemuGoneLine() + printed());
@@ -189,6 +190,10 @@ void PilLink::start() {
     const protocol::FrameInfo& info = decoder_.frame();
     motor = motor || (info.sequence == 0 && info.type == protocol::FrameType::Motor);
     telemetry = telemetry || (info.sequence == 0 && info.type == protocol::FrameType::Telemetry);
+    if (const std::optional<protocol::HelloFrame> h = decoder_.helloFrame(); h && info.sequence == 0) {
+      hello_ = *h;
+      hello = true;
+    }
   }
   started_ = true;
   decoder_ = protocol::FrameDecoder(protocol::kHostReceiver);  // counters from the first exchange on

@@ -74,6 +74,8 @@ class PilLink {
   bool waitUnsolicited(Answer& out, std::chrono::milliseconds timeout);
 
   [[nodiscard]] const protocol::DecoderCounters& hostCounters() const;  ///< the host decoder's (kHostReceiver)
+  /// The image's HELLO frame: the fingerprint of the configuration it flies (task::fingerprintOf).
+  [[nodiscard]] const protocol::HelloFrame& hello() const { return hello_; }
   [[nodiscard]] std::uint32_t lastSequence() const;
   [[nodiscard]] const std::string& error() const;
 
@@ -108,6 +110,7 @@ class PilLink {
   std::string qemu_output_;    // what QEMU printed (bounded)
   std::string startup_text_;   // what the image sent before its hello (bounded)
   bool started_ = false;       // the hello has arrived
+  protocol::HelloFrame hello_{};  // the image's HELLO frame
   std::FILE* capture_to_ = nullptr;
   std::FILE* capture_from_ = nullptr;
 

@@ -2,7 +2,10 @@
 // frame per period answered by one MOTOR and one TELEMETRY frame (sim_host/pil, firmware/protocol).
 
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <cstdio>
+#include <tuple>
 #include <string>
 #include <vector>
 
@@ -12,11 +15,45 @@
 #include "funnelfc/pil/image_task.hpp"
 #include "funnelfc/sim/run_core.hpp"
 #include "funnelfc/sim/runner.hpp"
+#include "funnelfc/task/config_fingerprint.hpp"
 
 namespace funnelfc::pil {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+std::string hex(std::uint32_t v) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "0x%08x", v);
+  return buf;
+}
+
+/// What differs between the configuration the image announced in its HELLO and the scenario's, or empty.
+std::string fingerprintMismatch(const protocol::HelloFrame& image, const task::ConfigFingerprint& scenario) {
+  std::string out;
+  auto add = [&out](const std::string& what) { out += (out.empty() ? "" : "; ") + what; };
+  if (image.rate_hz != scenario.rate_hz) {
+    add("control rate differs: image " + std::to_string(image.rate_hz) + " Hz, scenario " +
+        std::to_string(scenario.rate_hz) + " Hz");
+  }
+  const std::array<std::tuple<const char*, std::uint32_t, std::uint32_t>, 6> sections = {{
+      {"vehicle", image.vehicle, scenario.vehicle},
+      {"limits", image.limits, scenario.limits},
+      {"gains", image.gains, scenario.gains},
+      {"settings", image.settings, scenario.settings},
+      {"failsafe", image.failsafe, scenario.failsafe},
+      {"reference", image.reference, scenario.reference},
+  }};
+  for (const auto& [name, in_image, in_scenario] : sections) {
+    if (in_image != in_scenario) {
+      add(std::string(name) + " differ: image " + hex(in_image) + ", scenario " + hex(in_scenario));
+    }
+  }
+  if (out.empty() && image.whole != scenario.whole()) {
+    add("fingerprint differs: image " + hex(image.whole) + ", scenario " + hex(scenario.whole()));
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -55,6 +92,11 @@ sim::RunMetrics ImageTask::fly(const sim::Scenario& sc, const sim::RunOptions& o
     link.emplace(link_options);
   } catch (const std::runtime_error& e) {
     throw RunError(std::string("--pil: ") + e.what());
+  }
+  // The image flies its built-in configuration: refuse a scenario that describes another one.
+  if (const std::string mismatch = fingerprintMismatch(link->hello(), task::fingerprintOf(cfg)); !mismatch.empty()) {
+    throw RunError("--pil: the image flies another configuration than " + sc.source.string() + " (" + mismatch +
+                   ")");
   }
 
   std::vector<std::uint64_t> exchange_ns;

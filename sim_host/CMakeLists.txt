@@ -8,6 +8,12 @@ find_package(Threads REQUIRED)
 add_library(funnelfc_text INTERFACE)
 target_include_directories(funnelfc_text INTERFACE text/include)
 
+# The plant's truth of a control period, the record the sinks get beside the task's snapshot (header only; the
+# DDS edge sees it without the rest of funnelfc_sim).
+add_library(funnelfc_plant_truth INTERFACE)
+target_include_directories(funnelfc_plant_truth INTERFACE truth/include)
+target_link_libraries(funnelfc_plant_truth INTERFACE funnelfc_hal)
+
 add_library(funnelfc_sim STATIC
   src/config_reader.cpp
   src/environment.cpp
@@ -21,7 +27,7 @@ add_library(funnelfc_sim STATIC
   src/scenario.cpp)
 target_include_directories(funnelfc_sim PUBLIC include)
 target_link_libraries(funnelfc_sim
-  PUBLIC funnelfc_task funnelfc_hal_host funnelfc_text tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads
+  PUBLIC funnelfc_task funnelfc_hal_host funnelfc_text funnelfc_plant_truth tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE funnelfc_dds funnelfc_protocol funnelfc_pil funnelfc_host_flags)
 
 add_executable(funnel-sim apps/funnel_sim.cpp)

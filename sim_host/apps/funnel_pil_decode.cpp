@@ -2,21 +2,34 @@
 // corrupt) with the protocol's FrameDecoder and writes its TELEMETRY frames as telemetry.csv, in the SITL
 // runner's format, then prints one summary line with the decoder's counters.
 //
+// A capture holds no plant truth: the wire carries only what the firmware knows (protocol version 2 on). The
+// truth columns (rho1..rho4) are written as nan, unless --truth names the run's own telemetry.csv (the host pairs
+// each TELEMETRY frame with its truth of the period): then each decoded row takes the truth of the host's row with
+// the same t_s, and the summary says how many rows found one.
+//
 // Exit status: 0 at least one TELEMETRY frame was decoded (rejected frames are reported, not fatal); 1 the
 // stream holds no valid TELEMETRY frame (the CSV is written with its header only); 2 bad input (a flag, an
 // unreadable capture, an unwritable output), with one line on stderr and no CSV.
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <array>
 #include <cerrno>
+#include <charconv>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <system_error>
+#include <type_traits>
+#include <unordered_map>
+#include <vector>
 
 #include "cli.hpp"
 #include "funnelfc/protocol/wire.hpp"
@@ -33,6 +46,14 @@ constexpr int kNoTelemetry = 1;
 constexpr int kBadInput = 2;
 constexpr std::size_t kReadChunkBytes = 64 * 1024;
 
+/// What the decoder writes for the plant's truth, which no capture holds.
+constexpr funnelfc::sim::PlantTruth kNoTruth = [] {
+  funnelfc::sim::PlantTruth t;
+  t.efficiency.fill(std::numeric_limits<float>::quiet_NaN());
+  t.disturbance.fill(std::numeric_limits<float>::quiet_NaN());
+  return t;
+}();
+
 /// One line `funnel-pil-decode: <flag> '<value>': <what is wrong> (<what is allowed>)` on stderr.
 int refuse(const char* flag, const std::string& value, const std::string& what, const char* allowed) {
   std::cerr << kTool << ": " << flag << " '" << funnelfc::sim::printable(value) << "': " << what << " (" << allowed
@@ -42,8 +63,106 @@ int refuse(const char* flag, const std::string& value, const std::string& what, 
 
 std::string lastError() { return std::strerror(errno); }
 
+std::vector<std::string> cellsOf(const std::string& line) {
+  std::vector<std::string> cells;
+  std::size_t start = 0;
+  for (std::size_t comma = line.find(','); comma != std::string::npos; comma = line.find(',', start)) {
+    cells.push_back(line.substr(start, comma - start));
+    start = comma + 1;
+  }
+  cells.push_back(line.substr(start));
+  return cells;
+}
+
+/// The names of the truth's CSV columns, in the order of its fields (sim/plant_truth.hpp).
+struct TruthColumns {
+  std::vector<std::string>& names;
+  template <class T>
+  void field(const funnelfc::hal::telemetry::FieldInfo& f, const T& /*value*/) {
+    if (f.on(funnelfc::hal::telemetry::kCsv)) {
+      for (const std::string& n : cellsOf(f.csv)) {
+        names.push_back(n);
+      }
+    }
+  }
+};
+
+/// Fills the truth's CSV fields from the cells at @p columns (in TruthColumns order); false when a cell is not
+/// a number.
+struct TruthFromCells {
+  const std::vector<std::string>& cells;
+  const std::vector<std::size_t>& columns;
+  std::size_t next = 0;
+  bool ok = true;
+  template <class T>
+  void field(const funnelfc::hal::telemetry::FieldInfo& f, T& value) {
+    if (!f.on(funnelfc::hal::telemetry::kCsv)) {
+      return;
+    }
+    if constexpr (std::is_class_v<T>) {
+      for (float& element : value) {
+        ok = parse(element) && ok;
+      }
+    } else {
+      ok = parse(value) && ok;
+    }
+  }
+  bool parse(float& out) {
+    const std::string& cell = cells[columns[next++]];
+    const auto [end, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), out);
+    return ec == std::errc() && end == cell.data() + cell.size();
+  }
+};
+
+/// The plant's truth of each row of the host's telemetry.csv @p path, by the row's t_s cell; the reason in
+/// @p why when the file cannot be read or is not a telemetry.csv of this format.
+std::optional<std::unordered_map<std::string, funnelfc::sim::PlantTruth>> readTruth(const std::string& path,
+                                                                                   std::string& why) {
+  std::ifstream in(path);
+  if (!in) {
+    why = "cannot open for reading: " + lastError();
+    return std::nullopt;
+  }
+  std::string line;
+  const std::string header = funnelfc::sim::csvHeader();
+  if (!std::getline(in, line) || line + "\n" != header) {
+    why = "its first line is not the telemetry.csv header";
+    return std::nullopt;
+  }
+  const std::vector<std::string> names = cellsOf(line);
+  std::vector<std::string> truth_names;
+  const funnelfc::sim::PlantTruth probe{};
+  funnelfc::sim::visitPlantTruth(TruthColumns{truth_names}, probe);
+  std::vector<std::size_t> columns;
+  for (const std::string& n : truth_names) {
+    columns.push_back(static_cast<std::size_t>(std::find(names.begin(), names.end(), n) - names.begin()));
+  }
+  const auto time_column = static_cast<std::size_t>(std::find(names.begin(), names.end(), "t_s") - names.begin());
+  std::unordered_map<std::string, funnelfc::sim::PlantTruth> truth;
+  for (std::size_t row = 1; std::getline(in, line); ++row) {
+    const std::vector<std::string> cells = cellsOf(line);
+    funnelfc::sim::PlantTruth t = kNoTruth;
+    TruthFromCells fill{cells, columns};
+    if (cells.size() == names.size()) {
+      funnelfc::sim::visitPlantTruth(fill, t);
+    }
+    if (cells.size() != names.size() || !fill.ok) {
+      why = "row " + std::to_string(row) + " does not hold " + std::to_string(names.size()) + " cells with numbers";
+      return std::nullopt;
+    }
+    truth.emplace(cells[time_column], t);
+  }
+  return truth;
+}
+
+/// The t_s cell of a formatted row (its first).
+std::string timeCell(const char* row, std::size_t size) {
+  const std::string_view text(row, size);
+  return std::string(text.substr(0, text.find_first_of(",\n")));
+}
+
 void printSummary(std::uint64_t rows, std::uint64_t no_step, std::uint64_t motor_frames,
-                  const protocol::DecoderCounters& c) {
+                  const protocol::DecoderCounters& c, const std::string& truth_path, std::uint64_t truth_rows) {
   std::printf(
       "%s: %llu telemetry rows (%llu answers without a step skipped), %llu motor frames; frames ok %u, rejected %u (crc %u, version %u, type %u, "
       "length %u, truncated %u); out of order %u (duplicate %u, reordered %u, gap %u, missing %u); bytes discarded "
@@ -52,6 +171,11 @@ void printSummary(std::uint64_t rows, std::uint64_t no_step, std::uint64_t motor
       static_cast<unsigned long long>(motor_frames), c.frames_ok,
       c.rejected(), c.crc_errors, c.version_errors, c.type_errors, c.length_errors, c.truncated, c.out_of_order,
       c.duplicates, c.reordered, c.gaps, c.missing_sequences, c.bytes_discarded);
+  if (!truth_path.empty()) {
+    std::printf("%s: plant truth of %llu of %llu rows from %s (the others nan)\n", kTool,
+                static_cast<unsigned long long>(truth_rows), static_cast<unsigned long long>(rows),
+                funnelfc::sim::printable(truth_path).c_str());
+  }
 }
 
 }  // namespace
@@ -62,7 +186,8 @@ int main(int argc, char** argv) {
   app.footer(
       "Every TELEMETRY frame that answers a step (not the boot hello, not an ARM) becomes one row of the SITL\n"
       "runner's telemetry.csv format; corrupt, truncated and out-of-place bytes are skipped and counted in the\n"
-      "summary line.\n"
+      "summary line. The wire carries no plant truth: the truth columns (rho1..rho4) are nan, or with --truth\n"
+      "taken from the row of the same t_s in the run's own telemetry.csv (written by the host).\n"
       "Exit status: 0 at least one TELEMETRY frame decoded (rejected frames are reported, not fatal);\n"
       "1 no valid TELEMETRY frame in the capture (the CSV holds its header only); 2 bad input (a flag, an\n"
       "unreadable capture, an unwritable output), one line on stderr and no CSV.");
@@ -70,6 +195,10 @@ int main(int argc, char** argv) {
   std::string out_path;
   app.add_option("--in", in_path, "the captured byte stream of the firmware→host direction")->required();
   app.add_option("--out", out_path, "the telemetry.csv to write")->required();
+  std::string truth_path;
+  app.add_option("--truth", truth_path,
+                 "the run's own telemetry.csv: the plant's truth of each decoded row comes from its row of the "
+                 "same t_s (without it, nan)");
   if (const std::optional<int> done = funnelfc::apps::parseCommandLine(app, argc, argv, kTool)) {
     return *done;
   }
@@ -89,6 +218,16 @@ int main(int argc, char** argv) {
   if (std::filesystem::is_directory(out_path, ec)) {
     std::fclose(in);
     return refuse("--out", out_path, "is a directory", "expected a file path");
+  }
+  std::unordered_map<std::string, funnelfc::sim::PlantTruth> truth;
+  if (!truth_path.empty()) {
+    std::string why;
+    std::optional<std::unordered_map<std::string, funnelfc::sim::PlantTruth>> read = readTruth(truth_path, why);
+    if (!read) {
+      std::fclose(in);
+      return refuse("--truth", truth_path, why, "expected a telemetry.csv written by funnel-sim");
+    }
+    truth = std::move(*read);
   }
   // Written as <out>.partial and renamed at the end, like the runner's files: a failed run leaves no CSV.
   const std::string partial = out_path + ".partial";
@@ -115,6 +254,7 @@ int main(int argc, char** argv) {
   std::uint64_t rows = 0;
   std::uint64_t motor_frames = 0;
   std::uint64_t no_step = 0;  // TELEMETRY frames that answer no step
+  std::uint64_t truth_rows = 0;  // rows that found their truth in --truth
   while (true) {
     const std::size_t got = std::fread(chunk.data(), 1, chunk.size(), in);
     std::span<const std::uint8_t> rest(chunk.data(), got);
@@ -124,8 +264,15 @@ int main(int argc, char** argv) {
           ++no_step;
           continue;
         }
-        const funnelfc::sim::RecordRow row{protocol::toTelemetrySnapshot(*t), t->efficiency};
-        const std::size_t n = formatter.format(row, row_text.data(), row_text.size());
+        funnelfc::sim::RecordRow row{protocol::toTelemetrySnapshot(*t), kNoTruth};
+        std::size_t n = formatter.format(row, row_text.data(), row_text.size());
+        if (!truth.empty()) {
+          if (const auto found = truth.find(timeCell(row_text.data(), n)); found != truth.end()) {
+            row.truth = found->second;
+            n = formatter.format(row, row_text.data(), row_text.size());
+            ++truth_rows;
+          }
+        }
         std::fwrite(row_text.data(), 1, n, out);
         ++rows;
       } else if (decoder.motorFrame()) {
@@ -152,6 +299,6 @@ int main(int argc, char** argv) {
     std::filesystem::remove(partial, ec);
     return refuse("--out", out_path, "cannot rename " + partial + ": " + why, "expected a writable path");
   }
-  printSummary(rows, no_step, motor_frames, decoder.counters());
+  printSummary(rows, no_step, motor_frames, decoder.counters(), truth_path, truth_rows);
   return rows > 0 ? kDecoded : kNoTelemetry;
 }

@@ -184,7 +184,7 @@ int record(const RecordOptions& o) {
     if (link.waitForTelemetry(wait)) {
       while (!done() && link.takeTelemetry(sample)) {
         loss.add(sample.sample_sequence, sample.decimation);
-        const funnelfc::sim::RecordRow row{sample.snapshot, sample.efficiency};
+        const funnelfc::sim::RecordRow row{sample.snapshot, sample.truth};
         used += funnelfc::sim::formatCsvRow(row, buffer.data() + used, funnelfc::sim::kMaxCsvRowChars);
         if (used >= kFlushAt) {
           flush();

@@ -36,7 +36,7 @@ add_library(funnelfc_dds STATIC
   src/types.cpp)
 target_include_directories(funnelfc_dds PUBLIC include)
 target_link_libraries(funnelfc_dds
-  PUBLIC funnelfc_hal_host funnelfc_text Threads::Threads
+  PUBLIC funnelfc_hal_host funnelfc_text funnelfc_plant_truth Threads::Threads
   PRIVATE funnelfc_dds_types funnelfc_host_flags)
 
 add_executable(funnel-telemetry ${CMAKE_CURRENT_SOURCE_DIR}/../apps/funnel_telemetry.cpp)

@@ -10,6 +10,7 @@
 
 #include "funnelfc/hal/host/lockstep_board.hpp"
 #include "funnelfc/protocol/crc32.hpp"
+#include "funnelfc/protocol/telemetry_codec.hpp"
 #include "funnelfc/sim/config_reader.hpp"
 #include "funnelfc/sim/scenario.hpp"
 #include "funnelfc/task/control_task.hpp"
@@ -35,6 +36,9 @@ static_assert(sizeof(hal::SensorSnapshot) == 56, "update the flight log record f
 static_assert(sizeof(hal::MotorCommand) == 32, "update the flight log record for the new motor field");
 
 constexpr std::size_t kRecordPayloadBytes = kRecordBytes - 4;  // without its CRC
+// A record is the snapshot's fields that hal/telemetry_schema.hpp marks log, laid out by the protocol's codec.
+static_assert(protocol::telemetryBytes<hal::telemetry::kLog>() == kRecordPayloadBytes,
+              "the schema's log fields changed: update the record layout in flight_log.hpp and its version");
 constexpr std::size_t kWriteBufferBytes = 64 * 1024;
 constexpr std::uint64_t kFnvOffset = 0xcbf29ce484222325ULL;
 constexpr std::uint64_t kFnvPrime = 0x100000001b3ULL;
@@ -182,20 +186,30 @@ std::vector<std::uint8_t> encodeHeader(const FlightLogHeader& h) {
   return out;
 }
 
-/// The record without its CRC: kRecordPayloadBytes written at @p out.
-void encodePayload(const FlightLogRecord& r, std::uint8_t* out) {
-  RecordEncoder e(out);
-  e.u64(r.timestamp_us);
-  e.u32(r.step);
-  e.f32(r.time_s);
-  e.u8(static_cast<std::uint8_t>(r.mode));
-  e.u8(static_cast<std::uint8_t>(r.failsafe_reason));
-  e.u16(0);
-  writeSample(e, r.sample);
-  e.f32s(r.motors.rotor_speed_rad_s);
-  e.f32s(r.motors.normalized);
-  assert(e.end() == out + kRecordPayloadBytes);
+/// The snapshot fields a record holds.
+hal::TelemetrySnapshot snapshotFromRecord(const FlightLogRecord& r) {
+  hal::TelemetrySnapshot s{};
+  s.timestamp_us = r.timestamp_us;
+  s.step = r.step;
+  s.time_s = r.time_s;
+  s.mode = r.mode;
+  s.failsafe_reason = r.failsafe_reason;
+  s.sample_timestamp_us = r.sample.timestamp_us;
+  s.position_m = r.sample.position_m;
+  s.velocity_m_s = r.sample.velocity_m_s;
+  s.attitude_rad = r.sample.attitude_rad;
+  s.attitude_rate_rad_s = r.sample.attitude_rate_rad_s;
+  s.motors = r.motors;
+  return s;
 }
+
+/// The record of @p s without its CRC: kRecordPayloadBytes written at @p out.
+void encodePayload(const hal::TelemetrySnapshot& s, std::uint8_t* out) {
+  [[maybe_unused]] const std::size_t written = protocol::writeTelemetry<hal::telemetry::kLog>(s, out);
+  assert(written == kRecordPayloadBytes);
+}
+
+void encodePayload(const FlightLogRecord& r, std::uint8_t* out) { encodePayload(snapshotFromRecord(r), out); }
 
 /// The record without its CRC, appended to @p out.
 void encodePayload(const FlightLogRecord& r, std::vector<std::uint8_t>& out) {
@@ -338,16 +352,13 @@ FlightLogRecord parseRecord(Decoder& d, std::size_t index) {
   const std::size_t at = d.pos();
   const std::string where = "record " + std::to_string(index) + " at byte " + std::to_string(at);
   const std::uint32_t computed = crc32(d.span(at, kRecordPayloadBytes));
-  FlightLogRecord r;
-  r.timestamp_us = d.u64("record", "timestamp_us");
-  r.step = d.u32("record", "step");
-  r.time_s = d.f32("record", "time_s");
-  const std::uint8_t mode = d.u8("record", "mode");
-  const std::uint8_t reason = d.u8("record", "failsafe_reason");
-  const std::uint32_t reserved = d.u8("record", "reserved") | (std::uint32_t{d.u8("record", "reserved")} << 8U);
-  d.sample(r.sample, "record", "sample");
-  d.f32s(r.motors.rotor_speed_rad_s, "record", "rotor_speed_rad_s");
-  d.f32s(r.motors.normalized, "record", "normalized");
+  d.need(kRecordPayloadBytes, "record", "timestamp_us");
+  hal::TelemetrySnapshot s{};
+  const protocol::ReadResult read =
+      protocol::readTelemetry<hal::telemetry::kLog>(d.span(at, kRecordPayloadBytes).data(), s);
+  d.skip(read.bytes);
+  const auto mode = static_cast<std::uint8_t>(s.mode);
+  const auto reason = static_cast<std::uint8_t>(s.failsafe_reason);
   const std::uint32_t stored = d.u32("record", "crc");
   if (stored != computed) {
     d.fail("CRC mismatch in " + where + ": stored " + hex(stored, 8) + ", computed " + hex(computed, 8) +
@@ -360,12 +371,10 @@ FlightLogRecord parseRecord(Decoder& d, std::size_t index) {
   if (reason > kMaxReason) {
     d.fail(where + ": field 'failsafe_reason' value " + std::to_string(reason) + " is not allowed (expected 0..5)");
   }
-  if (reserved != 0U) {
-    d.fail(where + ": field 'reserved' value " + std::to_string(reserved) + " is not allowed (expected 0)");
+  if (!read.padding_zero) {
+    d.fail(where + ": a reserved (padding) byte is not zero (expected 0)");
   }
-  r.mode = static_cast<hal::TaskMode>(mode);
-  r.failsafe_reason = static_cast<hal::FailsafeReason>(reason);
-  return r;
+  return recordFromSnapshot(s);
 }
 
 /// Parses the trailer at the decoder's position and checks it against what was read before it.
@@ -651,9 +660,9 @@ bool FlightLogWriter::open(const std::filesystem::path& path, const FlightLogHea
   return put(head.data(), head.size());
 }
 
-bool FlightLogWriter::append(const hal::TelemetrySnapshot& snapshot) { return append(recordFromSnapshot(snapshot)); }
+bool FlightLogWriter::append(const FlightLogRecord& record) { return append(snapshotFromRecord(record)); }
 
-bool FlightLogWriter::append(const FlightLogRecord& record) {
+bool FlightLogWriter::append(const hal::TelemetrySnapshot& snapshot) {
   if (file_ == nullptr || failed_) {
     return false;
   }
@@ -662,7 +671,7 @@ bool FlightLogWriter::append(const FlightLogRecord& record) {
   const std::size_t at = buffer_.size();
   buffer_.resize(at + kRecordBytes);
   std::uint8_t* bytes = buffer_.data() + at;
-  encodePayload(record, bytes);
+  encodePayload(snapshot, bytes);
   const std::uint32_t crc = crcUpdate(kCrcInit, bytes, kRecordPayloadBytes) ^ kCrcInit;
   hash_ = fnvUpdate(hash_, bytes, kRecordPayloadBytes);
   RecordEncoder(bytes + kRecordPayloadBytes).u32(crc);

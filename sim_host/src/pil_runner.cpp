@@ -52,12 +52,10 @@ RunMetrics runPil(const Scenario& sc, const RunOptions& opt, const task::TaskCon
   exchange_ns.reserve(core.steps() + 1);
   pil::Answer answer;
   // @p step: the period, or -1 for the arming exchange (named in the message of a failed exchange).
-  auto exchange = [&](protocol::SensorCommand command, std::uint64_t now_us, const RotorArray& rho,
-                      std::int64_t step) {
+  auto exchange = [&](protocol::SensorCommand command, std::uint64_t now_us, std::int64_t step) {
     protocol::SensorFrame frame;
     frame.command = command;
     frame.sample = sampleFromPlant(core.state(), now_us);
-    frame.efficiency = toFloat(rho);
     const auto sent = Clock::now();
     if (!link->exchange(frame, answer)) {
       throw RunError("--pil: " + (step < 0 ? std::string("arming") : "step " + std::to_string(step)) + ": " +
@@ -67,7 +65,7 @@ RunMetrics runPil(const Scenario& sc, const RunOptions& opt, const task::TaskCon
         static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - sent).count()));
   };
 
-  exchange(protocol::SensorCommand::Arm, 0, core.efficiency(0.0), -1);
+  exchange(protocol::SensorCommand::Arm, 0, -1);
   if (answer.motor.mode != hal::TaskMode::Armed) {
     throw RunError(po.image.string() + ": the image did not arm (mode " + hal::taskModeName(answer.motor.mode) +
                    "): its configuration refuses the scenario's initial state");
@@ -76,11 +74,12 @@ RunMetrics runPil(const Scenario& sc, const RunOptions& opt, const task::TaskCon
   for (std::uint64_t k = 0; k < core.steps(); ++k) {
     const double t = core.time(k);
     const std::uint64_t now_us = k * period_us;
-    const RotorArray rho = core.efficiency(t);  // the frame carries it, whether or not anything is published
-    core.prepareSink(sink, rho, true);
-    exchange(protocol::SensorCommand::Step, now_us, rho, static_cast<std::int64_t>(k));
+    const RotorArray rho = core.efficiency(t);
+    core.prepareSink(sink, true);
+    exchange(protocol::SensorCommand::Step, now_us, static_cast<std::int64_t>(k));
+    // The image knows nothing of the plant's truth: the host pairs the period's TELEMETRY frame with its own.
     const hal::TelemetrySnapshot snapshot = protocol::toTelemetrySnapshot(answer.telemetry);
-    (void)sink.publish(snapshot);
+    (void)sink.publish(snapshot, core.truth(t, rho));
     core.account(snapshot, t);
     if (bus != nullptr) {
       dds::Command c;

@@ -179,42 +179,49 @@ class RowWriter {
 
 namespace {
 
+/// The csv fields of a run row, each element one cell: floats by formatFloat, integers and enumerations as
+/// decimal integers. The schema's tests fold away after inlining: the same straight-line code as a list.
+struct CsvCells {
+  RowWriter& w;
+  template <typename T>
+  void field(const hal::telemetry::FieldInfo& f, const T& value) {
+    if (!f.on(hal::telemetry::kCsv)) {
+      return;
+    }
+    if constexpr (std::is_same_v<T, float>) {
+      w.value(value);
+    } else if constexpr (std::is_enum_v<T> || std::is_integral_v<T>) {
+      w.value(static_cast<std::uint64_t>(value));
+    } else {
+      w.values(value);
+    }
+  }
+};
+
 void writeRow(RowWriter& w, const RecordRow& row) {
-  const hal::TelemetrySnapshot& s = row.snapshot;
   w.begin();
-  w.value(s.time_s);
-  w.value(static_cast<std::uint64_t>(s.mode));
-  w.values(s.position_m);
-  w.values(s.attitude_rad);
-  w.values(s.reference);
-  w.values(s.error);
-  w.values(s.delta);
-  w.values(s.xi);
-  w.values(s.surface);
-  w.values(s.accel_cmd_m_s2);
-  w.value(s.thrust_n);
-  w.values(s.torque_nm);
-  w.values(s.motors.rotor_speed_rad_s);
-  w.values(s.motors.normalized);
-  w.values(row.efficiency);
-  w.value(static_cast<std::uint64_t>(s.funnel_events));
-  w.value(static_cast<std::uint64_t>(s.funnel_event_mask));
-  w.value(static_cast<std::uint64_t>(s.saturated));
+  visitRunRow(CsvCells{w}, row.snapshot, row.truth);
 }
+
+/// The header: each csv field's column names.
+struct CsvColumns {
+  std::string& header;
+  template <typename T>
+  void field(const hal::telemetry::FieldInfo& f, const T& /*value*/) {
+    if (f.on(hal::telemetry::kCsv)) {
+      header += header.empty() ? "" : ",";
+      header += f.csv;
+    }
+  }
+};
 
 }  // namespace
 
 std::string csvHeader() {
-  std::string h = "t_s,mode,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad,x_ref,y_ref,z_ref,roll_ref,pitch_ref,yaw_ref";
-  for (const char* prefix : {"e_", "delta_", "xi_", "s_"}) {
-    for (const char* ch : kChannelNames) {
-      h += std::string(",") + prefix + ch;
-    }
-  }
-  h += ",u1x,u1y,u1z,thrust_n,torque_roll_nm,torque_pitch_nm,torque_yaw_nm";
-  h += ",omega1,omega2,omega3,omega4,motor1,motor2,motor3,motor4,rho1,rho2,rho3,rho4";
-  h += ",funnel_events,funnel_event,saturated\n";
-  return h;
+  std::string h;
+  const RecordRow row{};
+  visitRunRow(CsvColumns{h}, row.snapshot, row.truth);
+  return h + "\n";
 }
 
 CsvRowFormatter::CsvRowFormatter() : writer_(std::make_unique<RowWriter>()) {}
@@ -266,10 +273,10 @@ void RunRecorder::startLog(const FlightLogHeader& header) {
   log_started_ = true;
 }
 
-bool RunRecorder::publish(const hal::TelemetrySnapshot& snapshot) {
+bool RunRecorder::publish(const hal::TelemetrySnapshot& snapshot, const PlantTruth& truth) {
   const bool pushed = queue_->tryEmplace([&](RecordRow& row) {
     row.snapshot = snapshot;
-    row.efficiency = efficiency_;
+    row.truth = truth;
   });
   if (!pushed) {
     ++drops_;

@@ -45,21 +45,26 @@ RunCore::RunCore(const Scenario& sc, const RunOptions& opt, const task::TaskConf
   metrics_.emplace(onset_, position_delta_inf, period_s_);
 }
 
-std::array<float, 4> toFloat(const RotorArray& rho) {
-  return {static_cast<float>(rho[0]), static_cast<float>(rho[1]), static_cast<float>(rho[2]),
-          static_cast<float>(rho[3])};
-}
-
 RotorArray RunCore::efficiency(double t_s) const {
   return env_.efficiency != nullptr ? env_.efficiency->evaluate(t_s) : RotorArray{1.0, 1.0, 1.0, 1.0};
 }
 
-void RunCore::prepareSink(RunSink& sink, const RotorArray& rho, bool lockstep) {
-  if (!sink.publishing()) {
-    return;
+PlantTruth RunCore::truth(double t_s, const RotorArray& rho) const {
+  PlantTruth truth;
+  for (std::size_t i = 0; i < rho.size(); ++i) {
+    truth.efficiency[i] = static_cast<float>(rho[i]);
   }
-  sink.annotate(toFloat(rho));
-  if (lockstep) {
+  if (env_.disturbance != nullptr) {
+    const DisturbanceVector d = env_.disturbance->evaluate(t_s);
+    for (std::size_t c = 0; c < truth.disturbance.size(); ++c) {
+      truth.disturbance[c] = static_cast<float>(d[static_cast<Eigen::Index>(c)]);
+    }
+  }
+  return truth;
+}
+
+void RunCore::prepareSink(RunSink& sink, bool lockstep) {
+  if (lockstep && sink.publishing()) {
     sink.waitForRoom();
   }
 }

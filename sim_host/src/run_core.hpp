@@ -14,32 +14,25 @@
 #include "funnelfc/hal/types.hpp"
 #include "funnelfc/sim/metrics.hpp"
 #include "funnelfc/sim/plant.hpp"
+#include "funnelfc/sim/plant_truth.hpp"
 #include "funnelfc/sim/recorder.hpp"
 #include "funnelfc/sim/runner.hpp"
 #include "funnelfc/sim/scenario.hpp"
 
 namespace funnelfc::sim::detail {
 
-/// The task's telemetry sink in a run: the run recorder and the DDS publisher, each optional. The task sees the
-/// recorder's answer only, so its snapshot (and every control output) is the same with DDS on or off; the
-/// publisher counts its own drops.
+/// The sinks of a run's rows: the run recorder and the DDS publisher, each optional. A row is the task's snapshot
+/// and the plant's truth of the same period. The task sees the recorder's answer only, so its snapshot (and every
+/// control output) is the same with DDS on or off; the publisher counts its own drops.
 class RunSink {
  public:
   RunSink(RunRecorder* recorder, dds::DdsPublisher* bus) : recorder_(recorder), bus_(bus) {}
-  bool publish(const hal::TelemetrySnapshot& snapshot) {
-    const bool recorded = recorder_ == nullptr || recorder_->publish(snapshot);
+  bool publish(const hal::TelemetrySnapshot& snapshot, const PlantTruth& truth) {
+    const bool recorded = recorder_ == nullptr || recorder_->publish(snapshot, truth);
     if (bus_ != nullptr) {
-      bus_->publish(snapshot);
+      bus_->publish(snapshot, truth);
     }
     return recorded;
-  }
-  void annotate(const std::array<float, 4>& efficiency) {
-    if (recorder_ != nullptr) {
-      recorder_->annotate(efficiency);
-    }
-    if (bus_ != nullptr) {
-      bus_->annotate(efficiency);
-    }
   }
   /// Lockstep only: waits until both queues have room, so that neither drops.
   void waitForRoom() {
@@ -59,8 +52,18 @@ class RunSink {
   dds::DdsPublisher* bus_;
 };
 
-/// Rotor efficiencies as the sinks and the PIL SENSOR frame carry them.
-[[nodiscard]] std::array<float, 4> toFloat(const RotorArray& rho);
+/// The control task's telemetry sink (HAL TelemetrySink) in a SITL run: each snapshot the task publishes goes to
+/// the run's sinks with the plant's truth of the period being stepped, @p truth, which the runner sets from
+/// RunCore::truth() before the step.
+class TaskSink {
+ public:
+  TaskSink(RunSink& sink, const PlantTruth& truth) : sink_(sink), truth_(truth) {}
+  bool publish(const hal::TelemetrySnapshot& snapshot) { return sink_.publish(snapshot, truth_); }
+
+ private:
+  RunSink& sink_;
+  const PlantTruth& truth_;
+};
 
 /// p50, p99 and max of @p values_ns, in µs (zeros when empty).
 [[nodiscard]] Percentiles percentiles(std::vector<std::uint64_t> values_ns);
@@ -78,9 +81,12 @@ class RunCore {
 
   /// The plant's true rotor efficiencies at @p t_s (all 1 without faults).
   [[nodiscard]] RotorArray efficiency(double t_s) const;
-  /// Before a control step: hands the efficiencies @p rho to the sink and, in lockstep, waits for room in its
-  /// queues (the runner waits, never the task). Nothing when the sink publishes nowhere.
-  static void prepareSink(RunSink& sink, const RotorArray& rho, bool lockstep);
+  /// The plant's truth of the period at @p t_s: the efficiencies @p rho (efficiency(t_s)) and the disturbance
+  /// acting at t_s, as the sinks record them.
+  [[nodiscard]] PlantTruth truth(double t_s, const RotorArray& rho) const;
+  /// Before a control step in lockstep: waits for room in the sink's queues (the runner waits, never the task).
+  /// Nothing when the sink publishes nowhere or the run is paced in real time.
+  static void prepareSink(RunSink& sink, bool lockstep);
   /// The status fault flags at @p t_s for efficiencies @p rho and task mode @p mode.
   [[nodiscard]] std::uint32_t faultFlags(double t_s, const RotorArray& rho, hal::TaskMode mode) const;
 

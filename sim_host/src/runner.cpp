@@ -89,16 +89,20 @@ struct PreRunCommands {
 using detail::percentiles;
 using detail::RunCore;
 using detail::RunSink;
-static_assert(hal::TelemetrySink<RunSink>);
+using detail::TaskSink;
+static_assert(hal::TelemetrySink<TaskSink>);
 
 /// One run's plant, environment, control task and metrics, shared by the lockstep and the real-time loop.
 template <class Board>
 class Session {
  public:
   /// @p commands: what came before the run on DDS (the ARM that started it, in await mode).
+  /// @p truth: the record of the plant's truth that the board's TaskSink pairs with the task's snapshot; the
+  /// session writes it before each step.
   Session(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, Board& board, RunSink& sink,
-          const PreRunCommands& commands)
-      : sc_(sc), opt_(opt), cfg_(cfg), board_(board), sink_(sink), recorder_(sink.recorder()), bus_(sink.bus()),
+          PlantTruth& truth, const PreRunCommands& commands)
+      : sc_(sc), opt_(opt), cfg_(cfg), board_(board), sink_(sink), truth_(truth), recorder_(sink.recorder()),
+        bus_(sink.bus()),
         task_(board), core_(sc, opt, cfg, configuredPeriodUs(task_, sc, cfg)), mission_(cfg.trajectory),
         last_applied_(commands.last_applied), running_(!commands.hold_until_start) {}
 
@@ -132,10 +136,13 @@ class Session {
       applyCommands(now_us);
     }
     board_.sensors().set(sampleFromPlant(core_.state(), now_us));
-    // The efficiencies only matter to what is published (the recorder's row, the status's fault flags).
+    // The truth only matters to what is published (the sinks' rows, the status's fault flags).
     const RotorArray rho = sink_.publishing() ? core_.efficiency(t) : RotorArray{1.0, 1.0, 1.0, 1.0};
-    RunCore::prepareSink(sink_, rho, !opt_.realtime);
-    task_.step();
+    if (sink_.publishing()) {
+      truth_ = core_.truth(t, rho);
+    }
+    RunCore::prepareSink(sink_, !opt_.realtime);
+    task_.step();  // publishes its snapshot through the board's TaskSink, paired with truth_
     core_.account(task_.snapshot(), t);
     if (bus_ != nullptr) {
       bus_->publishStatus(dds::makeStatusReport(task_.snapshot(), running_, core_.faultFlags(t, rho, task_.mode()),
@@ -283,6 +290,7 @@ class Session {
   const task::TaskConfig& cfg_;
   Board& board_;
   RunSink& sink_;
+  PlantTruth& truth_;
   RunRecorder* recorder_;
   dds::DdsPublisher* bus_;
   task::ControlTask<Board> task_;
@@ -300,8 +308,10 @@ class Session {
 
 RunMetrics runLockstep(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink,
                        const PreRunCommands& commands) {
-  hal::host::LockstepBoard<RunSink> board(sink);
-  Session<hal::host::LockstepBoard<RunSink>> session(sc, opt, cfg, board, sink, commands);
+  PlantTruth truth;
+  TaskSink task_sink(sink, truth);
+  hal::host::LockstepBoard<TaskSink> board(task_sink);
+  Session<hal::host::LockstepBoard<TaskSink>> session(sc, opt, cfg, board, sink, truth, commands);
   board.clock().setUs(0);
   session.arm(0);
   for (std::uint64_t k = 0; k < session.steps() && !session.ended(); ++k) {
@@ -352,8 +362,10 @@ class RealtimeEnvironment {
 
 RunMetrics runRealtime(const Scenario& sc, const RunOptions& opt, const task::TaskConfig& cfg, RunSink& sink,
                        const PreRunCommands& commands) {
-  hal::host::RealtimeBoard<RunSink> board(sink);
-  Session<hal::host::RealtimeBoard<RunSink>> session(sc, opt, cfg, board, sink, commands);
+  PlantTruth truth;
+  TaskSink task_sink(sink, truth);
+  hal::host::RealtimeBoard<TaskSink> board(task_sink);
+  Session<hal::host::RealtimeBoard<TaskSink>> session(sc, opt, cfg, board, sink, truth, commands);
   const std::uint64_t steps = session.steps();
   std::vector<std::uint64_t> wake_latency_ns;  // allocated before the loop starts
   std::vector<std::uint64_t> start_ns;

@@ -86,7 +86,7 @@ void BM_CsvRow(benchmark::State& state) {
   row.snapshot.attitude_rad = {0.0123F, -0.0456F, 0.1789F};
   row.snapshot.motors.rotor_speed_rad_s = {1034.5F, 1012.25F, 1075.125F, 1101.0625F};
   row.snapshot.motors.normalized = {0.7389F, 0.723F, 0.7679F, 0.7864F};
-  row.efficiency = {0.85F, 0.8F, 0.75F, 0.7F};
+  row.truth.efficiency = {0.85F, 0.8F, 0.75F, 0.7F};
   // Two rows whose every cell differs (each float one ulp apart, every counter and flag changed), alternated.
   funnelfc::sim::RecordRow other = row;
   auto nudge = [](auto& values) {
@@ -108,7 +108,7 @@ void BM_CsvRow(benchmark::State& state) {
   nudge(other.snapshot.torque_nm);
   nudge(other.snapshot.motors.rotor_speed_rad_s);
   nudge(other.snapshot.motors.normalized);
-  nudge(other.efficiency);
+  nudge(other.truth.efficiency);
   other.snapshot.funnel_events = 1;
   other.snapshot.funnel_event_mask = 1;
   other.snapshot.saturated = 1;

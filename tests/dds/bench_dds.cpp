@@ -60,13 +60,13 @@ void PublishEnqueue(benchmark::State& state) {
   constexpr int kBatch = 256;
   dds::DdsPublisher pub(publisherConfig(testNamespace()));
   const funnelfc::hal::TelemetrySnapshot snapshot = syntheticSnapshot(7);
-  const std::array<float, 4> efficiency{1.0F, 1.0F, 1.0F, 1.0F};
+  const funnelfc::sim::PlantTruth truth{};
   std::uint64_t offered = 0;
   double timed_s = 0.0;
   for (auto _ : state) {
     const auto begin = std::chrono::steady_clock::now();
     for (int i = 0; i < kBatch; ++i) {
-      benchmark::DoNotOptimize(pub.publish(snapshot, efficiency));
+      benchmark::DoNotOptimize(pub.publish(snapshot, truth));
     }
     const auto end = std::chrono::steady_clock::now();
     const double batch_s = std::chrono::duration<double>(end - begin).count();

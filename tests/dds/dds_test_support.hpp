@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "funnelfc/hal/types.hpp"
+#include "funnelfc/sim/plant_truth.hpp"
 
 namespace funnelfc::test::dds {
 
@@ -98,8 +99,13 @@ inline hal::TelemetrySnapshot syntheticSnapshot(std::uint32_t i) {
   return s;
 }
 
-inline std::array<float, 4> syntheticEfficiency(std::uint32_t i) {
-  return i < 500U ? std::array<float, 4>{1.0F, 1.0F, 1.0F, 1.0F} : std::array<float, 4>{0.85F, 0.8F, 0.75F, 0.7F};
+/// The plant's truth of synthetic period @p i: a rotor fault from period 500 on.
+inline sim::PlantTruth syntheticTruth(std::uint32_t i) {
+  sim::PlantTruth t;
+  if (i >= 500U) {
+    t.efficiency = {0.85F, 0.8F, 0.75F, 0.7F};
+  }
+  return t;
 }
 
 }  // namespace funnelfc::test::dds

@@ -121,10 +121,10 @@ int main(int argc, char** argv) {
   char row[funnelfc::sim::kMaxCsvRowChars];
   for (std::uint32_t i = 0; i < samples && !g_stop; ++i) {
     const funnelfc::hal::TelemetrySnapshot s = funnelfc::test::dds::syntheticSnapshot(i);
-    const std::array<float, 4> efficiency = funnelfc::test::dds::syntheticEfficiency(i);
-    pub.publish(s, efficiency);
+    const funnelfc::sim::PlantTruth truth = funnelfc::test::dds::syntheticTruth(i);
+    pub.publish(s, truth);
     if (expected != nullptr) {
-      const std::size_t n = funnelfc::sim::formatCsvRow(funnelfc::sim::RecordRow{s, efficiency}, row, sizeof row);
+      const std::size_t n = funnelfc::sim::formatCsvRow(funnelfc::sim::RecordRow{s, truth}, row, sizeof row);
       std::fwrite(row, 1, n, expected);
     }
     vehicle.serve(pub);

@@ -28,17 +28,17 @@ namespace {
 
 using ::testing::HasSubstr;
 using test::dds::kWaitLimit;
-using test::dds::syntheticEfficiency;
 using test::dds::syntheticSnapshot;
+using test::dds::syntheticTruth;
 using test::dds::testDomain;
 using test::dds::testNamespace;
 using test::dds::waitUntil;
 
 constexpr std::uint32_t kSamples = 1500;
 
-std::string csvRow(const hal::TelemetrySnapshot& s, const std::array<float, 4>& efficiency) {
+std::string csvRow(const hal::TelemetrySnapshot& s, const sim::PlantTruth& truth) {
   std::string buf(sim::kMaxCsvRowChars, '\0');
-  buf.resize(sim::formatCsvRow(sim::RecordRow{s, efficiency}, buf.data(), buf.size()));
+  buf.resize(sim::formatCsvRow(sim::RecordRow{s, truth}, buf.data(), buf.size()));
   return buf;
 }
 
@@ -113,7 +113,7 @@ TEST(DdsLoopback, SnapshotsArriveAllInOrderAndFormatAsTheRunnersCsvRows) {
   ASSERT_TRUE(matched(pub, link));
 
   for (std::uint32_t i = 0; i < kSamples; ++i) {
-    ASSERT_TRUE(pub.publish(syntheticSnapshot(i), syntheticEfficiency(i)));
+    ASSERT_TRUE(pub.publish(syntheticSnapshot(i), syntheticTruth(i)));
   }
   const std::vector<TelemetrySample> got = receive(link, kSamples);
 
@@ -122,7 +122,7 @@ TEST(DdsLoopback, SnapshotsArriveAllInOrderAndFormatAsTheRunnersCsvRows) {
     const hal::TelemetrySnapshot sent = syntheticSnapshot(i);
     ASSERT_EQ(got[i].sample_sequence, i);
     EXPECT_EQ(got[i].decimation, 1U);
-    EXPECT_EQ(csvRow(got[i].snapshot, got[i].efficiency), csvRow(sent, syntheticEfficiency(i))) << "row " << i;
+    EXPECT_EQ(csvRow(got[i].snapshot, got[i].truth), csvRow(sent, syntheticTruth(i))) << "row " << i;
     expectSameSnapshot(got[i].snapshot, sent);
     EXPECT_GT(got[i].enqueue_time_ns, 0U);
     EXPECT_GE(got[i].receive_time_ns, got[i].enqueue_time_ns);
@@ -141,7 +141,7 @@ TEST(DdsLoopback, DecimationPublishesEveryNthSnapshotAndNumbersThemByOfferedSnap
   ASSERT_TRUE(matched(pub, link));
 
   for (std::uint32_t i = 0; i < 400; ++i) {
-    ASSERT_TRUE(pub.publish(syntheticSnapshot(i), syntheticEfficiency(i)));  // a skipped one is not a drop
+    ASSERT_TRUE(pub.publish(syntheticSnapshot(i), syntheticTruth(i)));  // a skipped one is not a drop
   }
   const std::vector<TelemetrySample> got = receive(link, 100);
   ASSERT_EQ(got.size(), 100U);

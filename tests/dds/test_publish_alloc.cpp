@@ -81,14 +81,15 @@ TEST(DdsPublisherAllocation, TheControlThreadCallsNeverAllocate) {
   ASSERT_TRUE(link.sendCommand(arm));
 
   const hal::TelemetrySnapshot snapshot = syntheticSnapshot(3);
-  const std::array<float, 4> efficiency{0.9F, 0.9F, 0.9F, 0.9F};
+  sim::PlantTruth truth;
+  truth.efficiency = {0.9F, 0.9F, 0.9F, 0.9F};
   StatusReport report = makeStatusReport(snapshot, false, 0, 0);
   std::uint32_t refused = 0;
   std::uint32_t polled = 0;
   Command command;
   t_counting = true;
   for (std::uint32_t i = 0; i < kPeriods; ++i) {
-    refused += pub.publish(snapshot, efficiency) ? 0U : 1U;
+    refused += pub.publish(snapshot, truth) ? 0U : 1U;
     refused += pub.publish(snapshot) ? 0U : 1U;
     if (pub.pollCommand(command)) {
       ++polled;

@@ -68,7 +68,6 @@ protocol::SensorFrame hoverFrame(SensorCommand command, std::uint64_t t_us) {
   f.sample.velocity_m_s = {0.06F * std::cos(3.0F * t), 0.02F * std::sin(2.0F * t), 0.0F};
   f.sample.attitude_rad = {0.01F * std::sin(5.0F * t), -0.01F * std::sin(4.0F * t), ref.evaluate(3, 0.0F).value};
   f.sample.attitude_rate_rad_s = {0.05F * std::cos(5.0F * t), -0.04F * std::cos(4.0F * t), 0.0F};
-  f.efficiency = {1.0F, 1.0F, 1.0F, 1.0F};
   return f;
 }
 
@@ -131,22 +130,21 @@ TEST(PilImage, ArmsFromArmFrameAndAnswersEveryStepWithOneMotorAndOneTelemetryFra
     // THEN each is answered by its own sequence, armed, with finite commands in [0, 1]
     const auto sequence = static_cast<std::uint32_t>(i + 1);
     ASSERT_EQ(a.sequence, sequence);
-    EXPECT_EQ(a.telemetry.step, a.motor.step);
+    EXPECT_EQ(a.telemetry.snapshot.step, a.motor.step);
     EXPECT_EQ(a.motor.mode, hal::TaskMode::Armed) << "frame " << sequence;
-    EXPECT_EQ(a.telemetry.mode, hal::TaskMode::Armed);
+    EXPECT_EQ(a.telemetry.snapshot.mode, hal::TaskMode::Armed);
     EXPECT_EQ(a.motor.step, i == 0 ? 0U : static_cast<std::uint32_t>(i));  // ARM runs no step
     for (const float m : a.motor.motors.normalized) {
       EXPECT_TRUE(std::isfinite(m) && m >= 0.0F && m <= 1.0F) << "frame " << sequence << ": " << m;
     }
-    EXPECT_EQ(a.telemetry.timestamp_us, i == 0 ? 0U : frames[i].sample.timestamp_us);
-    EXPECT_EQ(a.telemetry.efficiency, frames[i].efficiency);
+    EXPECT_EQ(a.telemetry.snapshot.timestamp_us, i == 0 ? 0U : frames[i].sample.timestamp_us);
     EXPECT_EQ(a.motor.receiver.frames_ok, sequence);
     EXPECT_EQ(a.motor.receiver.frames_rejected, 0U);
   }
   // Lockstep: controller time is the host's plant time.
   Answer last;
   ASSERT_TRUE(link.exchange(hoverFrame(SensorCommand::Step, 200 * kPeriodUs), last)) << link.error();
-  EXPECT_FLOAT_EQ(last.telemetry.time_s, 0.2F);
+  EXPECT_FLOAT_EQ(last.telemetry.snapshot.time_s, 0.2F);
   EXPECT_GT(last.telemetry.exec_last_ns, 0U);
   EXPECT_EQ(link.lastSequence(), 202U);
   // Every frame that arrived answered the pending sequence: none skipped, none refused.
@@ -185,7 +183,6 @@ TEST(PilImage, MotorCommandsAgreeWithTheHostControlTaskFedTheSameSamplesInAClose
 
   PilLink link(options());
   protocol::SensorFrame f;
-  f.efficiency = {1.0F, 1.0F, 1.0F, 1.0F};
   f.command = SensorCommand::Arm;
   f.sample = sampleOf(plant.state(), 0);
   Answer a;
@@ -220,7 +217,7 @@ TEST(PilImage, MotorCommandsAgreeWithTheHostControlTaskFedTheSameSamplesInAClose
     plant.step(omega, static_cast<double>(k) * kPeriodS, kPeriodS, sc.plant_substeps, env);
   }
   EXPECT_EQ(a.motor.mode, hal::TaskMode::Armed);
-  EXPECT_EQ(a.telemetry.funnel_events, 0U);
+  EXPECT_EQ(a.telemetry.snapshot.funnel_events, 0U);
   std::printf("[ PIL      ] max |firmware - host| of the normalized motor commands over %d steps: %.3g\n", kSteps,
               static_cast<double>(max_diff));
   RecordProperty("max_motor_difference", std::to_string(max_diff));
@@ -276,7 +273,7 @@ TEST(PilImage, CorruptTruncatedWrongVersionAndOutOfOrderFramesAreCountedAndNever
     EXPECT_EQ(dirty[i].motor.step, clean[i].motor.step) << "frame " << i + 1;
     EXPECT_EQ(dirty[i].motor.motors.normalized, clean[i].motor.motors.normalized) << "frame " << i + 1;
     EXPECT_EQ(dirty[i].motor.motors.rotor_speed_rad_s, clean[i].motor.motors.rotor_speed_rad_s);
-    EXPECT_EQ(dirty[i].telemetry.error, clean[i].telemetry.error) << "frame " << i + 1;
+    EXPECT_EQ(dirty[i].telemetry.snapshot.error, clean[i].telemetry.snapshot.error) << "frame " << i + 1;
   }
   // AND the receiver counted each corrupt frame once as rejected and all their bytes as discarded
   const protocol::ReceiverCounters& before = dirty[kCorruptAfter].motor.receiver;
@@ -344,7 +341,7 @@ TEST(PilImage, WithoutSensorFramesForLongerThanTheWatchdogTheFirmwareSendsOneUns
   EXPECT_EQ(failsafe.sequence, link.lastSequence());
   EXPECT_EQ(failsafe.motor.mode, hal::TaskMode::Failsafe);
   EXPECT_EQ(failsafe.motor.failsafe_reason, hal::FailsafeReason::SensorMissing);
-  EXPECT_EQ(failsafe.telemetry.mode, hal::TaskMode::Failsafe);
+  EXPECT_EQ(failsafe.telemetry.snapshot.mode, hal::TaskMode::Failsafe);
   EXPECT_EQ(failsafe.motor.motors.normalized, (std::array<float, 4>{}));
   EXPECT_EQ(failsafe.motor.motors.rotor_speed_rad_s, (std::array<float, 4>{}));
   // AND only once

@@ -71,13 +71,15 @@ TEST(PilPaper, TheImageFliesThePaperScenarioWithinSpecAsSitlDoesAndItsUartStream
   near(m["position_rms_m"]["post_fault_45_80"], s["position_rms_m"]["post_fault_45_80"], "RMS [45, 80) s");
   near(m["position_max_error_after_fault_m"], s["position_max_error_after_fault_m"], "max error after the fault");
 
-  // and the firmware→host UART capture decodes into the run's telemetry.csv, byte for byte
+  // and the firmware→host UART capture decodes into the run's telemetry.csv, byte for byte (the plant's truth,
+  // which the wire does not carry, taken from the host's rows of the same steps)
   const std::filesystem::path decoded = dir / "decoded.csv";
   const CliResult d = runTool(FUNNEL_PIL_DECODE_EXE, {"--in", (pil / "uart_from_firmware.bin").string(), "--out",
-                                                      decoded.string()},
+                                                      decoded.string(), "--truth", (pil / "telemetry.csv").string()},
                               dir);
   ASSERT_EQ(d.status, 0) << d.err;
   EXPECT_NE(d.out.find("80000 telemetry rows"), std::string::npos) << d.out;
+  EXPECT_NE(d.out.find("plant truth of 80000 of 80000 rows"), std::string::npos) << d.out;
   EXPECT_TRUE(fileText(decoded) == fileText(pil / "telemetry.csv")) << "decoded CSV differs from the run's";
   std::filesystem::remove_all(dir);
 }

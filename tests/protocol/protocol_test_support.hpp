@@ -14,8 +14,11 @@
 #include <limits>
 #include <random>
 #include <span>
+#include <type_traits>
 #include <vector>
 
+#include "funnelfc/hal/telemetry_schema.hpp"
+#include "funnelfc/protocol/telemetry_codec.hpp"
 #include "funnelfc/protocol/wire.hpp"
 
 namespace funnelfc::test {
@@ -51,7 +54,6 @@ inline protocol::SensorFrame randomSensorFrame(std::mt19937_64& rng) {
   randomize(f.sample.velocity_m_s, rng);
   randomize(f.sample.attitude_rad, rng);
   randomize(f.sample.attitude_rate_rad_s, rng);
-  randomize(f.efficiency, rng);
   return f;
 }
 
@@ -69,39 +71,39 @@ inline protocol::MotorFrame randomMotorFrame(std::mt19937_64& rng) {
   return f;
 }
 
+/// Every field of the schema (hal/telemetry_schema.hpp) random: each element its own bit pattern.
+struct RandomFields {
+  std::mt19937_64& rng;
+  template <class T>
+  void field(const hal::telemetry::FieldInfo& /*f*/, T& value) {
+    if constexpr (std::is_class_v<T>) {
+      for (auto& element : value) {
+        one(element);
+      }
+    } else {
+      one(value);
+    }
+  }
+  template <class T>
+  void one(T& v) {
+    if constexpr (std::is_same_v<T, float>) {
+      v = randomFloat(rng);
+    } else {
+      v = static_cast<T>(rng());
+    }
+  }
+};
+
+/// A frame as the firmware sends it: every field the wire carries random, the snapshot's others zero.
 inline protocol::TelemetryFrame randomTelemetryFrame(std::mt19937_64& rng) {
   protocol::TelemetryFrame f;
-  f.timestamp_us = rng();
-  f.step = static_cast<std::uint32_t>(rng());
-  f.time_s = randomFloat(rng);
-  f.mode = static_cast<hal::TaskMode>(rng() % 3);
-  f.failsafe_reason = static_cast<hal::FailsafeReason>(rng() % 6);
-  f.saturated = randomByte(rng);
-  f.funnel_event_mask = randomByte(rng);
-  f.tilt_limited = randomByte(rng);
   f.answer = static_cast<protocol::AnswerKind>(randomByte(rng) % 4U);
-  randomize(f.position_m, rng);
-  randomize(f.velocity_m_s, rng);
-  randomize(f.attitude_rad, rng);
-  randomize(f.attitude_rate_rad_s, rng);
-  f.sample_timestamp_us = rng();
-  randomize(f.reference, rng);
-  randomize(f.error, rng);
-  randomize(f.delta, rng);
-  randomize(f.xi, rng);
-  randomize(f.surface, rng);
-  randomize(f.accel_cmd_m_s2, rng);
-  f.thrust_n = randomFloat(rng);
-  randomize(f.torque_nm, rng);
-  randomize(f.motors.rotor_speed_rad_s, rng);
-  randomize(f.motors.normalized, rng);
-  randomize(f.efficiency, rng);
-  f.funnel_events = static_cast<std::uint32_t>(rng());
-  f.saturated_steps = static_cast<std::uint32_t>(rng());
-  f.telemetry_drops = static_cast<std::uint32_t>(rng());
-  f.exec_max_ns = static_cast<std::uint32_t>(rng());
   f.exec_last_ns = static_cast<std::uint32_t>(rng());
-  f.overruns = static_cast<std::uint32_t>(rng());
+  hal::TelemetrySnapshot s{};
+  hal::telemetry::visitTelemetry(RandomFields{rng}, s);
+  s.mode = static_cast<hal::TaskMode>(rng() % 3);
+  s.failsafe_reason = static_cast<hal::FailsafeReason>(rng() % 6);
+  f.snapshot = protocol::carriedFields<hal::telemetry::kWire>(s);
   return f;
 }
 

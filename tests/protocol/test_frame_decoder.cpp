@@ -35,8 +35,8 @@ Bytes frameOfType(FrameType type, std::uint32_t sequence, std::uint64_t variant 
     }
     case FrameType::Telemetry: {
       protocol::TelemetryFrame f;
-      f.timestamp_us = variant;
-      f.thrust_n = 7.5F;
+      f.snapshot.timestamp_us = variant;
+      f.snapshot.thrust_n = 7.5F;
       return encoded(f, sequence);
     }
   }
@@ -268,10 +268,10 @@ TEST(FrameDecoder, GarbageFullOfSyncPatternsStillLetsEveryFrameThrough) {
 
 TEST(FrameDecoder, SyncPatternsInsideADeliveredFrameAreNotCandidates) {
   protocol::TelemetryFrame t;
-  t.reference[0] = fromBits(0x03075AA5U);  // A5 5A 07 03: a sync pattern with a wrong version
-  t.reference[1] = fromBits(0x03015AA5U);  // A5 5A 01 03 …  2C 01: a telemetry header that passes its checks
-  t.reference[3] = fromBits(0x0000012CU);
-  t.error[0] = fromBits(0x5AA55AA5U);
+  t.snapshot.reference[0] = fromBits(0x03075AA5U);  // A5 5A 07 03: a sync pattern with a wrong version
+  t.snapshot.reference[1] = fromBits(0x03025AA5U);  // A5 5A 02 03 …  20 01: a telemetry header that passes its checks
+  t.snapshot.reference[3] = fromBits(static_cast<std::uint32_t>(protocol::kTelemetryPayloadBytes));
+  t.snapshot.error[0] = fromBits(0x5AA55AA5U);
   const Bytes f = encoded(t, 1);
   const DecodeResult r = decodeAll(f);
   ASSERT_EQ(r.frames.size(), 1U);
@@ -300,7 +300,7 @@ void expectHeaderEditRejected(FrameType type, std::size_t offset, std::uint8_t v
 }
 
 TEST(FrameDecoder, WrongVersionIsRejectedAndTheNextFrameDelivered) {
-  expectHeaderEditRejected(FrameType::Motor, 2, 2, &protocol::DecoderCounters::version_errors);
+  expectHeaderEditRejected(FrameType::Motor, 2, 1, &protocol::DecoderCounters::version_errors);  // version 1's
   expectHeaderEditRejected(FrameType::Telemetry, 2, 0, &protocol::DecoderCounters::version_errors);
 }
 
@@ -316,7 +316,7 @@ TEST(FrameDecoder, PayloadLengthOtherThanTheTypesSizeIsRejectedAndTheNextFrameDe
   // The payload length of another type is still wrong for this one.
   expectHeaderEditRejected(FrameType::Telemetry, 8, static_cast<std::uint8_t>(protocol::kSensorPayloadBytes),
                            &protocol::DecoderCounters::length_errors);
-  expectHeaderEditRejected(FrameType::Sensor, 9, 1, &protocol::DecoderCounters::length_errors);  // 76 + 256
+  expectHeaderEditRejected(FrameType::Sensor, 9, 1, &protocol::DecoderCounters::length_errors);  // 60 + 256
 }
 
 TEST(FrameDecoder, HugeLengthFieldIsRejectedWithoutWaitingForIt) {

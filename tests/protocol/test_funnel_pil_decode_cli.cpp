@@ -7,8 +7,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <limits>
 #include <set>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "../common/cli_tool.hpp"
 #include "../sim/scenario_files.hpp"
@@ -69,12 +72,17 @@ hal::TelemetrySnapshot snapshotOf(std::uint32_t period) {
   return s;
 }
 
-std::array<float, 4> efficiencyOf(std::uint32_t period) { return {1.0F, period > 25 ? 0.7F : 1.0F, 1.0F, 1.0F}; }
+/// What the decoder writes for the plant's truth: a capture holds none.
+sim::PlantTruth noTruth() {
+  sim::PlantTruth t;
+  t.efficiency.fill(std::numeric_limits<float>::quiet_NaN());
+  t.disturbance.fill(std::numeric_limits<float>::quiet_NaN());
+  return t;
+}
 
 std::string csvRow(std::uint32_t period) {
   std::array<char, sim::kMaxCsvRowChars> text{};
-  const std::size_t n =
-      sim::formatCsvRow(sim::RecordRow{snapshotOf(period), efficiencyOf(period)}, text.data(), text.size());
+  const std::size_t n = sim::formatCsvRow(sim::RecordRow{snapshotOf(period), noTruth()}, text.data(), text.size());
   return {text.data(), n};
 }
 
@@ -111,7 +119,7 @@ Bytes firmwareCapture(std::size_t* discarded) {
   for (std::uint32_t p = 1; p <= kPeriods; ++p) {
     const hal::TelemetrySnapshot s = snapshotOf(p);
     append(capture, encoded(protocol::toMotorFrame(s, {p, 0, 0}), p));
-    Bytes t = encoded(protocol::toTelemetryFrame(s, efficiencyOf(p), 1234), p);
+    Bytes t = encoded(protocol::toTelemetryFrame(s, 1234), p);
     if (p == kFlippedPeriod) {
       t[protocol::kHeaderBytes + 40] ^= 0x10U;
       *discarded += t.size();
@@ -161,6 +169,85 @@ TEST_F(FunnelPilDecodeCli, CsvHoldsTheRunnersRowsOfEveryIntactTelemetryFrameAndT
                     HasSubstr("bytes discarded " + std::to_string(discarded) + "\n")));
 }
 
+TEST_F(FunnelPilDecodeCli, TheWireCarriesNoPlantTruthSoTheTruthColumnsAreNan) {
+  // GIVEN one step's MOTOR and TELEMETRY frames
+  Bytes capture;
+  append(capture, encoded(protocol::toMotorFrame(snapshotOf(1), {}), 1));
+  append(capture, encoded(protocol::toTelemetryFrame(snapshotOf(1), 0), 1));
+  // WHEN decoded
+  const CliResult r = decode(capture);
+  ASSERT_EQ(r.status, kDecodedStatus) << r.err;
+  // THEN rho1..rho4 are nan (the host's own telemetry.csv of the run has them)
+  const std::string text = readText(csvPath());
+  const std::size_t eol = text.find('\n');
+  auto cells = [](const std::string& line) {
+    std::vector<std::string> out;
+    std::stringstream in(line);
+    for (std::string cell; std::getline(in, cell, ',');) {
+      out.push_back(cell);
+    }
+    return out;
+  };
+  const std::vector<std::string> header = cells(text.substr(0, eol));
+  const std::vector<std::string> row = cells(text.substr(eol + 1, text.find('\n', eol + 1) - eol - 1));
+  ASSERT_EQ(header.size(), row.size());
+  std::size_t truth_columns = 0;
+  for (std::size_t i = 0; i < header.size(); ++i) {
+    if (header[i].rfind("rho", 0) == 0) {
+      EXPECT_EQ(row[i], "nan") << header[i];
+      ++truth_columns;
+    }
+  }
+  EXPECT_EQ(truth_columns, 4U);
+}
+
+/// The plant's truth the host had in period @p period: a rotor fault from period 26 on.
+sim::PlantTruth hostTruth(std::uint32_t period) {
+  sim::PlantTruth t;
+  t.efficiency = {1.0F, period > 25 ? 0.7F : 1.0F, 1.0F, 1.0F};
+  return t;
+}
+
+TEST_F(FunnelPilDecodeCli, WithTheRunsOwnCsvTheDecodedRowsTakeTheHostsTruthOfTheSameStep) {
+  // GIVEN the host's telemetry.csv of the run (with its truth) and the firmware's capture
+  std::string host_csv = sim::csvHeader();
+  for (std::uint32_t p = 1; p <= kPeriods; ++p) {
+    std::array<char, sim::kMaxCsvRowChars> text{};
+    host_csv += std::string(text.data(),
+                            sim::formatCsvRow(sim::RecordRow{snapshotOf(p), hostTruth(p)}, text.data(), text.size()));
+  }
+  writeText(dir / "host.csv", host_csv);
+  std::size_t discarded = 0;
+  writeText(capturePath(), [&] {
+    const Bytes capture = firmwareCapture(&discarded);
+    return std::string(reinterpret_cast<const char*>(capture.data()), capture.size());
+  }());
+  // WHEN decoded with --truth
+  const CliResult r =
+      run({"--in", capturePath().string(), "--out", csvPath().string(), "--truth", (dir / "host.csv").string()});
+  ASSERT_EQ(r.status, kDecodedStatus) << r.err;
+  // THEN every intact frame's row is the host's row, truth included, and the summary says so
+  std::string expected = sim::csvHeader();
+  for (std::uint32_t p = 1; p <= kPeriods; ++p) {
+    if (p != kFlippedPeriod && p != kCutPeriod) {
+      std::array<char, sim::kMaxCsvRowChars> text{};
+      expected += std::string(
+          text.data(), sim::formatCsvRow(sim::RecordRow{snapshotOf(p), hostTruth(p)}, text.data(), text.size()));
+    }
+  }
+  EXPECT_EQ(readText(csvPath()), expected);
+  EXPECT_THAT(r.out, HasSubstr("plant truth of 48 of 48 rows from "));
+}
+
+TEST_F(FunnelPilDecodeCli, ATruthFileThatIsNoTelemetryCsvIsRefusedWithOneLine) {
+  writeText(dir / "not_a_run.csv", "a,b,c\n1,2,3\n");
+  writeText(capturePath(), "");
+  const CliResult r =
+      run({"--in", capturePath().string(), "--out", csvPath().string(), "--truth", (dir / "not_a_run.csv").string()});
+  expectRefusedOnOneLine(r);
+  EXPECT_THAT(r.err, HasSubstr("--truth"));
+}
+
 TEST_F(FunnelPilDecodeCli, CaptureWithoutTelemetryFramesExitsOneWithAHeaderOnlyCsv) {
   Bytes capture;
   for (std::uint32_t p = 1; p <= 5; ++p) {
@@ -179,7 +266,7 @@ TEST_F(FunnelPilDecodeCli, TheBootHelloAndTheArmAnswerGiveNoRowsAsInSitl) {
   // GIVEN the image's hello (sequence 0), its answer to ARM (sequence 1), then two steps
   Bytes capture;
   const auto telemetry = [](std::uint32_t p, protocol::AnswerKind kind) {
-    protocol::TelemetryFrame t = protocol::toTelemetryFrame(snapshotOf(p), efficiencyOf(p), 0);
+    protocol::TelemetryFrame t = protocol::toTelemetryFrame(snapshotOf(p), 0);
     t.answer = kind;
     return t;
   };

@@ -7,6 +7,7 @@
 #include <array>
 #include <random>
 #include <string>
+#include <type_traits>
 
 #include "funnelfc/sim/recorder.hpp"
 #include "protocol_test_support.hpp"
@@ -36,7 +37,6 @@ void expectSameBits(const protocol::SensorFrame& a, const protocol::SensorFrame&
   EXPECT_EQ(bitsOf(a.sample.velocity_m_s), bitsOf(b.sample.velocity_m_s));
   EXPECT_EQ(bitsOf(a.sample.attitude_rad), bitsOf(b.sample.attitude_rad));
   EXPECT_EQ(bitsOf(a.sample.attitude_rate_rad_s), bitsOf(b.sample.attitude_rate_rad_s));
-  EXPECT_EQ(bitsOf(a.efficiency), bitsOf(b.efficiency));
 }
 
 void expectSameBits(const protocol::MotorFrame& a, const protocol::MotorFrame& b) {
@@ -51,38 +51,24 @@ void expectSameBits(const protocol::MotorFrame& a, const protocol::MotorFrame& b
   EXPECT_EQ(a.receiver.bytes_discarded, b.receiver.bytes_discarded);
 }
 
+/// Every field of the snapshot the schema lists, by bit pattern.
+struct ExpectSameFieldBits {
+  template <class T>
+  void field(const hal::telemetry::FieldInfo& f, const T& a, const T& b) {
+    if constexpr (std::is_class_v<T>) {
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        EXPECT_EQ(protocol::codec::stored(a[i]), protocol::codec::stored(b[i])) << f.name << "[" << i << "]";
+      }
+    } else {
+      EXPECT_EQ(protocol::codec::stored(a), protocol::codec::stored(b)) << f.name;
+    }
+  }
+};
+
 void expectSameBits(const protocol::TelemetryFrame& a, const protocol::TelemetryFrame& b) {
-  EXPECT_EQ(a.timestamp_us, b.timestamp_us);
-  EXPECT_EQ(a.step, b.step);
-  EXPECT_EQ(bits(a.time_s), bits(b.time_s));
-  EXPECT_EQ(a.mode, b.mode);
-  EXPECT_EQ(a.failsafe_reason, b.failsafe_reason);
-  EXPECT_EQ(a.saturated, b.saturated);
-  EXPECT_EQ(a.funnel_event_mask, b.funnel_event_mask);
-  EXPECT_EQ(a.tilt_limited, b.tilt_limited);
   EXPECT_EQ(a.answer, b.answer);
-  EXPECT_EQ(bitsOf(a.position_m), bitsOf(b.position_m));
-  EXPECT_EQ(bitsOf(a.velocity_m_s), bitsOf(b.velocity_m_s));
-  EXPECT_EQ(bitsOf(a.attitude_rad), bitsOf(b.attitude_rad));
-  EXPECT_EQ(bitsOf(a.attitude_rate_rad_s), bitsOf(b.attitude_rate_rad_s));
-  EXPECT_EQ(a.sample_timestamp_us, b.sample_timestamp_us);
-  EXPECT_EQ(bitsOf(a.reference), bitsOf(b.reference));
-  EXPECT_EQ(bitsOf(a.error), bitsOf(b.error));
-  EXPECT_EQ(bitsOf(a.delta), bitsOf(b.delta));
-  EXPECT_EQ(bitsOf(a.xi), bitsOf(b.xi));
-  EXPECT_EQ(bitsOf(a.surface), bitsOf(b.surface));
-  EXPECT_EQ(bitsOf(a.accel_cmd_m_s2), bitsOf(b.accel_cmd_m_s2));
-  EXPECT_EQ(bits(a.thrust_n), bits(b.thrust_n));
-  EXPECT_EQ(bitsOf(a.torque_nm), bitsOf(b.torque_nm));
-  EXPECT_EQ(bitsOf(a.motors.rotor_speed_rad_s), bitsOf(b.motors.rotor_speed_rad_s));
-  EXPECT_EQ(bitsOf(a.motors.normalized), bitsOf(b.motors.normalized));
-  EXPECT_EQ(bitsOf(a.efficiency), bitsOf(b.efficiency));
-  EXPECT_EQ(a.funnel_events, b.funnel_events);
-  EXPECT_EQ(a.saturated_steps, b.saturated_steps);
-  EXPECT_EQ(a.telemetry_drops, b.telemetry_drops);
-  EXPECT_EQ(a.exec_max_ns, b.exec_max_ns);
   EXPECT_EQ(a.exec_last_ns, b.exec_last_ns);
-  EXPECT_EQ(a.overruns, b.overruns);
+  hal::telemetry::visitTelemetryPair(ExpectSameFieldBits{}, a.snapshot, b.snapshot);
 }
 
 /// The one frame a decoder makes of @p bytes (fails the test unless exactly one is delivered, on the last byte).
@@ -115,10 +101,10 @@ std::uint64_t le64(const std::uint8_t* p) { return le32(p) | static_cast<std::ui
 // --- Sizes and layout --------------------------------------------------------------------------------------------
 
 TEST(WireFrames, SizesAreAsDocumented) {
-  EXPECT_EQ(protocol::kSensorFrameBytes, 90U);
+  EXPECT_EQ(protocol::kSensorFrameBytes, 74U);
   EXPECT_EQ(protocol::kMotorFrameBytes, 66U);
-  EXPECT_EQ(protocol::kTelemetryFrameBytes, 314U);
-  EXPECT_EQ(protocol::kMaxFrameBytes, 314U);
+  EXPECT_EQ(protocol::kTelemetryFrameBytes, 302U);
+  EXPECT_EQ(protocol::kMaxFrameBytes, 302U);
   EXPECT_EQ(encoded(protocol::SensorFrame{}, 1).size(), protocol::kSensorFrameBytes);
   EXPECT_EQ(encoded(protocol::MotorFrame{}, 1).size(), protocol::kMotorFrameBytes);
   EXPECT_EQ(encoded(protocol::TelemetryFrame{}, 1).size(), protocol::kTelemetryFrameBytes);
@@ -128,12 +114,12 @@ TEST(WireFrames, SizesAreAsDocumented) {
 
 TEST(WireFrames, HeaderIsSyncVersionTypeSequenceAndLengthInLittleEndian) {
   const Bytes f = encoded(protocol::MotorFrame{}, kSequence);
-  const Bytes expected_header = {0xA5, 0x5A, 0x01, 0x02, 0x01, 0x02, 0x03, 0x04, 52, 0x00};
+  const Bytes expected_header = {0xA5, 0x5A, 0x02, 0x02, 0x01, 0x02, 0x03, 0x04, 52, 0x00};
   EXPECT_EQ(Bytes(f.begin(), f.begin() + 10), expected_header);
   EXPECT_EQ(encoded(protocol::SensorFrame{}, 1)[3], 1U);
   EXPECT_EQ(encoded(protocol::TelemetryFrame{}, 1)[3], 3U);
   const Bytes t = encoded(protocol::TelemetryFrame{}, 1);
-  EXPECT_EQ(t[8] | t[9] << 8U, 300);
+  EXPECT_EQ(t[8] | t[9] << 8U, 288);
 }
 
 TEST(WireFrames, CrcIsZlibsCrc32FromVersionThroughPayloadInLittleEndian) {
@@ -148,7 +134,6 @@ TEST(WireFrames, SensorPayloadFieldsSitAtTheDocumentedOffsets) {
   s.sample.timestamp_us = kTimestampUs;
   s.sample.position_m = {1.0F, 2.0F, 3.0F};
   s.sample.attitude_rate_rad_s[2] = -4.5F;
-  s.efficiency = {0.5F, 0.6F, 0.7F, 0.8F};
   const Bytes f = encoded(s, kSequence);
   const std::uint8_t* p = &f[protocol::kHeaderBytes];
   EXPECT_EQ(p[0], 1U);
@@ -157,8 +142,7 @@ TEST(WireFrames, SensorPayloadFieldsSitAtTheDocumentedOffsets) {
   EXPECT_EQ(le32(p + 12), bits(1.0F));
   EXPECT_EQ(le32(p + 20), bits(3.0F));
   EXPECT_EQ(le32(p + 56), bits(-4.5F));
-  EXPECT_EQ(le32(p + 60), bits(0.5F));
-  EXPECT_EQ(le32(p + 72), bits(0.8F));
+  EXPECT_EQ(f.size(), protocol::kHeaderBytes + 60U + protocol::kCrcBytes);  // nothing after the sample
 }
 
 TEST(WireFrames, MotorPayloadFieldsSitAtTheDocumentedOffsets) {
@@ -188,47 +172,52 @@ TEST(WireFrames, MotorPayloadFieldsSitAtTheDocumentedOffsets) {
 
 TEST(WireFrames, TelemetryPayloadFieldsSitAtTheDocumentedOffsets) {
   protocol::TelemetryFrame t;
-  t.timestamp_us = kTimestampUs;
-  t.step = 5;
-  t.time_s = 0.25F;
-  t.mode = hal::TaskMode::Armed;
-  t.funnel_event_mask = 0x21;
-  t.tilt_limited = 1;
+  hal::TelemetrySnapshot& s = t.snapshot;
+  s.timestamp_us = kTimestampUs;
+  s.step = 5;
+  s.time_s = 0.25F;
+  s.mode = hal::TaskMode::Armed;
+  s.failsafe_reason = hal::FailsafeReason::SensorStale;
+  s.funnel_event_mask = 0x21;
+  s.saturated = 1;
+  s.tilt_limited = 1;
   t.answer = protocol::AnswerKind::Armed;
-  t.attitude_rate_rad_s[2] = 9.0F;
-  t.sample_timestamp_us = kTimestampUs + 1;
-  t.reference[0] = 1.5F;
-  t.surface[5] = -2.5F;
-  t.thrust_n = 7.75F;
-  t.motors.normalized[3] = 0.875F;
-  t.efficiency[3] = 0.625F;
-  t.funnel_events = 6;
-  t.telemetry_drops = 8;
-  t.exec_max_ns = 9000;
+  s.attitude_rate_rad_s[2] = 9.0F;
+  s.sample_timestamp_us = kTimestampUs + 1;
+  s.reference[0] = 1.5F;
+  s.surface[5] = -2.5F;
+  s.thrust_n = 7.75F;
+  s.motors.normalized[3] = 0.875F;
+  s.funnel_events = 6;
+  s.telemetry_drops = 8;
+  s.loop.exec_max_ns = 9000;
   t.exec_last_ns = 4000;
-  t.overruns = 3;
+  s.loop.overruns = 3;
   const Bytes f = encoded(t, kSequence);
   const std::uint8_t* p = &f[protocol::kHeaderBytes];
-  EXPECT_EQ(le64(p + 0), kTimestampUs);
-  EXPECT_EQ(le32(p + 8), 5U);
-  EXPECT_EQ(le32(p + 12), bits(0.25F));
-  EXPECT_EQ(p[16], 1U);
-  EXPECT_EQ(p[19], 0x21U);
-  EXPECT_EQ(p[20], 1U);
-  EXPECT_EQ(p[21], 1U);                           // answer: Armed
-  EXPECT_EQ(Bytes(p + 22, p + 24), Bytes(2, 0));  // reserved
-  EXPECT_EQ(le32(p + 68), bits(9.0F));
-  EXPECT_EQ(le64(p + 72), kTimestampUs + 1);
-  EXPECT_EQ(le32(p + 80), bits(1.5F));
-  EXPECT_EQ(le32(p + 196), bits(-2.5F));
-  EXPECT_EQ(le32(p + 212), bits(7.75F));
-  EXPECT_EQ(le32(p + 256), bits(0.875F));
-  EXPECT_EQ(le32(p + 272), bits(0.625F));
-  EXPECT_EQ(le32(p + 276), 6U);
-  EXPECT_EQ(le32(p + 284), 8U);
-  EXPECT_EQ(le32(p + 288), 9000U);
-  EXPECT_EQ(le32(p + 292), 4000U);
-  EXPECT_EQ(le32(p + 296), 3U);
+  EXPECT_EQ(p[0], 1U);                          // answer: Armed
+  EXPECT_EQ(Bytes(p + 1, p + 4), Bytes(3, 0));  // reserved
+  EXPECT_EQ(le32(p + 4), 4000U);
+  EXPECT_EQ(le64(p + 8), kTimestampUs);
+  EXPECT_EQ(le32(p + 16), 5U);
+  EXPECT_EQ(le32(p + 20), bits(0.25F));
+  EXPECT_EQ(p[24], 1U);
+  EXPECT_EQ(p[25], 4U);
+  EXPECT_EQ(Bytes(p + 26, p + 28), Bytes(2, 0));  // padding
+  EXPECT_EQ(le64(p + 28), kTimestampUs + 1);
+  EXPECT_EQ(le32(p + 80), bits(9.0F));
+  EXPECT_EQ(le32(p + 84), bits(1.5F));
+  EXPECT_EQ(le32(p + 200), bits(-2.5F));
+  EXPECT_EQ(le32(p + 216), bits(7.75F));
+  EXPECT_EQ(le32(p + 260), bits(0.875F));
+  EXPECT_EQ(le32(p + 264), 6U);
+  EXPECT_EQ(p[268], 0x21U);
+  EXPECT_EQ(p[269], 1U);
+  EXPECT_EQ(p[270], 1U);
+  EXPECT_EQ(p[271], 0U);  // padding
+  EXPECT_EQ(le32(p + 276), 8U);
+  EXPECT_EQ(le32(p + 280), 9000U);
+  EXPECT_EQ(le32(p + 284), 3U);
 }
 
 TEST(WireFrames, EncodeRefusesABufferShorterThanTheFrameAndWritesNothing) {
@@ -249,7 +238,6 @@ TEST(WireFrames, SensorFrameSurvivesTheWireBitForBitWithNanPayloadsAndNegativeZe
   s.sample.velocity_m_s = {std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
                            std::numeric_limits<float>::denorm_min()};
   s.sample.attitude_rad = {std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest(), 1e-30F};
-  s.efficiency = {1.0F, 0.5F, fromBits(kNegativeZero), fromBits(kQuietNanWithPayload)};
   protocol::FrameInfo info;
   const protocol::SensorFrame back = decodeOne<protocol::SensorFrame>(encoded(s, kSequence), &info);
   expectSameBits(s, back);
@@ -274,13 +262,13 @@ TEST(WireFrames, MotorFrameSurvivesTheWireBitForBitWithNanPayloadsAndNegativeZer
 TEST(WireFrames, TelemetryFrameSurvivesTheWireBitForBitWithNanPayloadsAndNegativeZero) {
   std::mt19937_64 rng(kSeed);
   protocol::TelemetryFrame t = randomTelemetryFrame(rng);
-  t.xi[2] = fromBits(kQuietNanWithPayload);
-  t.error[0] = fromBits(kNegativeZero);
-  t.thrust_n = fromBits(kSignallingNan);
+  t.snapshot.xi[2] = fromBits(kQuietNanWithPayload);
+  t.snapshot.error[0] = fromBits(kNegativeZero);
+  t.snapshot.thrust_n = fromBits(kSignallingNan);
   const protocol::TelemetryFrame back = decodeOne<protocol::TelemetryFrame>(encoded(t, kSequence));
   expectSameBits(t, back);
-  EXPECT_EQ(bits(back.xi[2]), kQuietNanWithPayload);
-  EXPECT_EQ(bits(back.error[0]), kNegativeZero);
+  EXPECT_EQ(bits(back.snapshot.xi[2]), kQuietNanWithPayload);
+  EXPECT_EQ(bits(back.snapshot.error[0]), kNegativeZero);
 }
 
 TEST(WireFrames, RandomFramesOfEveryTypeSurviveTheWireBitForBit) {
@@ -327,27 +315,28 @@ hal::TelemetrySnapshot awkwardSnapshot() {
 
 TEST(WireConversions, TelemetrySnapshotKeepsEveryCsvColumnThroughTheWire) {
   const hal::TelemetrySnapshot s = awkwardSnapshot();
-  const std::array<float, 4> efficiency = {1.0F, 0.75F, fromBits(kNegativeZero), 0.5F};
-  const Bytes f = encoded(protocol::toTelemetryFrame(s, efficiency, 999), 7);
+  const Bytes f = encoded(protocol::toTelemetryFrame(s, 999), 7);
   const protocol::TelemetryFrame back = decodeOne<protocol::TelemetryFrame>(f);
   EXPECT_EQ(back.exec_last_ns, 999U);
-  EXPECT_EQ(back.exec_max_ns, 4321U);
-  EXPECT_EQ(back.overruns, 2U);
-  EXPECT_EQ(bitsOf(back.efficiency), bitsOf(efficiency));
+  EXPECT_EQ(back.snapshot.loop.exec_max_ns, 4321U);
+  EXPECT_EQ(back.snapshot.loop.overruns, 2U);
 
+  // The plant's truth is not on the wire: the host pairs the frame with its own.
+  sim::PlantTruth truth;
+  truth.efficiency = {1.0F, 0.75F, fromBits(kNegativeZero), 0.5F};
   std::array<char, sim::kMaxCsvRowChars> original{};
   std::array<char, sim::kMaxCsvRowChars> received{};
-  const std::size_t n0 = sim::formatCsvRow(sim::RecordRow{s, efficiency}, original.data(), original.size());
-  const std::size_t n1 = sim::formatCsvRow(sim::RecordRow{protocol::toTelemetrySnapshot(back), back.efficiency},
+  const std::size_t n0 = sim::formatCsvRow(sim::RecordRow{s, truth}, original.data(), original.size());
+  const std::size_t n1 = sim::formatCsvRow(sim::RecordRow{protocol::toTelemetrySnapshot(back), truth},
                                            received.data(), received.size());
   EXPECT_EQ(std::string(original.data(), n0), std::string(received.data(), n1));
 }
 
 TEST(WireConversions, TelemetrySnapshotFromAFrameHasTheFrameFieldsAndZeroElsewhere) {
   const hal::TelemetrySnapshot s = awkwardSnapshot();
-  const protocol::TelemetryFrame t = protocol::toTelemetryFrame(s, {}, 0);
+  const protocol::TelemetryFrame t = protocol::toTelemetryFrame(s, 0);
   const hal::TelemetrySnapshot back = protocol::toTelemetrySnapshot(t);
-  expectSameBits(t, protocol::toTelemetryFrame(back, {}, 0));
+  expectSameBits(t, protocol::toTelemetryFrame(back, 0));
   EXPECT_EQ(back.loop.periods, 0U);
   EXPECT_EQ(back.loop.exec_min_ns, 0U);
   EXPECT_EQ(back.loop.exec_max_ns, s.loop.exec_max_ns);

@@ -102,7 +102,7 @@ TEST(RunRecorderMemory, TheTasksThreadPublishesARingOfRowsWithoutPageFaults) {
   std::size_t accepted = 0;
   for (std::size_t i = 0; i < sim::RunRecorder::kQueueCapacity; ++i) {
     snapshot.step = static_cast<std::uint32_t>(i);
-    accepted += recorder.publish(snapshot) ? 1U : 0U;
+    accepted += recorder.publish(snapshot, funnelfc::sim::PlantTruth{}) ? 1U : 0U;
   }
   const long faults = threadMinorFaults() - before;
 

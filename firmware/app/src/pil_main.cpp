@@ -63,7 +63,6 @@ std::array<std::uint8_t, protocol::kMaxFrameBytes> g_tx{};
 struct LinkState {
   std::uint64_t last_frame_ns = 0;  ///< board time of the last delivered SENSOR frame [ns]
   std::uint32_t last_sequence = 0;  ///< its sequence; 0 before the first
-  std::array<float, hal::kMotorCount> efficiency{};  ///< its efficiencies, echoed in TELEMETRY
   std::uint32_t unknown_commands = 0;  ///< delivered frames with a command value that is none
 };
 LinkState g_link;
@@ -96,7 +95,7 @@ void send(std::size_t bytes) { (void)uart().writeBlocking(std::span{g_tx}.first(
 void answer(std::uint32_t sequence, std::uint32_t exec_ns, protocol::AnswerKind kind) {
   const hal::TelemetrySnapshot& s = g_task.snapshot();
   send(protocol::encode(protocol::toMotorFrame(s, receiverCounters()), sequence, g_tx));
-  protocol::TelemetryFrame t = protocol::toTelemetryFrame(s, g_link.efficiency, exec_ns);
+  protocol::TelemetryFrame t = protocol::toTelemetryFrame(s, exec_ns);
   t.answer = kind;
   send(protocol::encode(t, sequence, g_tx));
 }
@@ -104,7 +103,6 @@ void answer(std::uint32_t sequence, std::uint32_t exec_ns, protocol::AnswerKind 
 void onSensorFrame(const protocol::SensorFrame& frame, std::uint32_t sequence) {
   g_link.last_frame_ns = clock().nowNs();
   g_link.last_sequence = sequence;
-  g_link.efficiency = frame.efficiency;
   std::uint32_t exec_ns = 0;
   protocol::AnswerKind kind = protocol::AnswerKind::Step;
   // Every command takes the frame's sample and time first: the board's clock and sensors are the host's plant.

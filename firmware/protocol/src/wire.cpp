@@ -34,6 +34,7 @@ class Writer {
       *out_++ = 0;
     }
   }
+  constexpr void telemetry(const hal::TelemetrySnapshot& s) { out_ += writeTelemetry<hal::telemetry::kWire>(s, out_); }
 
  private:
   template <std::unsigned_integral U>
@@ -65,6 +66,7 @@ class Reader {
     }
   }
   constexpr void reserved(std::size_t bytes) { in_ += bytes; }
+  constexpr void telemetry(hal::TelemetrySnapshot& s) { in_ += readTelemetry<hal::telemetry::kWire>(in_, s).bytes; }
 
  private:
   template <std::unsigned_integral U>
@@ -96,6 +98,7 @@ class Counter {
     }
   }
   constexpr void reserved(std::size_t n) { bytes += n; }
+  constexpr void telemetry(const hal::TelemetrySnapshot& /*s*/) { bytes += telemetryBytes<hal::telemetry::kWire>(); }
 
   std::size_t bytes = 0;
 };
@@ -112,7 +115,6 @@ constexpr void visitPayload(Io& io, F& f) {
   io.field(f.sample.velocity_m_s);
   io.field(f.sample.attitude_rad);
   io.field(f.sample.attitude_rate_rad_s);
-  io.field(f.efficiency);
 }
 
 template <typename Io, FrameOf<MotorFrame> F>
@@ -131,38 +133,10 @@ constexpr void visitPayload(Io& io, F& f) {
 
 template <typename Io, FrameOf<TelemetryFrame> F>
 constexpr void visitPayload(Io& io, F& f) {
-  io.field(f.timestamp_us);
-  io.field(f.step);
-  io.field(f.time_s);
-  io.field(f.mode);
-  io.field(f.failsafe_reason);
-  io.field(f.saturated);
-  io.field(f.funnel_event_mask);
-  io.field(f.tilt_limited);
   io.field(f.answer);
-  io.reserved(2);
-  io.field(f.position_m);
-  io.field(f.velocity_m_s);
-  io.field(f.attitude_rad);
-  io.field(f.attitude_rate_rad_s);
-  io.field(f.sample_timestamp_us);
-  io.field(f.reference);
-  io.field(f.error);
-  io.field(f.delta);
-  io.field(f.xi);
-  io.field(f.surface);
-  io.field(f.accel_cmd_m_s2);
-  io.field(f.thrust_n);
-  io.field(f.torque_nm);
-  io.field(f.motors.rotor_speed_rad_s);
-  io.field(f.motors.normalized);
-  io.field(f.efficiency);
-  io.field(f.funnel_events);
-  io.field(f.saturated_steps);
-  io.field(f.telemetry_drops);
-  io.field(f.exec_max_ns);
+  io.reserved(3);
   io.field(f.exec_last_ns);
-  io.field(f.overruns);
+  io.telemetry(f.snapshot);  // the schema's kWire fields (hal/telemetry_schema.hpp)
 }
 
 template <typename Frame>
@@ -315,71 +289,15 @@ MotorFrame toMotorFrame(const hal::TelemetrySnapshot& snapshot, const ReceiverCo
   return m;
 }
 
-TelemetryFrame toTelemetryFrame(const hal::TelemetrySnapshot& s, const std::array<float, hal::kMotorCount>& efficiency,
-                                std::uint32_t exec_last_ns) {
+TelemetryFrame toTelemetryFrame(const hal::TelemetrySnapshot& s, std::uint32_t exec_last_ns) {
   TelemetryFrame t;
-  t.timestamp_us = s.timestamp_us;
-  t.step = s.step;
-  t.time_s = s.time_s;
-  t.mode = s.mode;
-  t.failsafe_reason = s.failsafe_reason;
-  t.saturated = s.saturated;
-  t.funnel_event_mask = s.funnel_event_mask;
-  t.tilt_limited = s.tilt_limited;
-  t.position_m = s.position_m;
-  t.velocity_m_s = s.velocity_m_s;
-  t.attitude_rad = s.attitude_rad;
-  t.attitude_rate_rad_s = s.attitude_rate_rad_s;
-  t.sample_timestamp_us = s.sample_timestamp_us;
-  t.reference = s.reference;
-  t.error = s.error;
-  t.delta = s.delta;
-  t.xi = s.xi;
-  t.surface = s.surface;
-  t.accel_cmd_m_s2 = s.accel_cmd_m_s2;
-  t.thrust_n = s.thrust_n;
-  t.torque_nm = s.torque_nm;
-  t.motors = s.motors;
-  t.efficiency = efficiency;
-  t.funnel_events = s.funnel_events;
-  t.saturated_steps = s.saturated_steps;
-  t.telemetry_drops = s.telemetry_drops;
-  t.exec_max_ns = s.loop.exec_max_ns;
   t.exec_last_ns = exec_last_ns;
-  t.overruns = s.loop.overruns;
+  t.snapshot = carriedFields<hal::telemetry::kWire>(s);
   return t;
 }
 
 hal::TelemetrySnapshot toTelemetrySnapshot(const TelemetryFrame& t) {
-  hal::TelemetrySnapshot s{};
-  s.timestamp_us = t.timestamp_us;
-  s.step = t.step;
-  s.time_s = t.time_s;
-  s.mode = t.mode;
-  s.failsafe_reason = t.failsafe_reason;
-  s.saturated = t.saturated;
-  s.funnel_event_mask = t.funnel_event_mask;
-  s.tilt_limited = t.tilt_limited;
-  s.position_m = t.position_m;
-  s.velocity_m_s = t.velocity_m_s;
-  s.attitude_rad = t.attitude_rad;
-  s.attitude_rate_rad_s = t.attitude_rate_rad_s;
-  s.sample_timestamp_us = t.sample_timestamp_us;
-  s.reference = t.reference;
-  s.error = t.error;
-  s.delta = t.delta;
-  s.xi = t.xi;
-  s.surface = t.surface;
-  s.accel_cmd_m_s2 = t.accel_cmd_m_s2;
-  s.thrust_n = t.thrust_n;
-  s.torque_nm = t.torque_nm;
-  s.motors = t.motors;
-  s.funnel_events = t.funnel_events;
-  s.saturated_steps = t.saturated_steps;
-  s.telemetry_drops = t.telemetry_drops;
-  s.loop.exec_max_ns = t.exec_max_ns;
-  s.loop.overruns = t.overruns;
-  return s;
+  return carriedFields<hal::telemetry::kWire>(t.snapshot);
 }
 
 // --- Encoder -----------------------------------------------------------------------------------------------------

@@ -4,6 +4,8 @@
 #include <memory>
 #include <mutex>
 #include <stdexcept>
+#include <type_traits>
+#include <utility>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
@@ -11,6 +13,8 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 
 #include "funnelfc/dds/topics.hpp"
+#include "funnelfc/hal/telemetry_schema.hpp"
+#include "funnelfc/sim/plant_truth.hpp"
 
 namespace funnelfc::dds::detail {
 namespace {
@@ -242,73 +246,63 @@ void destroyParticipant(Participant& p) {
   p = Participant{};
 }
 
+// Telemetry <-> snapshot and truth, generated from the schema's tables (hal/telemetry_schema.hpp,
+// sim/plant_truth.hpp): every field marked dds goes through the generated accessor of its name, so a schema field
+// the IDL lacks does not compile, and neither does one whose IDL type differs (the static_assert).
+template <class T>
+auto toIdl(const T& value) {
+  if constexpr (std::is_enum_v<T>) {
+    return static_cast<std::underlying_type_t<T>>(value);
+  } else {
+    return value;
+  }
+}
+
+/// The generated accessor's type is the member's (an enumeration: its underlying integer).
+template <class Member, class Accessor>
+constexpr bool kSameShape =
+    std::is_same_v<std::remove_cvref_t<Accessor>, decltype(toIdl(std::declval<const Member&>()))>;
+
+// A field on DDS (dds = 1) is converted; one that is not (dds = 0) expands to nothing.
+#define FUNNELFC_DDS_TO_0(name, member)
+#define FUNNELFC_DDS_TO_1(name, member)                                                             \
+  static_assert(kSameShape<decltype(s.member), decltype(out.name())>, "IDL type of " #name);        \
+  out.name(toIdl(s.member));
+#define FUNNELFC_DDS_TO(name, member, unit, wire, dds, log, csv, columns) FUNNELFC_DDS_TO_##dds(name, member)
+#define FUNNELFC_DDS_FROM_0(name, member)
+#define FUNNELFC_DDS_FROM_1(name, member) s.member = static_cast<decltype(s.member)>(in.name());
+#define FUNNELFC_DDS_FROM(name, member, unit, wire, dds, log, csv, columns) FUNNELFC_DDS_FROM_##dds(name, member)
+
 void toMessage(const TelemetryItem& item, std::uint16_t decimation, msg::Telemetry& out) {
-  const hal::TelemetrySnapshot& s = item.snapshot;
   out.sample_sequence(item.sequence);
   out.decimation(decimation);
   out.enqueue_time_ns(item.enqueue_time_ns);
-  out.timestamp_us(s.timestamp_us);
-  out.step(s.step);
-  out.time_s(s.time_s);
-  out.mode(static_cast<std::uint8_t>(s.mode));
-  out.failsafe_reason(static_cast<std::uint8_t>(s.failsafe_reason));
-  out.saturated(s.saturated);
-  out.funnel_event_mask(s.funnel_event_mask);
-  out.tilt_limited(s.tilt_limited);
-  out.position_m(s.position_m);
-  out.velocity_m_s(s.velocity_m_s);
-  out.attitude_rad(s.attitude_rad);
-  out.attitude_rate_rad_s(s.attitude_rate_rad_s);
-  out.sample_timestamp_us(s.sample_timestamp_us);
-  out.reference(s.reference);
-  out.error(s.error);
-  out.delta(s.delta);
-  out.xi(s.xi);
-  out.surface(s.surface);
-  out.accel_cmd_m_s2(s.accel_cmd_m_s2);
-  out.thrust_n(s.thrust_n);
-  out.torque_nm(s.torque_nm);
-  out.rotor_speed_rad_s(s.motors.rotor_speed_rad_s);
-  out.motor_command(s.motors.normalized);
-  out.efficiency(item.efficiency);
-  out.funnel_events(s.funnel_events);
-  out.saturated_steps(s.saturated_steps);
-  out.telemetry_drops(s.telemetry_drops);
+  {
+    const hal::TelemetrySnapshot& s = item.snapshot;
+    FUNNELFC_TELEMETRY_CONTROL_FIELDS(FUNNELFC_DDS_TO)
+    FUNNELFC_TELEMETRY_COUNTER_FIELDS(FUNNELFC_DDS_TO)
+  }
+  {
+    const sim::PlantTruth& s = item.truth;
+    FUNNELFC_PLANT_TRUTH_FIELDS(FUNNELFC_DDS_TO)
+  }
 }
 
 void fromMessage(const msg::Telemetry& in, TelemetrySample& out) {
-  hal::TelemetrySnapshot& s = out.snapshot;
-  s = hal::TelemetrySnapshot{};
+  out.snapshot = hal::TelemetrySnapshot{};
+  out.truth = sim::PlantTruth{};
   out.sample_sequence = in.sample_sequence();
   out.decimation = in.decimation();
   out.enqueue_time_ns = in.enqueue_time_ns();
-  s.timestamp_us = in.timestamp_us();
-  s.step = in.step();
-  s.time_s = in.time_s();
-  s.mode = static_cast<hal::TaskMode>(in.mode());
-  s.failsafe_reason = static_cast<hal::FailsafeReason>(in.failsafe_reason());
-  s.saturated = in.saturated();
-  s.funnel_event_mask = in.funnel_event_mask();
-  s.tilt_limited = in.tilt_limited();
-  s.position_m = in.position_m();
-  s.velocity_m_s = in.velocity_m_s();
-  s.attitude_rad = in.attitude_rad();
-  s.attitude_rate_rad_s = in.attitude_rate_rad_s();
-  s.sample_timestamp_us = in.sample_timestamp_us();
-  s.reference = in.reference();
-  s.error = in.error();
-  s.delta = in.delta();
-  s.xi = in.xi();
-  s.surface = in.surface();
-  s.accel_cmd_m_s2 = in.accel_cmd_m_s2();
-  s.thrust_n = in.thrust_n();
-  s.torque_nm = in.torque_nm();
-  s.motors.rotor_speed_rad_s = in.rotor_speed_rad_s();
-  s.motors.normalized = in.motor_command();
-  out.efficiency = in.efficiency();
-  s.funnel_events = in.funnel_events();
-  s.saturated_steps = in.saturated_steps();
-  s.telemetry_drops = in.telemetry_drops();
+  {
+    hal::TelemetrySnapshot& s = out.snapshot;
+    FUNNELFC_TELEMETRY_CONTROL_FIELDS(FUNNELFC_DDS_FROM)
+    FUNNELFC_TELEMETRY_COUNTER_FIELDS(FUNNELFC_DDS_FROM)
+  }
+  {
+    sim::PlantTruth& s = out.truth;
+    FUNNELFC_PLANT_TRUTH_FIELDS(FUNNELFC_DDS_FROM)
+  }
 }
 
 void toMessage(const StatusSample& in, msg::Status& out) {

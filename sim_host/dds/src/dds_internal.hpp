@@ -26,7 +26,7 @@ namespace msg = funnelfc_msgs::msg;
 /// What the control thread hands to the publisher thread: fixed size, trivially copyable.
 struct TelemetryItem {
   hal::TelemetrySnapshot snapshot;
-  std::array<float, 4> efficiency;
+  sim::PlantTruth truth;
   std::uint64_t sequence;         ///< offered snapshots before this one
   std::uint64_t enqueue_time_ns;  ///< CLOCK_MONOTONIC at publish()
 };

@@ -207,14 +207,14 @@ DdsPublisher::DdsPublisher(PublisherConfig config) : config_(std::move(config)) 
 
 DdsPublisher::~DdsPublisher() { shutdown(); }
 
-bool DdsPublisher::publish(const hal::TelemetrySnapshot& snapshot, const std::array<float, 4>& efficiency) {
+bool DdsPublisher::publish(const hal::TelemetrySnapshot& snapshot, const sim::PlantTruth& truth) {
   Impl& m = *impl_;
   const std::uint64_t sequence = m.offered++;
   if (sequence % config_.telemetry_decimation != 0U) {
     return true;
   }
   if (!m.open.load(std::memory_order_relaxed) ||
-      !m.telemetry_queue.tryPush(detail::TelemetryItem{snapshot, efficiency, sequence, monotonicNs()})) {
+      !m.telemetry_queue.tryPush(detail::TelemetryItem{snapshot, truth, sequence, monotonicNs()})) {
     m.drops.store(m.drops.load(std::memory_order_relaxed) + 1U, std::memory_order_relaxed);
     return false;
   }

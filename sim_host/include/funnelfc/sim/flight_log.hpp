@@ -20,13 +20,15 @@
 ///               arming_time_us        u64        clock time at arm() [µs]
 ///               arming_sample         u64 timestamp_us, 12 × f32: position, velocity, attitude, rate
 ///               header_crc            u32        CRC-32 of every header byte before it
-///     records   kRecordBytes each, one per step, in step order:
+///     records   kRecordBytes each, one per step, in step order: the snapshot's fields that
+///               hal/telemetry_schema.hpp marks log, in schema order, laid out by protocol/telemetry_codec.hpp
+///               (a field of 4-byte or wider elements starts on a multiple of 4, zero padding), then the CRC:
 ///                 0  timestamp_us          u64   clock time of the period [µs]
 ///                 8  step                  u32   periods run since arming (TelemetrySnapshot::step)
 ///                12  time_s                f32   controller time since arming [s]
 ///                16  mode                  u8    hal::TaskMode
 ///                17  failsafe_reason       u8    hal::FailsafeReason
-///                18  reserved              2 × u8, zero
+///                18  padding               2 × u8, zero
 ///                20  sample_timestamp_us   u64   timestamp of the sample used [µs]
 ///                28  position_m            3 × f32
 ///                40  velocity_m_s          3 × f32

@@ -14,16 +14,18 @@
 #include "funnelfc/hal/host/spsc_queue.hpp"
 #include "funnelfc/hal/types.hpp"
 #include "funnelfc/sim/flight_log.hpp"
+#include "funnelfc/sim/plant_truth.hpp"
 
 namespace funnelfc::sim {
 
-/// One CSV row: the task's snapshot and the plant's true rotor efficiencies.
+/// One run row: the task's snapshot and the plant's truth of the same period. Its CSV columns are the fields
+/// that the schemas mark csv, in visitRunRow() order (hal/telemetry_schema.hpp, sim/plant_truth.hpp).
 struct RecordRow {
   hal::TelemetrySnapshot snapshot;
-  std::array<float, 4> efficiency;
+  PlantTruth truth;
 };
 
-/// The CSV header, one name per column, in row order.
+/// The CSV header, one name per column, in row order, from the schemas' column names.
 [[nodiscard]] std::string csvHeader();
 /// Writes @p value with 8 significant digits and no trailing zeros, fixed for 1e-5 ≤ |v| < 1e8 (0.00125, 1400)
 /// and scientific otherwise (1.25e-7); 0, nan, inf, -inf as such. Returns the end; @p out must have 24 bytes
@@ -71,10 +73,9 @@ class RunRecorder {
   /// The flight log's header; call once after arming, before the first publish().
   void startLog(const FlightLogHeader& header);
 
-  /// The plant truth that accompanies the next published snapshot.
-  void annotate(const std::array<float, 4>& efficiency) { efficiency_ = efficiency; }
-  /// HAL TelemetrySink: enqueue; false (and counted) when the queue is full.
-  bool publish(const hal::TelemetrySnapshot& snapshot);
+  /// Enqueues one run row: the task's @p snapshot and the plant's @p truth of that period; false (and counted)
+  /// when the queue is full.
+  bool publish(const hal::TelemetrySnapshot& snapshot, const PlantTruth& truth);
   /// Lockstep runs: waits until the queue has room, so that no row is dropped. Never called by the task.
   void waitForRoom();
   /// Drains the queue, closes the file and gives it its final name; false on an I/O error.
@@ -105,8 +106,7 @@ class RunRecorder {
   std::thread writer_;
 
   // The task's thread.
-  alignas(kLine) std::array<float, 4> efficiency_{1.0F, 1.0F, 1.0F, 1.0F};
-  std::uint64_t drops_ = 0;
+  alignas(kLine) std::uint64_t drops_ = 0;
 
   // The writer thread. The flight log is opened there, on its first row, so that its buffer comes from that
   // thread's heap, away from the task's data.

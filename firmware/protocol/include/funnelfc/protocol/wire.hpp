@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The processor-in-the-loop (PIL) wire protocol, version 1: the frames the host simulator and the firmware image
+/// The processor-in-the-loop (PIL) wire protocol, version 2: the frames the host simulator and the firmware image
 /// exchange over a UART in lockstep, their encoder, and a streaming decoder. Firmware code: no heap, no
 /// exceptions, fixed sizes; shared by the image and the host.
 ///
@@ -12,7 +12,7 @@
 ///
 ///     offset  field            type   value
 ///          0  sync             2 × u8 0xA5 0x5A
-///          2  version          u8     kProtocolVersion = 1
+///          2  version          u8     kProtocolVersion = 2
 ///          3  type             u8     1 SENSOR (host → firmware), 2 MOTOR, 3 TELEMETRY (firmware → host)
 ///          4  sequence         u32    SENSOR: the host's period counter, 1 for the first period, +1 per frame.
 ///                                     MOTOR and TELEMETRY: the sequence of the SENSOR frame they answer.
@@ -20,26 +20,29 @@
 ///         10  payload          payload_length bytes, below
 ///     10 + n  crc              u32    CRC-32 (crc32.hpp) of bytes [2, 10 + n): version through payload
 ///
-/// SENSOR payload, 76 bytes (frame 90):
+/// SENSOR payload, 60 bytes (frame 74):
 ///      0 command u8 (SensorCommand), 1 reserved 3 × u8, 4 timestamp_us u64 (the period's clock time, also the
 ///      sample's timestamp), 12 position_m 3 × f32, 24 velocity_m_s 3 × f32, 36 attitude_rad 3 × f32,
-///     48 attitude_rate_rad_s 3 × f32, 60 efficiency 4 × f32 (the plant's true rotor efficiencies; the firmware
-///     only echoes them into TELEMETRY)
+///     48 attitude_rate_rad_s 3 × f32. Nothing of the plant's truth goes to the firmware: the host pairs each
+///     TELEMETRY frame with its own truth of the period (version 1 carried the true rotor efficiencies here and
+///     had the firmware echo them).
 /// MOTOR payload, 52 bytes (frame 66):
 ///      0 mode u8 (hal::TaskMode), 1 failsafe_reason u8 (hal::FailsafeReason), 2 saturated u8, 3 reserved u8,
 ///      4 step u32, 8 rotor_speed_rad_s 4 × f32, 24 normalized 4 × f32, 40 rx_frames_ok u32,
 ///     44 rx_frames_rejected u32, 48 rx_bytes_discarded u32 (the firmware receiver's counters)
-/// TELEMETRY payload, 300 bytes (frame 314):
-///      0 timestamp_us u64, 8 step u32, 12 time_s f32, 16 mode u8, 17 failsafe_reason u8, 18 saturated u8,
-///     19 funnel_event_mask u8, 20 tilt_limited u8, 21 answer u8 (AnswerKind), 22 reserved 2 × u8,
-///     24 position_m 3 × f32,
-///     36 velocity_m_s 3 × f32, 48 attitude_rad 3 × f32, 60 attitude_rate_rad_s 3 × f32, 72 sample_timestamp_us
-///     u64, 80 reference 6 × f32, 104 error 6 × f32, 128 delta 6 × f32, 152 xi 6 × f32, 176 surface 6 × f32,
-///    200 accel_cmd_m_s2 3 × f32, 212 thrust_n f32, 216 torque_nm 3 × f32, 228 rotor_speed_rad_s 4 × f32,
-///    244 normalized 4 × f32, 260 efficiency 4 × f32, 276 funnel_events u32, 280 saturated_steps u32,
-///    284 telemetry_drops u32, 288 exec_max_ns u32, 292 exec_last_ns u32, 296 overruns u32
+/// TELEMETRY payload, 288 bytes (frame 302):
+///      0 answer u8 (AnswerKind), 1 reserved 3 × u8, 4 exec_last_ns u32, then from 8 the snapshot's fields that
+///      hal/telemetry_schema.hpp marks kWire, in schema order, laid out by protocol/telemetry_codec.hpp (a field
+///      of 4-byte or wider elements starts on a multiple of 4, zero padding). Today that gives:
+///      8 timestamp_us u64, 16 step u32, 20 time_s f32, 24 mode u8, 25 failsafe_reason u8, 26 padding 2,
+///     28 sample_timestamp_us u64, 36 position_m 3 × f32, 48 velocity_m_s 3 × f32, 60 attitude_rad 3 × f32,
+///     72 attitude_rate_rad_s 3 × f32, 84 reference 6 × f32, 108 error, 132 delta, 156 xi, 180 surface (6 × f32
+///     each), 204 accel_cmd_m_s2 3 × f32, 216 thrust_n f32, 220 torque_nm 3 × f32, 232 rotor_speed_rad_s 4 × f32,
+///    248 motor_command (normalized) 4 × f32, 264 funnel_events u32, 268 funnel_event_mask u8, 269 saturated u8,
+///    270 tilt_limited u8, 271 padding 1, 272 saturated_steps u32, 276 telemetry_drops u32, 280 exec_max_ns u32,
+///    284 overruns u32. A field added to the schema with kWire moves what follows it (and the version).
 ///
-/// Reserved bytes are sent as zero and ignored on receipt. Field values (command, mode, failsafe_reason) are
+/// Reserved and padding bytes are sent as zero, ignored on receipt. Field values (command, mode, failsafe_reason) are
 /// delivered as received: the decoder checks the framing, the receiver checks the meaning.
 
 #include <array>
@@ -50,12 +53,13 @@
 #include <type_traits>
 
 #include "funnelfc/hal/types.hpp"
+#include "funnelfc/protocol/telemetry_codec.hpp"
 
 namespace funnelfc::protocol {
 
 inline constexpr std::uint8_t kSyncByte0 = 0xA5;
 inline constexpr std::uint8_t kSyncByte1 = 0x5A;
-inline constexpr std::uint8_t kProtocolVersion = 1;
+inline constexpr std::uint8_t kProtocolVersion = 2;
 
 /// What a frame carries; the value is the `type` byte.
 enum class FrameType : std::uint8_t { Sensor = 1, Motor = 2, Telemetry = 3 };
@@ -80,17 +84,19 @@ inline constexpr std::size_t kHeaderBytes = 10;  ///< sync, version, type, seque
 inline constexpr std::size_t kCrcBytes = 4;
 inline constexpr std::size_t kFrameOverheadBytes = kHeaderBytes + kCrcBytes;
 
-inline constexpr std::size_t kSensorPayloadBytes = 76;
+inline constexpr std::size_t kSensorPayloadBytes = 60;
 inline constexpr std::size_t kMotorPayloadBytes = 52;
-inline constexpr std::size_t kTelemetryPayloadBytes = 300;
+inline constexpr std::size_t kTelemetryHeadBytes = 8;  ///< answer, reserved, exec_last_ns: before the schema's fields
+inline constexpr std::size_t kTelemetryPayloadBytes = kTelemetryHeadBytes + telemetryBytes<hal::telemetry::kWire>();
 
-inline constexpr std::size_t kSensorFrameBytes = kFrameOverheadBytes + kSensorPayloadBytes;        // 90
+inline constexpr std::size_t kSensorFrameBytes = kFrameOverheadBytes + kSensorPayloadBytes;        // 74
 inline constexpr std::size_t kMotorFrameBytes = kFrameOverheadBytes + kMotorPayloadBytes;          // 66
-inline constexpr std::size_t kTelemetryFrameBytes = kFrameOverheadBytes + kTelemetryPayloadBytes;  // 314
+inline constexpr std::size_t kTelemetryFrameBytes = kFrameOverheadBytes + kTelemetryPayloadBytes;  // 302
 inline constexpr std::size_t kMaxFrameBytes = kTelemetryFrameBytes;  ///< the longest frame of any type
 inline constexpr std::size_t kMinFrameBytes = kMotorFrameBytes;      ///< the shortest frame of any type
 
-static_assert(kSensorFrameBytes == 90 && kMotorFrameBytes == 66 && kTelemetryFrameBytes == 314);
+static_assert(kSensorFrameBytes == 74 && kMotorFrameBytes == 66 && kTelemetryFrameBytes == 302,
+              "a frame's size changed: update the layout above and bump kProtocolVersion");
 static_assert(kMaxFrameBytes >= kSensorFrameBytes && kMaxFrameBytes >= kMotorFrameBytes);
 static_assert(kMinFrameBytes <= kSensorFrameBytes && kMinFrameBytes <= kTelemetryFrameBytes);
 
@@ -118,8 +124,7 @@ constexpr std::size_t frameBytes(FrameType type) {
 /// SENSOR (host → firmware): one period's command, clock time and sample.
 struct SensorFrame {
   SensorCommand command = SensorCommand::Step;
-  hal::SensorSnapshot sample{};                      ///< sample.timestamp_us is the period's clock time [µs]
-  std::array<float, hal::kMotorCount> efficiency{};  ///< the plant's true rotor efficiencies, echoed in TELEMETRY
+  hal::SensorSnapshot sample{};  ///< sample.timestamp_us is the period's clock time [µs]
 };
 
 /// What the firmware's receiver has counted since it started (FrameDecoder::counters()).
@@ -139,39 +144,12 @@ struct MotorFrame {
   ReceiverCounters receiver{};
 };
 
-/// TELEMETRY (firmware → host): what telemetry.csv and the flight log need of one period's snapshot.
-/// The fields are those of hal::TelemetrySnapshot with the same names and units.
+/// TELEMETRY (firmware → host): one period's snapshot, as far as the wire carries it (the kWire fields of
+/// hal/telemetry_schema.hpp), and what the frame adds.
 struct TelemetryFrame {
-  std::uint64_t timestamp_us = 0;  ///< clock time of the period [µs]
-  std::uint32_t step = 0;          ///< control periods run since arming
-  float time_s = 0.0F;             ///< controller time since arming [s]
-  hal::TaskMode mode = hal::TaskMode::Disarmed;
-  hal::FailsafeReason failsafe_reason = hal::FailsafeReason::None;
-  std::uint8_t saturated = 0;
-  std::uint8_t funnel_event_mask = 0;
-  std::uint8_t tilt_limited = 0;
-  AnswerKind answer = AnswerKind::Step;        ///< whether a step ran for this frame (a telemetry.csv row)
-  std::array<float, 3> position_m{};           ///< [m]
-  std::array<float, 3> velocity_m_s{};         ///< [m/s]
-  std::array<float, 3> attitude_rad{};         ///< [rad]
-  std::array<float, 3> attitude_rate_rad_s{};  ///< [rad/s]
-  std::uint64_t sample_timestamp_us = 0;       ///< timestamp of the sensor sample used [µs]
-  std::array<float, hal::kChannelCount> reference{};
-  std::array<float, hal::kChannelCount> error{};
-  std::array<float, hal::kChannelCount> delta{};
-  std::array<float, hal::kChannelCount> xi{};
-  std::array<float, hal::kChannelCount> surface{};
-  std::array<float, 3> accel_cmd_m_s2{};  ///< [m/s²]
-  float thrust_n = 0.0F;                  ///< [N]
-  std::array<float, 3> torque_nm{};       ///< [N·m]
-  hal::MotorCommand motors{};
-  std::array<float, hal::kMotorCount> efficiency{};  ///< echoed from the SENSOR frame of the period
-  std::uint32_t funnel_events = 0;
-  std::uint32_t saturated_steps = 0;
-  std::uint32_t telemetry_drops = 0;
-  std::uint32_t exec_max_ns = 0;   ///< hal::LoopStats::exec_max_ns [ns]
-  std::uint32_t exec_last_ns = 0;  ///< execution time the sender reports for the last step [ns]
-  std::uint32_t overruns = 0;      ///< hal::LoopStats::overruns
+  AnswerKind answer = AnswerKind::Step;  ///< whether a step ran for this frame (a telemetry.csv row)
+  std::uint32_t exec_last_ns = 0;        ///< execution time the sender reports for the last step [ns]
+  hal::TelemetrySnapshot snapshot{};     ///< the kWire fields; the others are zero
 };
 
 static_assert(std::is_trivially_copyable_v<SensorFrame>);
@@ -180,10 +158,8 @@ static_assert(std::is_trivially_copyable_v<TelemetryFrame>);
 
 /// The MOTOR answer to a period: mode, failsafe reason, saturation, step and motors of @p snapshot.
 [[nodiscard]] MotorFrame toMotorFrame(const hal::TelemetrySnapshot& snapshot, const ReceiverCounters& receiver);
-/// The TELEMETRY frame of @p snapshot, with the period's @p efficiency and @p exec_last_ns [ns].
-[[nodiscard]] TelemetryFrame toTelemetryFrame(const hal::TelemetrySnapshot& snapshot,
-                                              const std::array<float, hal::kMotorCount>& efficiency,
-                                              std::uint32_t exec_last_ns);
+/// The TELEMETRY frame of @p snapshot (its kWire fields) with @p exec_last_ns [ns].
+[[nodiscard]] TelemetryFrame toTelemetryFrame(const hal::TelemetrySnapshot& snapshot, std::uint32_t exec_last_ns);
 /// The snapshot a TELEMETRY frame describes; what the frame does not carry (most of LoopStats) is zero.
 [[nodiscard]] hal::TelemetrySnapshot toTelemetrySnapshot(const TelemetryFrame& frame);
 

@@ -58,14 +58,13 @@ class DdsPublisher {
 
   // Control thread: these never block and never allocate.
 
-  /// HAL TelemetrySink: offers @p snapshot with the plant's true rotor efficiencies @p efficiency. Every N-th
-  /// offered snapshot (decimation N) is queued; the others return true. False when the queue is full: the
-  /// snapshot is dropped and counted (telemetryDrops(), and on status as telemetry_queue_drops).
-  bool publish(const hal::TelemetrySnapshot& snapshot, const std::array<float, 4>& efficiency);
-  /// HAL TelemetrySink with the efficiencies of the last annotate() (all 1 until then).
-  bool publish(const hal::TelemetrySnapshot& snapshot) { return publish(snapshot, efficiency_); }
-  /// The plant truth that accompanies the following publish(snapshot) calls.
-  void annotate(const std::array<float, 4>& efficiency) { efficiency_ = efficiency; }
+  /// Offers one run row: the task's @p snapshot and the plant's @p truth of the same period. Every N-th offered
+  /// snapshot (decimation N) is queued; the others return true. False when the queue is full: the snapshot is
+  /// dropped and counted (telemetryDrops(), and on status as telemetry_queue_drops).
+  bool publish(const hal::TelemetrySnapshot& snapshot, const sim::PlantTruth& truth);
+  /// HAL TelemetrySink for a vehicle without a simulated plant: the truth of a plant without faults or
+  /// disturbances (PlantTruth{}).
+  bool publish(const hal::TelemetrySnapshot& snapshot) { return publish(snapshot, sim::PlantTruth{}); }
   /// Lockstep runs (faster than real time): waits until the telemetry queue has room, so that the queue drops
   /// nothing. Never call it from a real-time control task.
   void waitForRoom();
@@ -112,7 +111,6 @@ class DdsPublisher {
   struct Impl;
   PublisherConfig config_;
   std::unique_ptr<Impl> impl_;
-  std::array<float, 4> efficiency_{1.0F, 1.0F, 1.0F, 1.0F};
 };
 
 static_assert(hal::TelemetrySink<DdsPublisher>);

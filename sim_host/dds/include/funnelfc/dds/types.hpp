@@ -10,6 +10,7 @@
 #include <type_traits>
 
 #include "funnelfc/hal/types.hpp"
+#include "funnelfc/sim/plant_truth.hpp"
 
 namespace funnelfc::dds {
 
@@ -98,7 +99,7 @@ struct StatusSample {
 /// One rt/<ns>/telemetry sample as a ground tool reads it.
 struct TelemetrySample {
   hal::TelemetrySnapshot snapshot{};   ///< loop statistics are not on this topic (they are on status): zero
-  std::array<float, 4> efficiency{};   ///< plant's true rotor efficiencies ρ1..ρ4
+  sim::PlantTruth truth{};             ///< the plant's truth of the period, as far as the topic carries it
   std::uint64_t sample_sequence = 0;   ///< publisher's count of offered snapshots; gaps are losses
   std::uint16_t decimation = 1;        ///< sample_sequence advances by this much between published samples
   std::uint64_t enqueue_time_ns = 0;   ///< CLOCK_MONOTONIC of the publishing host at publish() [ns]

@@ -2,8 +2,8 @@
 /// @file
 /// The one field list of the telemetry record (hal::TelemetrySnapshot): name, unit, member, and which outputs
 /// carry the field. The PIL wire's TELEMETRY frame, the flight log's records, the DDS Telemetry message and the
-/// telemetry.csv columns are all produced from it; nothing else lists the fields (docs/design.md, "Adding a
-/// telemetry field"). Firmware code: constexpr, no heap.
+/// telemetry.csv columns are all produced from it; nothing else lists the fields (docs/design.md, "One telemetry
+/// schema", with a worked example of adding a field). Firmware code: constexpr, no heap.
 ///
 /// The list is written once, as a table (an X-macro, so that the DDS edge can name the generated accessors from
 /// it), and read through visitTelemetry():
@@ -90,10 +90,9 @@ constexpr std::uint8_t carriersOf(int wire, int dds, int log, int csv) {
 // clang-format on
 // The rest of LoopStats travels on DDS status (dds::StatusReport), not with each period's record.
 
-#define FUNNELFC_TELEMETRY_INFO(name, unit, wire, dds, log, csv, columns)                      \
-  ::funnelfc::hal::telemetry::FieldInfo {                                                     \
-    #name, unit, ::funnelfc::hal::telemetry::carriersOf(wire, dds, log, csv), columns          \
-  }
+#define FUNNELFC_TELEMETRY_INFO(name, unit, wire, dds, log, csv, columns) \
+  ::funnelfc::hal::telemetry::FieldInfo{                                 \
+      #name, unit, ::funnelfc::hal::telemetry::carriersOf(wire, dds, log, csv), columns}
 #define FUNNELFC_TELEMETRY_VISIT_FIELD(name, member, unit, wire, dds, log, csv, columns) \
   v.field(FUNNELFC_TELEMETRY_INFO(name, unit, wire, dds, log, csv, columns), s.member);
 #define FUNNELFC_TELEMETRY_VISIT_PAIR(name, member, unit, wire, dds, log, csv, columns) \

@@ -35,7 +35,7 @@ add_library(funnelfc_dds STATIC
   src/types.cpp)
 target_include_directories(funnelfc_dds PUBLIC include)
 target_link_libraries(funnelfc_dds
-  PUBLIC funnelfc_ground funnelfc_hal_host funnelfc_text Threads::Threads
+  PUBLIC funnelfc_ground funnelfc_plant funnelfc_hal_host funnelfc_text Threads::Threads
   PRIVATE funnelfc_dds_types funnelfc_host_flags)
 
 # The run's DDS link: the publisher as the run core's observer and command source (funnel-sim --dds).

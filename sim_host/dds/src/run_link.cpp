@@ -31,11 +31,11 @@ void RunLink::waitForReader() {
   }
 }
 
-void RunLink::publish(const hal::TelemetrySnapshot& snapshot, const std::array<float, 4>& efficiency) {
+void RunLink::publish(const hal::TelemetrySnapshot& snapshot, const sim::PlantTruth& truth) {
   if (readers_at_start_ < 0) {
     readers_at_start_ = publisher_.telemetryReaders();
   }
-  (void)publisher_.publish(snapshot, efficiency);
+  (void)publisher_.publish(snapshot, truth);
 }
 
 }  // namespace funnelfc::dds

@@ -37,7 +37,7 @@ class RunLink final : public sim::RunObserver, public sim::CommandSource {
   /// Publishes what is queued and a final status, and closes the DDS entities (DdsPublisher::shutdown()).
   void shutdown() { publisher_.shutdown(); }
 
-  void publish(const hal::TelemetrySnapshot& snapshot, const std::array<float, 4>& efficiency) override;
+  void publish(const hal::TelemetrySnapshot& snapshot, const sim::PlantTruth& truth) override;
   void publishStatus(const ground::StatusReport& report) override { (void)publisher_.publishStatus(report); }
   void waitForRoom() override { publisher_.waitForRoom(); }
   bool poll(ground::Command& out) override { return publisher_.pollCommand(out); }

@@ -11,6 +11,7 @@
 
 #include "funnelfc/ground/commands.hpp"
 #include "funnelfc/hal/types.hpp"
+#include "funnelfc/sim/plant_truth.hpp"
 #include "funnelfc/task/task_config.hpp"
 
 namespace funnelfc::sim {
@@ -27,8 +28,8 @@ class RunSink;
 class RunObserver {
  public:
   virtual ~RunObserver() = default;
-  /// The task's snapshot of one period and the plant's true rotor efficiencies ρ1..ρ4 in that period.
-  virtual void publish(const hal::TelemetrySnapshot& snapshot, const std::array<float, 4>& efficiency) = 0;
+  /// A run row: the task's snapshot of one period and the plant's truth in that period.
+  virtual void publish(const hal::TelemetrySnapshot& snapshot, const PlantTruth& truth) = 0;
   /// The vehicle's state after a period (mode, running, faults, last command carried out).
   virtual void publishStatus(const ground::StatusReport& report) = 0;
   /// Lockstep runs only (faster than real time): waits until publish() would not drop.

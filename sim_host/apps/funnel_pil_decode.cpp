@@ -31,7 +31,7 @@ constexpr const char* kTool = "funnel-pil-decode";
 constexpr int kDecoded = 0;
 constexpr int kNoTelemetry = 1;
 constexpr int kBadInput = 2;
-constexpr std::size_t kReadChunkBytes = 64 * 1024;
+constexpr std::size_t kReadChunkBytes = std::size_t{64} * 1024;
 
 /// One line `funnel-pil-decode: <flag> '<value>': <what is wrong> (<what is allowed>)` on stderr.
 int refuse(const char* flag, const std::string& value, const std::string& what, const char* allowed) {

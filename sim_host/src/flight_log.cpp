@@ -35,7 +35,7 @@ static_assert(sizeof(hal::SensorSnapshot) == 56, "update the flight log record f
 static_assert(sizeof(hal::MotorCommand) == 32, "update the flight log record for the new motor field");
 
 constexpr std::size_t kRecordPayloadBytes = kRecordBytes - 4;  // without its CRC
-constexpr std::size_t kWriteBufferBytes = 64 * 1024;
+constexpr std::size_t kWriteBufferBytes = std::size_t{64} * 1024;
 constexpr std::uint64_t kFnvOffset = 0xcbf29ce484222325ULL;
 constexpr std::uint64_t kFnvPrime = 0x100000001b3ULL;
 constexpr std::uint32_t kCrcInit = 0xFFFFFFFFU;

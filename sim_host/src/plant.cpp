@@ -192,8 +192,8 @@ void Plant::step(const RotorArray& omega_cmd, double t_s, double dt_s, int subst
   AngleBase base = angleBase(x);  // exact once per period, then moved along by angle addition
   for (int k = 0; k < substeps; ++k) {
     const double t = t_s + k * h;
-    const StageInputs mid = sample(env, cmd, t + 0.5 * h, grid[static_cast<std::size_t>(2 * k + 1)]);
-    const StageInputs end = sample(env, cmd, t + h, grid[static_cast<std::size_t>(2 * k + 2)]);
+    const StageInputs mid = sample(env, cmd, t + 0.5 * h, grid[2 * static_cast<std::size_t>(k) + 1]);
+    const StageInputs end = sample(env, cmd, t + h, grid[2 * static_cast<std::size_t>(k) + 2]);
     if (k > 0) {
       base = angleBaseNear(x, base);
     }

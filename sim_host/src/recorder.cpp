@@ -22,10 +22,15 @@ struct PowersOfTen {
   std::array<double, 121> values{};
   PowersOfTen() {
     for (int k = -60; k <= 60; ++k) {
-      values[static_cast<std::size_t>(k + 60)] = std::pow(10.0, k);
+      values[index(k)] = std::pow(10.0, k);
     }
   }
-  [[nodiscard]] double operator()(int k) const { return values[static_cast<std::size_t>(k + 60)]; }
+  [[nodiscard]] double operator()(int k) const { return values[index(k)]; }
+  /// Slot of 10^k: k + 60, summed as int (k ≥ −60) before it becomes an index.
+  [[nodiscard]] static std::size_t index(int k) {
+    const int from_lowest = k + 60;
+    return static_cast<std::size_t>(from_lowest);
+  }
 };
 const PowersOfTen kPow10;
 
@@ -34,11 +39,11 @@ struct DigitPairs {
   std::array<char, 200> chars{};
   DigitPairs() {
     for (int i = 0; i < 100; ++i) {
-      chars[static_cast<std::size_t>(2 * i)] = static_cast<char>('0' + i / 10);
-      chars[static_cast<std::size_t>(2 * i + 1)] = static_cast<char>('0' + i % 10);
+      chars[2 * static_cast<std::size_t>(i)] = static_cast<char>('0' + i / 10);
+      chars[2 * static_cast<std::size_t>(i) + 1] = static_cast<char>('0' + i % 10);
     }
   }
-  void write(char* out, std::uint32_t two_digits) const { std::memcpy(out, &chars[2U * two_digits], 2); }
+  void write(char* out, std::uint32_t two_digits) const { std::memcpy(out, &chars[2 * std::size_t{two_digits}], 2); }
 };
 const DigitPairs kPairs;
 

@@ -401,8 +401,8 @@ std::size_t encode(const TelemetryFrame& frame, std::uint32_t sequence, std::spa
 FrameDecoder::FrameDecoder(const DecoderConfig& config)
     : config_(config),
       accepted_{config.accept_sensor, config.accept_motor, config.accept_telemetry},
-      step_{config.sensor_step, config.motor_step, config.telemetry_step} {
-  window_ = kHeaderBytes;  // a candidate's header is judged before its first byte is settled
+      step_{config.sensor_step, config.motor_step, config.telemetry_step},
+      window_{kHeaderBytes} {  // a candidate's header is judged before its first byte is settled
   for (std::size_t i = 0; i < kFrameTypeCount; ++i) {
     step_[i] = step_[i] == 0 ? 1 : step_[i];
     if (accepted_[i] && kFrameBytesOf[i] > window_) {

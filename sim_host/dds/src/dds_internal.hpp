@@ -26,9 +26,9 @@ namespace msg = funnelfc_msgs::msg;
 /// What the control thread hands to the publisher thread: fixed size, trivially copyable.
 struct TelemetryItem {
   hal::TelemetrySnapshot snapshot;
-  std::array<float, 4> efficiency;
-  std::uint64_t sequence;         ///< offered snapshots before this one
-  std::uint64_t enqueue_time_ns;  ///< CLOCK_MONOTONIC at publish()
+  std::array<float, 4> efficiency{};
+  std::uint64_t sequence = 0;         ///< offered snapshots before this one
+  std::uint64_t enqueue_time_ns = 0;  ///< CLOCK_MONOTONIC at publish()
 };
 
 /// Loads an XML profile file into the factory (once per file and process); throws std::runtime_error with one

@@ -110,7 +110,7 @@ class MetricsAccumulator {
 
  private:
   struct Window {
-    double lo, hi, sum_sq = 0.0;
+    double lo = 0.0, hi = 0.0, sum_sq = 0.0;
     std::uint64_t count = 0;
   };
   double onset_s_;

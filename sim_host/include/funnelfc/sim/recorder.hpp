@@ -20,7 +20,7 @@ namespace funnelfc::sim {
 /// One CSV row: the task's snapshot and the plant's true rotor efficiencies.
 struct RecordRow {
   hal::TelemetrySnapshot snapshot;
-  std::array<float, 4> efficiency;
+  std::array<float, 4> efficiency{};
 };
 
 /// The CSV header, one name per column, in row order.

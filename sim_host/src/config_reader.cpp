@@ -58,13 +58,13 @@ std::string printable(std::string_view text) { return text::printable(text); }
 
 std::string showNumber(double v) {
   char buf[32];
-  const auto end = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general).ptr;
+  auto* const end = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general).ptr;
   return std::string(buf, end);
 }
 
 std::string showNumber(float v) {
   char buf[32];
-  const auto end = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general).ptr;
+  auto* const end = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general).ptr;
   return std::string(buf, end);
 }
 
@@ -208,7 +208,7 @@ std::string TableReader::choice(std::string_view key, std::initializer_list<std:
     known_.emplace(key);
     fail(key, "value " + describe(*node) + " has the wrong type (expected " + expected + ")");
   }
-  const std::string v = text(key, std::move(fallback));
+  std::string v = text(key, std::move(fallback));
   for (std::string_view a : allowed) {
     if (v == a) {
       return v;

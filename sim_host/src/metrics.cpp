@@ -58,7 +58,7 @@ void MetricsAccumulator::add(const hal::TelemetrySnapshot& s, double t) {
     if (s.delta[c] > 0.0F) {
       max_ratio_[c] = std::max(max_ratio_[c], std::fabs(e) / static_cast<double>(s.delta[c]));
     }
-    if ((s.funnel_event_mask >> c) & 1U) {
+    if (((s.funnel_event_mask >> c) & 1U) != 0U) {
       ++events_[c];
     }
   }
@@ -122,6 +122,7 @@ void MetricsAccumulator::finish(RunMetrics& m) const {
   m.position_rms_nominal_10_40 = rms(nominal_);
   m.position_rms_post_fault_45_80 = rms(post_);
   m.position_max_error_after_fault = seen_after_ ? max_after_ : RunMetrics::kNone;
+  // NOLINTNEXTLINE(bugprone-branch-clone): two reasons for "no recovery" (no sample after the fault, still outside)
   if (!seen_after_) {
     m.recovery_time_s = RunMetrics::kNone;
   } else if (last_exceed_ < 0.0) {

@@ -77,7 +77,7 @@ RunMetrics runPil(const Scenario& sc, const RunOptions& opt, const task::TaskCon
     const double t = core.time(k);
     const std::uint64_t now_us = k * period_us;
     const RotorArray rho = core.efficiency(t);  // the frame carries it, whether or not anything is published
-    core.prepareSink(sink, rho, true);
+    RunCore::prepareSink(sink, rho, true);
     exchange(protocol::SensorCommand::Step, now_us, rho, static_cast<std::int64_t>(k));
     const hal::TelemetrySnapshot snapshot = protocol::toTelemetrySnapshot(answer.telemetry);
     (void)sink.publish(snapshot);

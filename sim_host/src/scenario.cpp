@@ -193,7 +193,7 @@ DisturbanceTerm readDisturbance(TableReader& t) {
   DisturbanceTerm d{};
   const std::string kind = t.choice("kind", {"paper", "constant", "sine", "exponential", "custom"});
   for (const std::string& ch : t.choices("channels", {"x", "y", "z", "roll", "pitch", "yaw"})) {
-    const auto it = std::find(kChannelNames.begin(), kChannelNames.end(), ch);
+    const auto* const it = std::find(kChannelNames.begin(), kChannelNames.end(), ch);
     d.channels[static_cast<std::size_t>(it - kChannelNames.begin())] = true;
   }
   d.start_s = t.number("start_s", kNonNegative, 0.0);

@@ -1,5 +1,6 @@
 #include "funnelfc/task/task_config.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace funnelfc::task {
@@ -7,12 +8,7 @@ namespace {
 
 template <std::size_t N>
 bool allFinite(const std::array<float, N>& values) {
-  for (const float v : values) {
-    if (!std::isfinite(v)) {
-      return false;
-    }
-  }
-  return true;
+  return std::ranges::all_of(values, [](float v) { return std::isfinite(v); });
 }
 
 Eigen::Vector3f toVector(const std::array<float, 3>& v) { return {v[0], v[1], v[2]}; }

@@ -81,7 +81,7 @@ std::string findQemu(const std::string& name) {
   while (begin <= dirs.size()) {
     const std::size_t end = std::min(dirs.find(':', begin), dirs.size());
     const std::string dir = dirs.substr(begin, end - begin);
-    const std::string candidate = (dir.empty() ? std::string(".") : dir) + "/" + name;
+    std::string candidate = (dir.empty() ? std::string(".") : dir) + "/" + name;
     if (::access(candidate.c_str(), X_OK) == 0) {
       return candidate;
     }
@@ -208,8 +208,9 @@ void PilLink::startQemu(const std::string& qemu_path, const std::string& socket_
                                          "-kernel",
                                          options_.image.string()};
   std::vector<char*> argv;
+  argv.reserve(args.size() + 1);
   for (const std::string& a : args) {
-    argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(const_cast<char*>(a.c_str()));  // NOLINT(cppcoreguidelines-pro-type-const-cast): execv's argv
   }
   argv.push_back(nullptr);
 
@@ -217,7 +218,9 @@ void PilLink::startQemu(const std::string& qemu_path, const std::string& socket_
   std::array<int, 2> exec_error{-1, -1};
   if (::pipe2(output.data(), O_CLOEXEC) != 0 || ::pipe2(exec_error.data(), O_CLOEXEC) != 0) {
     const int error = errno;
-    for (int& fd : output) closeFd(fd);
+    for (int& fd : output) {
+      closeFd(fd);
+    }
     throw std::runtime_error("PIL: cannot make a pipe (" + errnoText(error) + ")");
   }
   const int devnull = ::open("/dev/null", O_RDONLY | O_CLOEXEC);

@@ -36,6 +36,7 @@ using funnelfc::sim::printable;
 constexpr int kFailed = 1;
 constexpr int kBadArguments = 2;
 
+// NOLINTNEXTLINE(cppcoreguidelines-avoid-non-const-global-variables): set by the SIGINT/SIGTERM handler
 std::atomic<bool> g_interrupted{false};
 
 extern "C" void onSignal(int /*signal*/) { g_interrupted.store(true); }
@@ -390,6 +391,8 @@ int command(const CommandOptions& o) {
 
 }  // namespace
 
+// NOLINTNEXTLINE(bugprone-exception-escape): outside its try blocks only CLI11's setup and std::bad_alloc can
+// throw, and std::terminate's message is the right end for those
 int main(int argc, char** argv) {
   CLI::App app{"funnel-telemetry: records funnelfc DDS telemetry to CSV and sends vehicle commands"};
   app.require_subcommand(1);

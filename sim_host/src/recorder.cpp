@@ -69,7 +69,7 @@ char* formatFloat(char* p, float value) {
   const int biased = static_cast<int>((bits >> 23U) & 0xFFU);
   if (biased == 0xFF || biased == 0) [[unlikely]] {  // nan, inf, zero, subnormals
     if (std::isnan(value)) {
-      std::memcpy(p, "nan", 3);
+      std::memcpy(p, "nan", 3);  // NOLINT(bugprone-not-null-terminated-result): a cell, not a C string
       return p + 3;
     }
     return std::to_chars(p, p + 16, value).ptr;
@@ -81,6 +81,7 @@ char* formatFloat(char* p, float value) {
   const double v = std::fabs(static_cast<double>(value));
   int e10 = ((biased - 127) * 1233) >> 12;  // ⌊e2·log10 2⌋: the decimal exponent or one below it
   e10 += static_cast<int>(v >= kPow10(e10 + 1));
+  // NOLINTNEXTLINE(bugprone-incorrect-roundings): v ≥ 0; round half up, as the digits below expect (same text)
   auto n = static_cast<std::uint32_t>(v * kPow10(kDigits - 1 - e10) + 0.5);
   if (n >= 100'000'000U) [[unlikely]] {  // rounding carried into a ninth digit
     n = (n + 5U) / 10U;
@@ -127,6 +128,7 @@ char* formatFloat(char* p, float value) {
 /// one another, so their digit arithmetic overlaps instead of waiting on the previous cell's length. A cell
 /// whose value has the same bits as in the previous row keeps its text: many columns (references, funnel
 /// widths after they settle, efficiencies, flags) hold still for long stretches of a run.
+// NOLINTNEXTLINE(cppcoreguidelines-pro-type-member-init): scratch slots, each written before it is read (primed_)
 class RowWriter {
  public:
   void begin() { count_ = 0; }

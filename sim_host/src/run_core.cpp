@@ -14,6 +14,7 @@ Percentiles percentiles(std::vector<std::uint64_t> values_ns) {
   }
   std::sort(values_ns.begin(), values_ns.end());
   auto at = [&](double q) {
+    // NOLINTNEXTLINE(bugprone-incorrect-roundings): the argument is ≥ 0; nearest rank, as reported so far
     const auto i = static_cast<std::size_t>(q * static_cast<double>(values_ns.size() - 1) + 0.5);
     return static_cast<double>(values_ns[i]) * 1e-3;
   };

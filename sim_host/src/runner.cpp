@@ -323,6 +323,7 @@ class RealtimeEnvironment {
     notes_.push_back(fifo_ ? "SCHED_FIFO priority " + std::to_string(kPriority)
                            : std::string("SCHED_FIFO not permitted (") + std::strerror(fifo) +
                                  "): running with the default scheduler");
+    // NOLINTNEXTLINE(cppcoreguidelines-prefer-member-initializer): after the scheduler call and its note, in order
     locked_ = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
     notes_.push_back(locked_ ? std::string("memory locked (mlockall)")
                              : std::string("mlockall not permitted (") + std::strerror(errno) +

@@ -14,6 +14,7 @@ namespace funnelfc::hal::host {
 /// Bounded SPSC ring: tryPush (producer thread) and tryPop (consumer thread) never block and never allocate.
 /// @tparam Capacity a power of two; the ring holds up to Capacity records.
 template <class T, std::size_t Capacity>
+// NOLINTNEXTLINE(cppcoreguidelines-pro-type-member-init): slots_ is raw storage, each slot written before it is read
 class SpscQueue {
   static_assert(std::is_trivially_copyable_v<T>);
   static_assert(Capacity >= 2 && (Capacity & (Capacity - 1)) == 0, "capacity must be a power of two");
@@ -29,6 +30,7 @@ class SpscQueue {
   template <class Fill>
   bool tryEmplace(Fill&& fill) {
     // The slot's bytes are storage for a T (an implicit-lifetime type, all of whose fields fill sets).
+    // NOLINTNEXTLINE(readability-non-const-parameter): fill writes the slot through the T* cast
     return tryPushWith([&fill](unsigned char* slot) { fill(*reinterpret_cast<T*>(slot)); });
   }
 

@@ -2,14 +2,29 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
-# funnelfc_add_gtest(<name> SOURCES <files...> LIBS <targets...> [SERIAL] [PROPERTIES <prop> <value> ...])
+# Where the firmware.build.netduinoplus2 fixture cross-builds the netduinoplus2 images (a nested build through the
+# fw-netduinoplus2 preset, in this folder instead of the preset's). The firmware and PIL tests find the images here.
+set(FUNNELFC_FW_BUILD_DIR "${CMAKE_BINARY_DIR}/fw-netduinoplus2" CACHE PATH
+    "Build folder of the netduinoplus2 images that the firmware and PIL tests boot")
+set(FUNNELFC_FW_FLIGHT_ELF ${FUNNELFC_FW_BUILD_DIR}/funnelfc-netduinoplus2.elf)
+set(FUNNELFC_FW_BENCH_ELF ${FUNNELFC_FW_BUILD_DIR}/funnelfc-netduinoplus2-bench.elf)
+set(FUNNELFC_FW_PIL_ELF ${FUNNELFC_FW_BUILD_DIR}/funnelfc-netduinoplus2-pil.elf)
+
+# funnelfc_add_gtest(<name> SOURCES <files...> LIBS <targets...> LABELS <labels...> [SLOW <regex>] [SERIAL]
+#                    [PROPERTIES <prop> <value> ...])
+# LABELS: the ctest labels of every test of the binary, by kind: unit (pure and fast: control math, protocol,
+# plant, configuration), closed_loop (SITL runs), dds, firmware, pil; slow marks what takes over ~20 s.
+# SLOW: the tests whose names match this regex get the label slow too (ctest --preset fast leaves them out).
 # SERIAL: ctest runs these tests alone (timing-sensitive tests across processes, e.g. DDS loss over loopback).
 # PROPERTIES: test properties set on every discovered test (e.g. FIXTURES_REQUIRED fw_netduinoplus2, so that
 # tests that boot a firmware image wait for the fixture that cross-builds it).
 # ctest names the tests "<prefix>.<Suite>.<Test>", with the binary's name less "test_" as prefix
 # (e.g. alloc.ControlTask...), so that `ctest -R alloc` selects one binary's tests.
 function(funnelfc_add_gtest name)
-  cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;LIBS;PROPERTIES" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "SLOW" "SOURCES;LIBS;PROPERTIES;LABELS" ${ARGN})
+  if(NOT ARG_LABELS)
+    message(FATAL_ERROR "funnelfc_add_gtest(${name}): LABELS missing (unit, closed_loop, dds, firmware, pil, slow)")
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock funnelfc_host_flags)
   target_compile_definitions(${name} PRIVATE FUNNELFC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -24,9 +39,22 @@ function(funnelfc_add_gtest name)
   else()
     gtest_discover_tests(${name} TEST_PREFIX "${prefix}." DISCOVERY_TIMEOUT 60)
   endif()
+  # Labels go on after discovery (gtest_discover_tests would split a list of them): a ctest include file, run
+  # after the discovered tests' own, labels the tests that discovery listed in ${name}_TESTS.
+  set(labels_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+  set(content "if(${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${ARG_LABELS}\")\n")
+  if(ARG_SLOW)
+    string(APPEND content "  foreach(t IN LISTS ${name}_TESTS)\n    if(t MATCHES \"${ARG_SLOW}\")\n"
+                          "      set_tests_properties(\${t} PROPERTIES LABELS \"${ARG_LABELS};slow\")\n    endif()\n"
+                          "  endforeach()\n")
+  endif()
+  string(APPEND content "endif()\n")
+  file(WRITE ${labels_file} "${content}")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_file})
 endfunction()
 
 add_subdirectory(control)
+add_subdirectory(plant)
 add_subdirectory(sim)
 add_subdirectory(closed_loop)
 add_subdirectory(replay)
@@ -39,3 +67,16 @@ add_subdirectory(pil)
 
 # The plotting tool, with Debian's python3 (matplotlib, numpy).
 add_test(NAME tools.plot_run COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_plot_run.py)
+set_tests_properties(tools.plot_run PROPERTIES LABELS "tools;slow")
+
+# Lint (STYLE habit 15): the formatting of the C++ sources and clang-tidy over the host build's firmware/, hal/
+# and sim_host/ sources (tools/check_format.sh, tools/run_tidy.sh).
+# lint.format fails until the tree has been formatted in one commit (tools/check_format.sh --fix).
+option(FUNNELFC_LINT_FORMAT "Register the lint.format test (clang-format over the C++ sources)" ON)
+if(FUNNELFC_LINT_FORMAT)
+  add_test(NAME lint.format COMMAND bash ${PROJECT_SOURCE_DIR}/tools/check_format.sh)
+  set_tests_properties(lint.format PROPERTIES LABELS lint TIMEOUT 300)
+endif()
+# clang-tidy runs two files at a time: the test takes both of ctest's slots.
+add_test(NAME lint.tidy COMMAND bash ${PROJECT_SOURCE_DIR}/tools/run_tidy.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(lint.tidy PROPERTIES LABELS "lint;slow" PROCESSORS 2 TIMEOUT 1800)

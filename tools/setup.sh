@@ -11,6 +11,7 @@ packages=(
   python3 python3-matplotlib python3-numpy
   libfastrtps-dev libfastcdr-dev libasio-dev libtinyxml2-dev fastddsgen default-jre-headless
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
+  clang-format clang-tidy
 )
 
 missing=()

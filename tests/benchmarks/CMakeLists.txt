@@ -6,3 +6,4 @@ target_compile_definitions(bench_sitl PRIVATE FUNNELFC_SOURCE_DIR="${PROJECT_SOU
 # The benchmarks must keep running; this smoke test asserts nothing about time.
 add_test(NAME bench_sitl.smoke
          COMMAND bench_sitl --benchmark_filter=ControlChainStep|PlantPeriod|CsvRow --benchmark_min_time=0.01)
+set_tests_properties(bench_sitl.smoke PROPERTIES LABELS closed_loop)

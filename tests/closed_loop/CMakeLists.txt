@@ -1,2 +1,2 @@
-funnelfc_add_gtest(test_closed_loop SOURCES test_plant.cpp test_paper_scenario.cpp test_control_task.cpp test_timing.cpp
-                   LIBS funnelfc_sim)
+funnelfc_add_gtest(test_closed_loop SOURCES test_paper_scenario.cpp test_control_task.cpp test_timing.cpp
+                   LIBS funnelfc_sim LABELS closed_loop)

@@ -11,4 +11,5 @@ funnelfc_add_gtest(test_control
     test_mixer.cpp
     test_control_chain.cpp
     test_trajectory.cpp
-  LIBS funnelfc_control)
+  LIBS funnelfc_control
+  LABELS unit)

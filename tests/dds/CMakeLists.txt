@@ -4,6 +4,8 @@ funnelfc_add_gtest(test_dds
   SOURCES test_command_validator.cpp test_dds_loopback.cpp test_funnel_telemetry_cli.cpp test_runner_dds.cpp
           test_sim_to_telemetry.cpp test_runner_commands.cpp
   LIBS funnelfc_dds funnelfc_sim
+  LABELS dds
+  SLOW "^dds\.SimToTelemetry"  # two processes over 10 s
   SERIAL)  # loss and latency over loopback: not in parallel with other tests
 target_compile_definitions(test_dds PRIVATE FUNNEL_TELEMETRY_EXE="$<TARGET_FILE:funnel-telemetry>"
                                             FAKE_VEHICLE_EXE="$<TARGET_FILE:dds_fake_vehicle>")
@@ -14,7 +16,7 @@ add_executable(dds_fake_vehicle fake_vehicle.cpp)
 target_link_libraries(dds_fake_vehicle PRIVATE funnelfc_dds funnelfc_sim CLI11::CLI11 funnelfc_host_flags)
 
 # Replaces the global operator new: a binary of its own.
-funnelfc_add_gtest(test_dds_alloc SOURCES test_publish_alloc.cpp LIBS funnelfc_dds)
+funnelfc_add_gtest(test_dds_alloc SOURCES test_publish_alloc.cpp LIBS funnelfc_dds LABELS dds)
 
 find_package(benchmark REQUIRED)
 add_executable(bench_dds bench_dds.cpp)
@@ -22,3 +24,4 @@ target_link_libraries(bench_dds PRIVATE funnelfc_dds fastrtps benchmark::benchma
 # The benchmarks must keep running; this smoke test asserts nothing about time (EndToEnd/1000 paces 3 s).
 add_test(NAME bench_dds.smoke
          COMMAND bench_dds --benchmark_filter=PublishEnqueue|EndToEnd/1000 --benchmark_min_time=0.01)
+set_tests_properties(bench_dds.smoke PROPERTIES LABELS dds)

@@ -1,6 +1,6 @@
 # Firmware image tests, part of the host suite (ctest --preset host):
 #  - firmware.build.netduinoplus2: cross-builds the netduinoplus2 image through its preset (nested build in
-#    build/fw-netduinoplus2; a fixture, so the boot tests wait for it);
+#    FUNNELFC_FW_BUILD_DIR, tests/CMakeLists.txt; a fixture, so the boot tests wait for it);
 #  - firmware.qemu.netduinoplus2_flight: boots it in QEMU twice and checks the result line (every period run at
 #    the board's rate, armed, no funnel event) and that the run is deterministic (same motor checksum);
 #  - firmware.cost.netduinoplus2_chain_within_target: the benchmark image's count of the whole chain stays within
@@ -10,12 +10,13 @@
 #  - firmware.board_gen: the vehicle generator turns the paper quad into a header and refuses bad files with one line.
 set(_fw ${CMAKE_CURRENT_SOURCE_DIR})
 set(_root ${PROJECT_SOURCE_DIR})
-set(_netduino_elf ${_root}/build/fw-netduinoplus2/funnelfc-netduinoplus2.elf)
+set(_netduino_elf ${FUNNELFC_FW_FLIGHT_ELF})
 
 add_test(NAME firmware.build.netduinoplus2
-         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${_root} -DPRESET=fw-netduinoplus2 -P ${_fw}/build_image.cmake)
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${_root} -DPRESET=fw-netduinoplus2 -DBUILD_DIR=${FUNNELFC_FW_BUILD_DIR}
+                 -P ${_fw}/build_image.cmake)
 set_tests_properties(firmware.build.netduinoplus2 PROPERTIES FIXTURES_SETUP fw_netduinoplus2 TIMEOUT 600
-                     RESOURCE_LOCK fw_netduinoplus2_build)
+                     RESOURCE_LOCK fw_netduinoplus2_build LABELS "firmware;slow")
 
 add_test(NAME firmware.qemu.netduinoplus2_flight
          COMMAND /usr/bin/python3 ${_root}/tools/qemu_run.py --elf ${_netduino_elf} --timeout 20 --runs 2
@@ -23,15 +24,15 @@ add_test(NAME firmware.qemu.netduinoplus2_flight
                  --expect funnel_events=0 --expect overruns=0 --expect missed=0 --near rate_hz=1000:0.001
                  --same motor_checksum)
 set_tests_properties(firmware.qemu.netduinoplus2_flight PROPERTIES FIXTURES_REQUIRED fw_netduinoplus2 TIMEOUT 60
-                     FAIL_REGULAR_EXPRESSION "FUNNELFC RESULT FAIL")
+                     FAIL_REGULAR_EXPRESSION "FUNNELFC RESULT FAIL" LABELS firmware)
 
 # The control chain's cost per step on the M4F, in instructions under QEMU -icount, within the issue's target.
 add_test(NAME firmware.cost.netduinoplus2_chain_within_target
          COMMAND /usr/bin/python3 ${_root}/tools/fw_cost.py --require-target
-                 --elf ${_root}/build/fw-netduinoplus2/funnelfc-netduinoplus2-bench.elf
+                 --elf ${FUNNELFC_FW_BENCH_ELF}
                  --output ${CMAKE_CURRENT_BINARY_DIR}/fw_cost.json)
 set_tests_properties(firmware.cost.netduinoplus2_chain_within_target PROPERTIES FIXTURES_REQUIRED fw_netduinoplus2
-                     TIMEOUT 60)
+                     TIMEOUT 60 LABELS firmware)
 
 # Board manifests, checked with the host compiler (they are constexpr data; no cross toolchain needed).
 set(_hal_includes ${_root}/hal/include ${_root}/hal/stm32/common/include ${_root}/hal/stm32/f4/include
@@ -49,6 +50,7 @@ function(funnelfc_board_check name board source)
   add_test(NAME firmware.board.${name}
            COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DSOURCE=${_fw}/bad_boards/${source}
                    "-DINCLUDES=${includes}" ${extra} -P ${_fw}/expect_compile.cmake)
+  set_tests_properties(firmware.board.${name} PROPERTIES LABELS firmware)
 endfunction()
 foreach(board netduinoplus2 f405_generic h743_generic)
   funnelfc_board_check(${board}_is_valid ${board} good_board.cpp)
@@ -61,8 +63,10 @@ funnelfc_board_check(pin_used_twice_fails_the_build netduinoplus2 pin_twice.cpp
                      EXPECT_NOTE "PinUsedTwice<funnelfc::hal::stm32::Port::B, 6>")
 
 add_test(NAME firmware.board_gen COMMAND /usr/bin/python3 ${_fw}/test_board_gen.py)
+set_tests_properties(firmware.board_gen PROPERTIES LABELS firmware)
 
 # The images' powf against double precision (host build of the same header).
-funnelfc_add_gtest(test_fast_powf SOURCES test_fast_powf.cpp LIBS funnelfc_firmware_flags)
+funnelfc_add_gtest(test_fast_powf SOURCES test_fast_powf.cpp LIBS funnelfc_firmware_flags LABELS unit)
 target_include_directories(test_fast_powf PRIVATE ${_root}/firmware/app/include)
 add_test(NAME firmware.image_check COMMAND /usr/bin/python3 ${_fw}/test_fw_image_check.py)
+set_tests_properties(firmware.image_check PROPERTIES LABELS firmware)

@@ -3,6 +3,7 @@
 find_package(ZLIB REQUIRED)
 funnelfc_add_gtest(test_protocol
   SOURCES test_crc32.cpp test_wire.cpp test_frame_decoder.cpp test_decoder_fuzz.cpp test_funnel_pil_decode_cli.cpp
-  LIBS funnelfc_protocol funnelfc_sim ZLIB::ZLIB)
+  LIBS funnelfc_protocol funnelfc_sim ZLIB::ZLIB
+  LABELS unit)
 target_compile_definitions(test_protocol PRIVATE FUNNEL_PIL_DECODE_EXE="$<TARGET_FILE:funnel-pil-decode>")
 add_dependencies(test_protocol funnel-pil-decode)

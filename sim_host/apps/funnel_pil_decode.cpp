@@ -56,8 +56,8 @@ void printSummary(std::uint64_t rows, std::uint64_t no_step, std::uint64_t motor
 
 }  // namespace
 
-// NOLINTNEXTLINE(bugprone-exception-escape): outside its try blocks only CLI11's setup and std::bad_alloc can
-// throw, and std::terminate's message is the right end for those
+// Outside its try blocks only CLI11's setup and std::bad_alloc can throw; std::terminate's message ends those.
+// NOLINTNEXTLINE(bugprone-exception-escape): see above
 int main(int argc, char** argv) {
   CLI::App app{
       "funnel-pil-decode: decodes a firmware→host PIL UART capture (MOTOR and TELEMETRY frames) into telemetry.csv"};

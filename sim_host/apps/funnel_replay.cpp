@@ -23,8 +23,8 @@ constexpr int kBadInput = 2;
 
 }  // namespace
 
-// NOLINTNEXTLINE(bugprone-exception-escape): outside its try blocks only CLI11's setup and std::bad_alloc can
-// throw, and std::terminate's message is the right end for those
+// Outside its try blocks only CLI11's setup and std::bad_alloc can throw; std::terminate's message ends those.
+// NOLINTNEXTLINE(bugprone-exception-escape): see above
 int main(int argc, char** argv) {
   CLI::App app{"funnel-replay: replays a flight log through the control task and compares its motor outputs"};
   std::string scenario_path;

@@ -97,8 +97,8 @@ void printSummary(const funnelfc::sim::Scenario& sc, const RunMetrics& m, const 
 
 }  // namespace
 
-// NOLINTNEXTLINE(bugprone-exception-escape): outside its try blocks only CLI11's setup and std::bad_alloc can
-// throw, and std::terminate's message is the right end for those
+// Outside its try blocks only CLI11's setup and std::bad_alloc can throw; std::terminate's message ends those.
+// NOLINTNEXTLINE(bugprone-exception-escape): see above
 int main(int argc, char** argv) {
   CLI::App app{"funnel-sim: PPC-NFTSMC quadrotor software-in-the-loop runner"};
   std::string scenario_path;

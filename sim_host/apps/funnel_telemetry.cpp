@@ -391,8 +391,8 @@ int command(const CommandOptions& o) {
 
 }  // namespace
 
-// NOLINTNEXTLINE(bugprone-exception-escape): outside its try blocks only CLI11's setup and std::bad_alloc can
-// throw, and std::terminate's message is the right end for those
+// Outside its try blocks only CLI11's setup and std::bad_alloc can throw; std::terminate's message ends those.
+// NOLINTNEXTLINE(bugprone-exception-escape): see above
 int main(int argc, char** argv) {
   CLI::App app{"funnel-telemetry: records funnelfc DDS telemetry to CSV and sends vehicle commands"};
   app.require_subcommand(1);

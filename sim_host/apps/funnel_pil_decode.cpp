@@ -44,7 +44,7 @@ constexpr const char* kTool = "funnel-pil-decode";
 constexpr int kDecoded = 0;
 constexpr int kNoTelemetry = 1;
 constexpr int kBadInput = 2;
-constexpr std::size_t kReadChunkBytes = 64 * 1024;
+constexpr std::size_t kReadChunkBytes = std::size_t{64} * 1024;
 
 /// What the decoder writes for the plant's truth, which no capture holds.
 constexpr funnelfc::sim::PlantTruth kNoTruth = [] {
@@ -180,6 +180,8 @@ void printSummary(std::uint64_t rows, std::uint64_t no_step, std::uint64_t motor
 
 }  // namespace
 
+// Outside its try blocks only CLI11's setup and std::bad_alloc can throw; std::terminate's message ends those.
+// NOLINTNEXTLINE(bugprone-exception-escape): see above
 int main(int argc, char** argv) {
   CLI::App app{
       "funnel-pil-decode: decodes a firmware→host PIL UART capture (MOTOR and TELEMETRY frames) into telemetry.csv"};

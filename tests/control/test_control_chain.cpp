@@ -166,7 +166,7 @@ TEST(ControlChain, NaNInAnyStateComponentNeverReachesTheRotors) {
       SCOPED_TRACE(testing::Message() << "state field " << field << ", axis " << axis);
       expectRotorsFiniteAndInRange(out.mixer, chain.config().mixer);
       for (unsigned i = 0; i < kRotorCount; ++i) {
-        EXPECT_TRUE(std::isfinite(out.mixer.command[i]));
+        EXPECT_TRUE(std::isfinite(out.mixer.normalized[i]));
       }
     }
   }

@@ -44,7 +44,7 @@ void expectWrenchNear(const Eigen::Vector4f& actual, const Eigen::Vector4f& expe
 void expectSpeedsInRange(const MixerOutput& out, float omega_min) {
   for (unsigned i = 0; i < kRotorCount; ++i) {
     const float speed = out.rotor_speed_rad_s[i];
-    const float command = out.command[i];
+    const float command = out.normalized[i];
     // Written as one predicate each (NaN fails it) so that a broken request reports one line per rotor.
     EXPECT_TRUE(std::isfinite(speed) && speed >= omega_min && speed <= kOmegaMax)
         << "rotor " << i + 1 << ": Ω = " << speed;
@@ -126,14 +126,14 @@ TEST(Mixer, NormalizedCommandMapsTheSpeedRangeToZeroOne) {
   const MixerOutput out = mixer.mix(kModerate);
   for (unsigned i = 0; i < kRotorCount; ++i) {
     const float expected = (out.rotor_speed_rad_s[i] - kOmegaMin) / (kOmegaMax - kOmegaMin);
-    EXPECT_FLOAT_EQ(out.command[i], expected) << "rotor " << i + 1;
+    EXPECT_FLOAT_EQ(out.normalized[i], expected) << "rotor " << i + 1;
   }
   expectSpeedsInRange(out, kOmegaMin);
   const MixerOutput idle = mixer.mix(Eigen::Vector4f::Zero());
   const MixerOutput full = mixer.mix(Eigen::Vector4f(4.0F * kRotorThrustMax_n, 0.0F, 0.0F, 0.0F));
   for (unsigned i = 0; i < kRotorCount; ++i) {
-    EXPECT_FLOAT_EQ(idle.command[i], 0.0F) << "rotor " << i + 1;
-    EXPECT_FLOAT_EQ(full.command[i], 1.0F) << "rotor " << i + 1;
+    EXPECT_FLOAT_EQ(idle.normalized[i], 0.0F) << "rotor " << i + 1;
+    EXPECT_FLOAT_EQ(full.normalized[i], 1.0F) << "rotor " << i + 1;
   }
 }
 
@@ -227,7 +227,7 @@ TEST(Mixer, NonFiniteRequestIsInvalidAndStopsTheRotorsAtMinimumSpeed) {
       EXPECT_TRUE(out.saturated);
       for (unsigned i = 0; i < kRotorCount; ++i) {
         EXPECT_FLOAT_EQ(out.rotor_speed_rad_s[i], kOmegaMin) << "U" << component + 1 << " = " << bad;
-        EXPECT_FLOAT_EQ(out.command[i], 0.0F);
+        EXPECT_FLOAT_EQ(out.normalized[i], 0.0F);
       }
     }
   }

@@ -5,7 +5,8 @@ find_package(ZLIB REQUIRED)
 funnelfc_add_gtest(test_protocol
   SOURCES test_crc32.cpp test_wire.cpp test_frame_decoder.cpp test_decoder_fuzz.cpp test_funnel_pil_decode_cli.cpp
           test_telemetry_schema.cpp
-  LIBS funnelfc_protocol funnelfc_sim ZLIB::ZLIB)
+  LIBS funnelfc_protocol funnelfc_sim ZLIB::ZLIB
+  LABELS unit)
 # The schema's test reads the IDL's text, not the types generated from it.
 target_compile_definitions(test_protocol PRIVATE
   FUNNEL_PIL_DECODE_EXE="$<TARGET_FILE:funnel-pil-decode>"

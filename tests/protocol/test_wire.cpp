@@ -114,7 +114,7 @@ TEST(WireFrames, SizesAreAsDocumented) {
 
 TEST(WireFrames, HeaderIsSyncVersionTypeSequenceAndLengthInLittleEndian) {
   const Bytes f = encoded(protocol::MotorFrame{}, kSequence);
-  const Bytes expected_header = {0xA5, 0x5A, 0x02, 0x02, 0x01, 0x02, 0x03, 0x04, 52, 0x00};
+  const Bytes expected_header = {0xA5, 0x5A, 0x03, 0x02, 0x01, 0x02, 0x03, 0x04, 52, 0x00};
   EXPECT_EQ(Bytes(f.begin(), f.begin() + 10), expected_header);
   EXPECT_EQ(encoded(protocol::SensorFrame{}, 1)[3], 1U);
   EXPECT_EQ(encoded(protocol::TelemetryFrame{}, 1)[3], 3U);

@@ -1,7 +1,8 @@
 # Bad-input handling of the host: board and scenario files, the runner's start checks, the funnel-sim CLI.
 funnelfc_add_gtest(test_scenario
   SOURCES test_scenario_load.cpp test_runner_start.cpp test_funnel_sim_cli.cpp test_recorder_format.cpp test_resident.cpp
-  LIBS funnelfc_sim)
+  LIBS funnelfc_sim
+  LABELS unit)
 add_dependencies(test_scenario funnel-sim)
 
 # The run core does not depend on its edges: libfunnelfc_sim.a needs no Fast DDS, DDS-edge or PIL symbol. The
@@ -13,6 +14,7 @@ function(funnelfc_link_check name target)
   add_test(NAME sim.core_links.${name}
            COMMAND ${CMAKE_COMMAND} -DNM=${FUNNELFC_GCC_NM} -DARCHIVE=$<TARGET_FILE:${target}>
                    "-DFORBIDDEN=${_edges}" ${ARGN} -P ${CMAKE_CURRENT_SOURCE_DIR}/core_links.cmake)
+  set_tests_properties(sim.core_links.${name} PROPERTIES LABELS unit)
 endfunction()
 funnelfc_link_check(run_core_needs_no_dds_or_pil_symbol funnelfc_sim)
 funnelfc_link_check(control_the_dds_link_needs_dds_symbols funnelfc_dds_run -DEXPECT_FOUND=ON)

@@ -204,7 +204,7 @@ volatile bool g_done = false;
 
 bool sameRotors(const control::MixerOutput& a, const control::MixerOutput& b) {
   return std::memcmp(a.rotor_speed_rad_s.data(), b.rotor_speed_rad_s.data(), sizeof(a.rotor_speed_rad_s)) == 0 &&
-         std::memcmp(a.command.data(), b.command.data(), sizeof(a.command)) == 0;
+         std::memcmp(a.normalized.data(), b.normalized.data(), sizeof(a.normalized)) == 0;
 }
 
 void controlInterrupt() {

@@ -93,7 +93,7 @@ MixerOutput Mixer::mix(const Eigen::Vector4f& wrench) const {
     const auto u = static_cast<unsigned>(i);
     const float speed = std::sqrt(thrust(i) * inverse_gain_(i));  // Ω = sqrt(T / (ρ̂ b))
     out.rotor_speed_rad_s[u] = std::clamp(speed, config_.omega_min, config_.omega_max);
-    out.command[u] = (out.rotor_speed_rad_s[u] - config_.omega_min) * inverse_span_;
+    out.normalized[u] = (out.rotor_speed_rad_s[u] - config_.omega_min) * inverse_span_;
   }
   out.achieved = effectiveness_ * thrust;
   return out;

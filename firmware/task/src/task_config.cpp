@@ -1,5 +1,6 @@
 #include "funnelfc/task/task_config.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace funnelfc::task {
@@ -7,12 +8,7 @@ namespace {
 
 template <std::size_t N>
 bool allFinite(const std::array<float, N>& values) {
-  for (const float v : values) {
-    if (!std::isfinite(v)) {
-      return false;
-    }
-  }
-  return true;
+  return std::ranges::all_of(values, [](float v) { return std::isfinite(v); });
 }
 
 Eigen::Vector3f toVector(const std::array<float, 3>& v) { return {v[0], v[1], v[2]}; }
@@ -113,7 +109,7 @@ void fillSnapshot(const hal::SensorSnapshot& sample, const control::ChainOutput&
   snap.thrust_n = out.wrench(0);
   snap.torque_nm = {out.wrench(1), out.wrench(2), out.wrench(3)};
   snap.motors.rotor_speed_rad_s = out.mixer.rotor_speed_rad_s;
-  snap.motors.normalized = out.mixer.command;
+  snap.motors.normalized = out.mixer.normalized;
   snap.funnel_events = status.funnel_events;
   snap.funnel_event_mask = events;
   snap.saturated = out.mixer.saturated ? 1U : 0U;

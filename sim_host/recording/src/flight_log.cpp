@@ -39,7 +39,7 @@ constexpr std::size_t kRecordPayloadBytes = kRecordBytes - 4;  // without its CR
 // A record is the snapshot's fields that hal/telemetry_schema.hpp marks log, laid out by the protocol's codec.
 static_assert(protocol::telemetryBytes<hal::telemetry::kLog>() == kRecordPayloadBytes,
               "the schema's log fields changed: update the record layout in flight_log.hpp and its version");
-constexpr std::size_t kWriteBufferBytes = 64 * 1024;
+constexpr std::size_t kWriteBufferBytes = std::size_t{64} * 1024;
 constexpr std::uint64_t kFnvOffset = 0xcbf29ce484222325ULL;
 constexpr std::uint64_t kFnvPrime = 0x100000001b3ULL;
 constexpr std::uint32_t kCrcInit = 0xFFFFFFFFU;

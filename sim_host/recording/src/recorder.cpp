@@ -22,10 +22,15 @@ struct PowersOfTen {
   std::array<double, 121> values{};
   PowersOfTen() {
     for (int k = -60; k <= 60; ++k) {
-      values[static_cast<std::size_t>(k + 60)] = std::pow(10.0, k);
+      values[index(k)] = std::pow(10.0, k);
     }
   }
-  [[nodiscard]] double operator()(int k) const { return values[static_cast<std::size_t>(k + 60)]; }
+  [[nodiscard]] double operator()(int k) const { return values[index(k)]; }
+  /// Slot of 10^k: k + 60, summed as int (k ≥ −60) before it becomes an index.
+  [[nodiscard]] static std::size_t index(int k) {
+    const int from_lowest = k + 60;
+    return static_cast<std::size_t>(from_lowest);
+  }
 };
 const PowersOfTen kPow10;
 
@@ -34,11 +39,11 @@ struct DigitPairs {
   std::array<char, 200> chars{};
   DigitPairs() {
     for (int i = 0; i < 100; ++i) {
-      chars[static_cast<std::size_t>(2 * i)] = static_cast<char>('0' + i / 10);
-      chars[static_cast<std::size_t>(2 * i + 1)] = static_cast<char>('0' + i % 10);
+      chars[2 * static_cast<std::size_t>(i)] = static_cast<char>('0' + i / 10);
+      chars[2 * static_cast<std::size_t>(i) + 1] = static_cast<char>('0' + i % 10);
     }
   }
-  void write(char* out, std::uint32_t two_digits) const { std::memcpy(out, &chars[2U * two_digits], 2); }
+  void write(char* out, std::uint32_t two_digits) const { std::memcpy(out, &chars[2 * std::size_t{two_digits}], 2); }
 };
 const DigitPairs kPairs;
 
@@ -64,7 +69,7 @@ char* formatFloat(char* p, float value) {
   const int biased = static_cast<int>((bits >> 23U) & 0xFFU);
   if (biased == 0xFF || biased == 0) [[unlikely]] {  // nan, inf, zero, subnormals
     if (std::isnan(value)) {
-      std::memcpy(p, "nan", 3);
+      std::memcpy(p, "nan", 3);  // NOLINT(bugprone-not-null-terminated-result): a cell, not a C string
       return p + 3;
     }
     return std::to_chars(p, p + 16, value).ptr;
@@ -76,6 +81,7 @@ char* formatFloat(char* p, float value) {
   const double v = std::fabs(static_cast<double>(value));
   int e10 = ((biased - 127) * 1233) >> 12;  // ⌊e2·log10 2⌋: the decimal exponent or one below it
   e10 += static_cast<int>(v >= kPow10(e10 + 1));
+  // NOLINTNEXTLINE(bugprone-incorrect-roundings): v ≥ 0; round half up, as the digits below expect (same text)
   auto n = static_cast<std::uint32_t>(v * kPow10(kDigits - 1 - e10) + 0.5);
   if (n >= 100'000'000U) [[unlikely]] {  // rounding carried into a ninth digit
     n = (n + 5U) / 10U;
@@ -122,6 +128,7 @@ char* formatFloat(char* p, float value) {
 /// one another, so their digit arithmetic overlaps instead of waiting on the previous cell's length. A cell
 /// whose value has the same bits as in the previous row keeps its text: many columns (references, funnel
 /// widths after they settle, efficiencies, flags) hold still for long stretches of a run.
+// NOLINTNEXTLINE(cppcoreguidelines-pro-type-member-init): scratch slots, each written before it is read (primed_)
 class RowWriter {
  public:
   void begin() { count_ = 0; }

@@ -23,7 +23,7 @@ struct MixerConfig {
 /// One mixing result.
 struct MixerOutput {
   std::array<float, kRotorCount> rotor_speed_rad_s{};  ///< Ω_i [rad/s]
-  std::array<float, kRotorCount> command{};            ///< (Ω_i − Ω_min)/(Ω_max − Ω_min) ∈ [0, 1]
+  std::array<float, kRotorCount> normalized{};         ///< (Ω_i − Ω_min)/(Ω_max − Ω_min) ∈ [0, 1]
   Eigen::Vector4f achieved{0.0F, 0.0F, 0.0F, 0.0F};     ///< (U1, U2, U3, U4) the rotors produce under ρ̂
   float roll_pitch_scale = 1.0F;  ///< share of the requested roll/pitch torque kept (1 = all)
   float yaw_scale = 1.0F;         ///< share of the requested yaw torque kept

@@ -162,7 +162,7 @@ class ControlTask {
     }
     hal::MotorCommand command{};
     command.rotor_speed_rad_s = output_.mixer.rotor_speed_rad_s;
-    command.normalized = output_.mixer.command;
+    command.normalized = output_.mixer.normalized;
     board_.motors().write(command);
     fillSnapshot(sample, output_, status_, snapshot_);
     if (output_.mixer.saturated) {

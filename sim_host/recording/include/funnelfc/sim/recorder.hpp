@@ -22,7 +22,7 @@ namespace funnelfc::sim {
 /// that the schemas mark csv, in visitRunRow() order (hal/telemetry_schema.hpp, sim/plant_truth.hpp).
 struct RecordRow {
   hal::TelemetrySnapshot snapshot;
-  PlantTruth truth;
+  PlantTruth truth{};
 };
 
 /// The CSV header, one name per column, in row order, from the schemas' column names.

@@ -13,7 +13,7 @@ option(FUNNELFC_BUILD_HOST "Build the host side: SITL runner, tests, benchmarks"
 if(FUNNELFC_BUILD_HOST)
   # Host only. Nothing reads the floating-point exception flags, so the compiler may evaluate floating-point
   # operations speculatively (results are the same bits: same CSV and flight log for the paper run), and calls
-  # into shared libraries (libm, Fast DDS) go through the GOT instead of a PLT stub. 4-8 % off the closed loop.
+  # into shared libraries (libm, Fast DDS) go through the GOT instead of a PLT stub. (Figures: README, Benchmarks.)
   add_compile_options(-fno-trapping-math -fno-plt)
 endif()
 

@@ -1,4 +1,4 @@
-# DDS edge (issue 4): command validation, publisher → subscriber loopback, funnel-telemetry against a fake vehicle
+# DDS edge: command validation, publisher → subscriber loopback, funnel-telemetry against a fake vehicle
 # in another process, no allocation on the control thread, and the benchmarks.
 funnelfc_add_gtest(test_dds
   SOURCES test_command_validator.cpp test_dds_loopback.cpp test_funnel_telemetry_cli.cpp test_runner_dds.cpp

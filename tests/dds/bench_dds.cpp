@@ -1,4 +1,4 @@
-// DDS edge benchmarks (issue 4):
+// DDS edge benchmarks:
 //  - PublishEnqueue: cost of DdsPublisher::publish() on the control thread, batches of 256 with the publisher
 //    thread draining between batches (as at a real rate: the consumer has touched the slots last);
 //  - PublishPaced/<rate>: the same call timed one by one at a paced 1 kHz / 8 kHz (p50, p99, max);

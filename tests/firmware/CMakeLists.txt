@@ -28,7 +28,7 @@ add_test(NAME firmware.qemu.netduinoplus2_flight
 set_tests_properties(firmware.qemu.netduinoplus2_flight PROPERTIES FIXTURES_REQUIRED fw_netduinoplus2 TIMEOUT 60
                      FAIL_REGULAR_EXPRESSION "FUNNELFC RESULT FAIL" LABELS firmware)
 
-# The control chain's cost per step on the M4F, in instructions under QEMU -icount, within the issue's target.
+# The control chain's cost per step on the M4F, in instructions under QEMU -icount, within its budget (kChainTargetInstructions).
 add_test(NAME firmware.cost.netduinoplus2_chain_within_target
          COMMAND /usr/bin/python3 ${_root}/tools/fw_cost.py --require-target
                  --elf ${FUNNELFC_FW_BENCH_ELF}

@@ -40,7 +40,7 @@ constexpr std::uint32_t kSteps = 2000;
 constexpr std::uint32_t kFaultStep = kSteps / 2;
 constexpr float kPeriodS = 1.0F / static_cast<float>(bsp::kControlRateHz);
 constexpr std::uint32_t kNopBlock = 1000;
-constexpr std::uint32_t kChainTargetInstructions = 4000;  // issue 5: whole chain on the Cortex-M4F
+constexpr std::uint32_t kChainTargetInstructions = 4000;  // budget of the whole chain on the Cortex-M4F
 
 /// min / mean / max of one measured section [ticks].
 struct CostStats {

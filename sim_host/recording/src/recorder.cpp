@@ -47,8 +47,8 @@ struct DigitPairs {
 };
 const DigitPairs kPairs;
 
-/// "0000".."9999": eight digits in two lookups. The 40 kB table stays in the writer's cache; against four
-/// pair lookups and their divisions by 100 it takes a quarter off a cell (13 → 9.3 ns over the paper run's values).
+/// "0000".."9999": eight digits in two lookups. The 40 kB table stays in the writer's cache, and it needs neither
+/// four pair lookups nor their divisions by 100 (README, Benchmarks).
 struct DigitQuads {
   std::array<std::uint32_t, 10000> chars{};
   DigitQuads() {

@@ -1,7 +1,8 @@
 # The host simulation, a folder per concern (docs/design.md, "Host simulation"):
 #   plant/      the true vehicle: rigid body, rotors, faults and disturbances (double precision)
 #   config/     vehicle and scenario files (TOML) into the task's configuration and the plant's
-#   recording/  the run folder: telemetry.csv and the flight log, written off the control thread
+#   recording/  the run folder: telemetry.csv and the flight log (format, writer), written off the control thread
+#   replay/     the bit-exact replay of a flight log through the control task (funnel-replay)
 #   mission/    the mission and what ground commands do to it (pure)
 #   ground/     the ground interface as plain records: commands, status, the command rules
 #   run/        the run core: lockstep and real-time loops, metrics; observers, command sources and remote
@@ -24,15 +25,23 @@ add_library(funnelfc_plant STATIC plant/src/plant.cpp plant/src/environment.cpp)
 target_include_directories(funnelfc_plant PUBLIC plant/include)
 target_link_libraries(funnelfc_plant PUBLIC Eigen3::Eigen funnelfc_hal PRIVATE funnelfc_host_flags)
 
-add_library(funnelfc_config STATIC config/src/config_reader.cpp config/src/scenario.cpp)
+add_library(funnelfc_config STATIC config/src/config_reader.cpp config/src/scenario.cpp
+                                   config/src/config_fingerprint.cpp)
 target_include_directories(funnelfc_config PUBLIC config/include)
 target_link_libraries(funnelfc_config PUBLIC funnelfc_plant funnelfc_task funnelfc_text tomlplusplus::tomlplusplus
                       PRIVATE funnelfc_host_flags)
 
-add_library(funnelfc_recording STATIC recording/src/recorder.cpp recording/src/flight_log.cpp)
+add_library(funnelfc_recording STATIC recording/src/recorder.cpp recording/src/flight_log_format.cpp
+                                      recording/src/flight_log_writer.cpp)
 target_include_directories(funnelfc_recording PUBLIC recording/include)
 target_link_libraries(funnelfc_recording PUBLIC funnelfc_config funnelfc_task funnelfc_hal_host Threads::Threads
                       PRIVATE funnelfc_protocol funnelfc_host_flags)
+
+# A flight log replayed through a fresh control task, compared bit for bit.
+add_library(funnelfc_replay STATIC replay/src/replay.cpp)
+target_include_directories(funnelfc_replay PUBLIC replay/include)
+target_link_libraries(funnelfc_replay PUBLIC funnelfc_recording funnelfc_task funnelfc_hal_host
+                      PRIVATE funnelfc_host_flags)
 
 add_library(funnelfc_ground STATIC ground/src/commands.cpp ground/src/command_validator.cpp)
 target_include_directories(funnelfc_ground PUBLIC ground/include)
@@ -58,7 +67,7 @@ target_link_libraries(funnel-sim PRIVATE funnelfc_sim funnelfc_dds_run funnelfc_
 
 # Bit-exact replay of a run's flight_log.bin through the control task.
 add_executable(funnel-replay apps/funnel_replay.cpp)
-target_link_libraries(funnel-replay PRIVATE funnelfc_sim CLI11::CLI11 funnelfc_host_flags)
+target_link_libraries(funnel-replay PRIVATE funnelfc_sim funnelfc_replay CLI11::CLI11 funnelfc_host_flags)
 
 # Ground station: records telemetry, sends commands (DDS).
 add_executable(funnel-telemetry apps/funnel_telemetry.cpp)

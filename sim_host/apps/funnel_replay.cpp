@@ -11,6 +11,7 @@
 
 #include "funnelfc/sim/config_reader.hpp"
 #include "funnelfc/sim/flight_log.hpp"
+#include "funnelfc/sim/replay.hpp"
 #include "funnelfc/sim/runner.hpp"
 #include "funnelfc/sim/scenario.hpp"
 #include "cli.hpp"

@@ -3,7 +3,7 @@
 funnelfc_add_gtest(test_dds
   SOURCES test_command_validator.cpp test_dds_loopback.cpp test_funnel_telemetry_cli.cpp test_runner_dds.cpp
           test_sim_to_telemetry.cpp test_runner_commands.cpp
-  LIBS funnelfc_dds_run funnelfc_sim
+  LIBS funnelfc_dds_run funnelfc_sim funnelfc_replay
   SERIAL)  # loss and latency over loopback: not in parallel with other tests
 target_compile_definitions(test_dds PRIVATE FUNNEL_TELEMETRY_EXE="$<TARGET_FILE:funnel-telemetry>"
                                             FAKE_VEHICLE_EXE="$<TARGET_FILE:dds_fake_vehicle>")

@@ -22,6 +22,7 @@
 #include "funnelfc/dds/ground_link.hpp"
 #include "funnelfc/dds/run_link.hpp"
 #include "funnelfc/sim/flight_log.hpp"
+#include "funnelfc/sim/replay.hpp"
 #include "funnelfc/sim/runner.hpp"
 #include "funnelfc/sim/scenario.hpp"
 

@@ -2,6 +2,6 @@
 # line, including end-to-end runs through funnel-sim.
 funnelfc_add_gtest(test_replay
   SOURCES test_flight_log.cpp test_replay.cpp test_funnel_replay_cli.cpp
-  LIBS funnelfc_sim)
+  LIBS funnelfc_sim funnelfc_replay)
 target_compile_definitions(test_replay PRIVATE FUNNEL_REPLAY_EXE="$<TARGET_FILE:funnel-replay>")
 add_dependencies(test_replay funnel-sim funnel-replay)

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 
+#include "funnelfc/sim/replay.hpp"
 #include "replay_helpers.hpp"
 
 namespace funnelfc::test {

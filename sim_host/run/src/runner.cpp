@@ -18,6 +18,7 @@
 
 #include "funnelfc/hal/host/lockstep_board.hpp"
 #include "funnelfc/hal/host/realtime_board.hpp"
+#include "funnelfc/sim/config_fingerprint.hpp"
 #include "funnelfc/sim/config_reader.hpp"
 #include "funnelfc/sim/mission.hpp"
 #include "funnelfc/sim/run_core.hpp"

@@ -1,10 +1,11 @@
 #pragma once
 /// @file
-/// Binary flight log of a run and its bit-exact replay through the control task.
+/// Binary flight log of a run: its file format, and the log in memory (parse, serialize, read, write).
 ///
 /// The log holds, per control period, what the task was given (the clock time and the sensor sample it used)
 /// and what it answered (mode, failsafe reason, motor command). `funnel-replay` feeds the samples back to a
-/// fresh ControlTask and checks that every motor command is the same bit for bit.
+/// fresh ControlTask and checks that every motor command is the same bit for bit (replay.hpp). The run recorder
+/// streams the log with FlightLogWriter (flight_log_writer.hpp).
 ///
 /// File layout (version 1). Every integer is little-endian; every float is stored as its IEEE-754 bit pattern
 /// (u32, little-endian), so NaN payloads and −0 survive. Nothing is written as raw struct bytes.
@@ -51,15 +52,12 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <cstdio>
 #include <filesystem>
-#include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "funnelfc/hal/types.hpp"
-#include "funnelfc/task/task_config.hpp"
 
 namespace funnelfc::sim {
 
@@ -111,60 +109,12 @@ struct FlightLog {
 [[nodiscard]] bool sameBits(const FlightLogRecord& a, const FlightLogRecord& b);
 [[nodiscard]] bool sameBits(const FlightLogHeader& a, const FlightLogHeader& b);
 
-/// 64-bit FNV-1a (over 64-bit words) of every field of @p config (controller vehicle, mixer, limits, all gains, settings, command
-/// filter, trajectory, rate, divider, sensor limits), each serialized explicitly; floats by bit pattern.
-/// Any change of any field gives another value (up to hash collisions); equal configurations give equal values
-/// on every host.
-[[nodiscard]] std::uint64_t configFingerprint(const task::TaskConfig& config);
-
 /// 64-bit FNV-1a (over 64-bit words) of the records' serialized bytes (as in the file, CRCs excluded): two runs that commanded the
 /// same motors from the same samples give the same value.
 [[nodiscard]] std::uint64_t hashRecords(std::span<const FlightLogRecord> records);
 
 /// CRC-32 (IEEE 802.3, as zlib's crc32) of @p bytes.
 [[nodiscard]] std::uint32_t crc32(std::span<const std::uint8_t> bytes);
-
-/// Writes a log. Buffered; open(), append() and close() are called from one thread at a time, in order.
-///
-/// The file is written as `<path>.partial` and renamed to @p path by close(), after the trailer: a run that
-/// stops early leaves no file under the final name. open() removes an existing file at @p path, so an
-/// earlier run's log cannot pass for this one's.
-class FlightLogWriter {
- public:
-  FlightLogWriter() = default;
-  ~FlightLogWriter();  ///< abandons an open log: the .partial file stays, without trailer
-  FlightLogWriter(const FlightLogWriter&) = delete;
-  FlightLogWriter& operator=(const FlightLogWriter&) = delete;
-
-  /// Starts a log; false when a log is already open, a text field is longer than kMaxTextBytes, or the file
-  /// cannot be created.
-  [[nodiscard]] bool open(const std::filesystem::path& path, const FlightLogHeader& header);
-  /// Adds one period; false when no log is open or on an I/O error (sticky until the next open()).
-  bool append(const hal::TelemetrySnapshot& snapshot);
-  bool append(const FlightLogRecord& record);
-  /// Writes the trailer, flushes, closes and renames; false on an I/O error or when no log is open.
-  bool close();
-
-  [[nodiscard]] bool isOpen() const { return file_ != nullptr; }
-  [[nodiscard]] std::uint64_t records() const { return count_; }
-  /// hashRecords() of what was appended so far.
-  [[nodiscard]] std::uint64_t recordsHash() const { return hash_; }
-
- private:
-  bool put(const std::uint8_t* bytes, std::size_t size);
-  bool flush();
-  void abandon();
-
-  std::FILE* file_ = nullptr;
-  std::filesystem::path path_;
-  std::filesystem::path partial_;
-  std::vector<std::uint8_t> buffer_;
-  std::uint64_t count_ = 0;
-  std::uint64_t hash_ = 0;
-  std::uint32_t header_crc_ = 0;
-  std::uint32_t records_crc_state_ = 0;
-  bool failed_ = false;
-};
 
 /// Writes @p log as a complete file (header, records, trailer); false on an I/O error.
 [[nodiscard]] bool writeFlightLog(const std::filesystem::path& path, const FlightLog& log);
@@ -179,43 +129,5 @@ class FlightLogWriter {
 
 /// Reads and parses @p file; throws ConfigError (one line) when it cannot be read or is not a valid log.
 [[nodiscard]] FlightLog readFlightLog(const std::filesystem::path& file);
-
-/// The one-line reason why @p header does not belong to @p scenario_name run with @p config (scenario name,
-/// rate, divider, switching, then the fingerprint, the first that differs); nullopt when it does.
-[[nodiscard]] std::optional<std::string> headerMismatch(const FlightLogHeader& header,
-                                                        const std::string& scenario_name,
-                                                        const task::TaskConfig& config);
-
-/// The first difference found by a replay.
-struct ReplayMismatch {
-  std::size_t step = 0;        ///< record index (0 = first step after arming)
-  std::uint64_t timestamp_us = 0;
-  std::string field;           ///< "mode", "failsafe_reason", "motors.rotor_speed_rad_s[2]", "arm", ...
-  std::string recorded;        ///< value as in the log, hex and decimal
-  std::string replayed;
-};
-
-/// Outcome of replayFlightLog().
-struct ReplayResult {
-  std::size_t steps = 0;       ///< records replayed
-  std::size_t mismatches = 0;  ///< steps whose mode, failsafe reason, time_s or any motor value differs
-  std::optional<ReplayMismatch> first;
-};
-
-/// Replays @p log through a fresh ControlTask configured with @p config on a lockstep board: the clock is set to
-/// arming_time_us and the arming sample is given to arm(), then for each record the clock is set to its
-/// timestamp_us, the sensor returns its sample, the task steps, and its mode, failsafe reason and controller time
-/// and the motor command it wrote (each float by bit pattern) are compared with the record. A time_s that differs
-/// in every step means the header's arming_time_us is not the clock time arm() read.
-///
-/// The task's snapshot does not hold the sample that made it enter failsafe, so in the record where the mode
-/// turns from Armed to Failsafe the replay recreates the recorded reason (no sample, a NaN, an implausible
-/// value, a stale timestamp) and checks that the task answers with the same mode and motor command. An
-/// OutputNonFinite entry cannot be recreated; its sample is given as recorded. A refused configure() or arm()
-/// counts as one mismatch with field "configure" or "arm" and ends the replay.
-[[nodiscard]] ReplayResult replayFlightLog(const task::TaskConfig& config, const FlightLog& log);
-
-/// "0x3f800000 (1)" for a float; used in mismatch reports.
-[[nodiscard]] std::string showBits(float value);
 
 }  // namespace funnelfc::sim

@@ -13,7 +13,7 @@
 #include "funnelfc/hal/host/resident.hpp"
 #include "funnelfc/hal/host/spsc_queue.hpp"
 #include "funnelfc/hal/types.hpp"
-#include "funnelfc/sim/flight_log.hpp"
+#include "funnelfc/sim/flight_log_writer.hpp"
 #include "funnelfc/sim/plant_truth.hpp"
 
 namespace funnelfc::sim {

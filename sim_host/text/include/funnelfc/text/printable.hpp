@@ -1,7 +1,8 @@
 #pragma once
 /// @file
-/// Text for one-line messages, shared by the host libraries (configuration, run, DDS commands).
+/// Text for one-line messages, shared by the host libraries (configuration, run, flight log, replay, DDS commands).
 
+#include <cstdint>
 #include <cstdio>
 #include <string>
 #include <string_view>
@@ -28,6 +29,13 @@ inline std::string printable(std::string_view text) {
     }
   }
   return out;
+}
+
+/// @p v as "0x" and at least @p digits hexadecimal digits: hex(0xab, 8) is "0x000000ab".
+inline std::string hex(std::uint64_t v, int digits) {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "0x%0*llx", digits, static_cast<unsigned long long>(v));
+  return buf;
 }
 
 }  // namespace funnelfc::text

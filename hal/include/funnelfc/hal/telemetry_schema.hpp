@@ -157,6 +157,7 @@ struct FieldShape {
 template <class T, std::size_t N>
 struct FieldShape<std::array<T, N>> {
   using Element = T;
+  // NOLINTNEXTLINE(bugprone-dynamic-static-initializers): constexpr, so initialized at compile time
   static constexpr std::size_t count = N;
 };
 
@@ -181,7 +182,7 @@ constexpr ElementType elementTypeOf() {
   }
 }
 
-template <class T>
+template <class T>  // NOLINTNEXTLINE(bugprone-dynamic-static-initializers): constexpr, initialized at compile time
 inline constexpr std::size_t kElementCount = FieldShape<std::remove_const_t<T>>::count;
 
 }  // namespace funnelfc::hal::telemetry

@@ -52,7 +52,7 @@ struct Counter {
 
 template <std::uint8_t Carrier>
 struct Writer {
-  std::uint8_t* out;
+  std::uint8_t* out = nullptr;
   std::size_t at = 0;
 
   template <class T>
@@ -82,7 +82,7 @@ struct Writer {
 
 template <std::uint8_t Carrier>
 struct Reader {
-  const std::uint8_t* in;
+  const std::uint8_t* in = nullptr;
   std::size_t at = 0;
   std::uint32_t padding = 0;  ///< the padding bytes read, or-ed: 0 when they were zero
 
@@ -142,6 +142,7 @@ consteval std::size_t telemetryBytes() {
 
 /// Writes the fields of @p Carrier of @p s at @p out (telemetryBytes<Carrier>() bytes); returns the bytes written.
 template <std::uint8_t Carrier>
+// NOLINTNEXTLINE(readability-non-const-parameter): written through the Writer it is handed to
 constexpr std::size_t writeTelemetry(const hal::TelemetrySnapshot& s, std::uint8_t* out) {
   codec::Writer<Carrier> w{out};
   hal::telemetry::visitTelemetry(w, s);

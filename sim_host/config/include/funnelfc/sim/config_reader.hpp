@@ -27,11 +27,11 @@ class ConfigError : public std::runtime_error {
 
 /// Allowed interval of a number; always finite.
 struct Range {
-  double lo;
-  double hi;
-  bool lo_open;
-  bool hi_open;
-  const char* text;  ///< how the interval is shown to the user
+  double lo = 0.0;
+  double hi = 0.0;
+  bool lo_open = false;
+  bool hi_open = false;
+  const char* text = "";  ///< how the interval is shown to the user
   bool any_number = false;  ///< every number passes (also inf, nan): the rule is checked elsewhere
   [[nodiscard]] bool contains(double v) const;
 };

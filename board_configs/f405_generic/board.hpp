@@ -20,9 +20,15 @@ inline constexpr const char* kName = "f405_generic";
 inline constexpr const char* kMcu = "stm32f405rg";
 using Family = f4::Family;
 
-inline constexpr f4::ClockTree kClockTree{
-    .hse_hz = 8'000'000, .pll_m = 8, .pll_n = 336, .pll_p = 2, .pll_q = 7,
-    .ahb_div = 1, .apb1_div = 4, .apb2_div = 2, .flash_wait_states = 5};
+inline constexpr f4::ClockTree kClockTree{.hse_hz = 8'000'000,
+                                          .pll_m = 8,
+                                          .pll_n = 336,
+                                          .pll_p = 2,
+                                          .pll_q = 7,
+                                          .ahb_div = 1,
+                                          .apb1_div = 4,
+                                          .apb2_div = 2,
+                                          .flash_wait_states = 5};
 inline constexpr std::uint32_t kCoreClockHz = f4::coreClockHz(kClockTree);  // 168 MHz
 inline constexpr std::uint32_t kApb1TimerHz = f4::apb1TimerHz(kClockTree);  // 84 MHz: TIM2..7
 inline constexpr std::uint32_t kApb2TimerHz = f4::apb2TimerHz(kClockTree);  // 168 MHz: TIM1, TIM8
@@ -50,11 +56,11 @@ inline constexpr s::MotorOutputSpec kMotors{
 
 /// Telemetry: USART1 on PA9 (TX) / PA10 (RX), AF7, 115200 8N1 from PCLK2 = 84 MHz.
 inline constexpr s::UartSpec kTelemetryUart{.uart = f4::kUsart1,
-                                           .kernel_clock_hz = f4::pclk2Hz(kClockTree),
-                                           .baud = 115200,
-                                           .tx = {Port::A, 9},
-                                           .rx = {Port::A, 10},
-                                           .alternate = 7};
+                                            .kernel_clock_hz = f4::pclk2Hz(kClockTree),
+                                            .baud = 115200,
+                                            .tx = {Port::A, 9},
+                                            .rx = {Port::A, 10},
+                                            .alternate = 7};
 
 /// Other claimed pins: status LED (PB5), SWD (PA13, PA14).
 inline constexpr std::array<s::Pin, 3> kExtraPins = {{{Port::B, 5}, {Port::A, 13}, {Port::A, 14}}};

@@ -20,9 +20,16 @@ inline constexpr const char* kName = "h743_generic";
 inline constexpr const char* kMcu = "stm32h743vi";
 using Family = h7::Family;
 
-inline constexpr h7::ClockTree kClockTree{
-    .hse_hz = 8'000'000, .pll_m = 1, .pll_n = 120, .pll_p = 2, .pll_q = 20, .pll_r = 2,
-    .hpre_div = 2, .apb_div = 2, .flash_wait_states = 4, .flash_programming_delay = 2};
+inline constexpr h7::ClockTree kClockTree{.hse_hz = 8'000'000,
+                                          .pll_m = 1,
+                                          .pll_n = 120,
+                                          .pll_p = 2,
+                                          .pll_q = 20,
+                                          .pll_r = 2,
+                                          .hpre_div = 2,
+                                          .apb_div = 2,
+                                          .flash_wait_states = 4,
+                                          .flash_programming_delay = 2};
 inline constexpr std::uint32_t kCoreClockHz = h7::coreClockHz(kClockTree);  // 480 MHz
 inline constexpr std::uint32_t kTimerHz = h7::timerHz(kClockTree);          // 240 MHz, every timer
 
@@ -49,11 +56,11 @@ inline constexpr s::MotorOutputSpec kMotors{
 
 /// Telemetry: USART1 on PA9 / PA10, AF7, 115200 8N1 from its default kernel clock PCLK2 = 120 MHz.
 inline constexpr s::UartSpec kTelemetryUart{.uart = h7::kUsart1,
-                                           .kernel_clock_hz = h7::pclkHz(kClockTree),
-                                           .baud = 115200,
-                                           .tx = {Port::A, 9},
-                                           .rx = {Port::A, 10},
-                                           .alternate = 7};
+                                            .kernel_clock_hz = h7::pclkHz(kClockTree),
+                                            .baud = 115200,
+                                            .tx = {Port::A, 9},
+                                            .rx = {Port::A, 10},
+                                            .alternate = 7};
 
 /// Other claimed pins: status LED (PE3), SWD (PA13, PA14).
 inline constexpr std::array<s::Pin, 3> kExtraPins = {{{Port::E, 3}, {Port::A, 13}, {Port::A, 14}}};

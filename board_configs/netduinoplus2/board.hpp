@@ -28,11 +28,17 @@ inline constexpr const char* kName = "netduinoplus2";
 inline constexpr const char* kMcu = "stm32f405rg";
 using Family = f4::Family;
 
-inline constexpr f4::ClockTree kClockTree{
-    .hse_hz = 25'000'000, .pll_m = 25, .pll_n = 336, .pll_p = 2, .pll_q = 7,
-    .ahb_div = 1, .apb1_div = 4, .apb2_div = 2, .flash_wait_states = 5};
+inline constexpr f4::ClockTree kClockTree{.hse_hz = 25'000'000,
+                                          .pll_m = 25,
+                                          .pll_n = 336,
+                                          .pll_p = 2,
+                                          .pll_q = 7,
+                                          .ahb_div = 1,
+                                          .apb1_div = 4,
+                                          .apb2_div = 2,
+                                          .flash_wait_states = 5};
 inline constexpr std::uint32_t kCoreClockHz = f4::coreClockHz(kClockTree);  // 168 MHz
-inline constexpr std::uint32_t kQemuTimerClockHz = 1'000'000'000;            // see above; real board: 84 MHz
+inline constexpr std::uint32_t kQemuTimerClockHz = 1'000'000'000;           // see above; real board: 84 MHz
 
 /// The HAL clock: SysTick on the 168 MHz core clock, 1 kHz wrap.
 inline constexpr s::SysTickSpec kSysTick{.core_hz = kCoreClockHz, .tick_hz = 1000, .priority = 0};
@@ -59,18 +65,18 @@ inline constexpr s::MotorOutputSpec kMotors{
 
 /// Telemetry and results: USART1 (QEMU's first serial port) on PB6/PB7, 115200 8N1 from PCLK2 = 84 MHz.
 inline constexpr s::UartSpec kTelemetryUart{.uart = f4::kUsart1,
-                                           .kernel_clock_hz = f4::pclk2Hz(kClockTree),
-                                           .baud = 115200,
-                                           .tx = {Port::B, 6},
-                                           .rx = {Port::B, 7},
-                                           .alternate = 7};
+                                            .kernel_clock_hz = f4::pclk2Hz(kClockTree),
+                                            .baud = 115200,
+                                            .tx = {Port::B, 6},
+                                            .rx = {Port::B, 7},
+                                            .alternate = 7};
 
 /// Other claimed pins: the user LED (PA10), SWD (PA13, PA14).
 inline constexpr std::array<s::Pin, 3> kExtraPins = {{{Port::A, 10}, {Port::A, 13}, {Port::A, 14}}};
 inline constexpr auto kPins = s::claimedPins(kMotors, kTelemetryUart, kExtraPins);
 
-inline constexpr std::size_t kUartTxBytes = 2048;       ///< UART transmit ring [bytes]
-inline constexpr std::size_t kTelemetryDepth = 4;       ///< queued snapshots for the main loop
+inline constexpr std::size_t kUartTxBytes = 2048;           ///< UART transmit ring [bytes]
+inline constexpr std::size_t kTelemetryDepth = 4;           ///< queued snapshots for the main loop
 inline constexpr std::uint32_t kTelemetryDecimation = 250;  ///< one snapshot in this many periods is kept
 
 /// QEMU only: end the run through semihosting (exit status = result), so a test needs no kill.

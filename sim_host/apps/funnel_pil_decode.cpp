@@ -117,7 +117,7 @@ struct TruthFromCells {
 /// The plant's truth of each row of the host's telemetry.csv @p path, by the row's t_s cell; the reason in
 /// @p why when the file cannot be read or is not a telemetry.csv of this format.
 std::optional<std::unordered_map<std::string, funnelfc::sim::PlantTruth>> readTruth(const std::string& path,
-                                                                                   std::string& why) {
+                                                                                    std::string& why) {
   std::ifstream in(path);
   if (!in) {
     why = "cannot open for reading: " + lastError();
@@ -164,13 +164,14 @@ std::string timeCell(const char* row, std::size_t size) {
 void printSummary(std::uint64_t rows, std::uint64_t no_step, std::uint64_t motor_frames,
                   const protocol::DecoderCounters& c, const std::string& truth_path, std::uint64_t truth_rows) {
   std::printf(
-      "%s: %llu telemetry rows (%llu answers without a step skipped), %llu motor frames; frames ok %u, rejected %u (crc %u, version %u, type %u, "
+      "%s: %llu telemetry rows (%llu answers without a step skipped), %llu motor frames; frames ok %u, rejected %u "
+      "(crc %u, version %u, type %u, "
       "length %u, truncated %u); out of order %u (duplicate %u, reordered %u, gap %u, missing %u); bytes discarded "
       "%u\n",
       kTool, static_cast<unsigned long long>(rows), static_cast<unsigned long long>(no_step),
-      static_cast<unsigned long long>(motor_frames), c.frames_ok,
-      c.rejected(), c.crc_errors, c.version_errors, c.type_errors, c.length_errors, c.truncated, c.out_of_order,
-      c.duplicates, c.reordered, c.gaps, c.missing_sequences, c.bytes_discarded);
+      static_cast<unsigned long long>(motor_frames), c.frames_ok, c.rejected(), c.crc_errors, c.version_errors,
+      c.type_errors, c.length_errors, c.truncated, c.out_of_order, c.duplicates, c.reordered, c.gaps,
+      c.missing_sequences, c.bytes_discarded);
   if (!truth_path.empty()) {
     std::printf("%s: plant truth of %llu of %llu rows from %s (the others nan)\n", kTool,
                 static_cast<unsigned long long>(truth_rows), static_cast<unsigned long long>(rows),
@@ -255,7 +256,7 @@ int main(int argc, char** argv) {
   std::array<std::uint8_t, kReadChunkBytes> chunk{};
   std::uint64_t rows = 0;
   std::uint64_t motor_frames = 0;
-  std::uint64_t no_step = 0;  // TELEMETRY frames that answer no step
+  std::uint64_t no_step = 0;     // TELEMETRY frames that answer no step
   std::uint64_t truth_rows = 0;  // rows that found their truth in --truth
   while (true) {
     const std::size_t got = std::fread(chunk.data(), 1, chunk.size(), in);

@@ -9,12 +9,12 @@
 #include <iostream>
 #include <optional>
 
+#include "cli.hpp"
 #include "funnelfc/sim/config_reader.hpp"
 #include "funnelfc/sim/flight_log.hpp"
 #include "funnelfc/sim/replay.hpp"
 #include "funnelfc/sim/runner.hpp"
 #include "funnelfc/sim/scenario.hpp"
-#include "cli.hpp"
 
 namespace {
 
@@ -43,7 +43,6 @@ int main(int argc, char** argv) {
   if (const std::optional<int> done = funnelfc::apps::parseCommandLine(app, argc, argv, "funnel-replay")) {
     return *done;
   }
-
 
   try {
     const funnelfc::sim::Scenario scenario = funnelfc::sim::loadScenario(scenario_path);

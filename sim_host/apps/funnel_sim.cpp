@@ -1,20 +1,20 @@
 // funnel-sim: runs a scenario in software-in-the-loop and writes its run folder.
 
+#include <unistd.h>
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <iostream>
 #include <memory>
 #include <optional>
-#include <iostream>
-#include <unistd.h>
 
+#include "cli.hpp"
 #include "funnelfc/dds/run_link.hpp"
 #include "funnelfc/pil/image_task.hpp"
 #include "funnelfc/sim/config_reader.hpp"
 #include "funnelfc/sim/runner.hpp"
 #include "funnelfc/sim/scenario.hpp"
-#include "cli.hpp"
 
 namespace {
 
@@ -52,17 +52,20 @@ void printSummary(const funnelfc::sim::Scenario& sc, const RunMetrics& m, const 
   std::printf("  wall time %.3f s, %.3gx real time\n", m.wall_time_s, m.realtime_factor);
   const funnelfc::hal::LoopStats& loop = m.loop;
   if (m.realtime) {
-    const double mean = loop.periods > 0 ? static_cast<double>(loop.exec_total_ns) / static_cast<double>(loop.periods) : 0.0;
-    std::printf("  loop: %llu periods, exec %.2f / %.2f / %.2f us (min/mean/max), cpu load %.2f%%, overruns %u, "
-                "missed deadlines %u\n",
-                static_cast<unsigned long long>(loop.periods), loop.exec_min_ns * 1e-3, mean * 1e-3,
-                loop.exec_max_ns * 1e-3, 100.0 * loop.cpu_load, loop.overruns, loop.missed_deadlines);
+    const double mean =
+        loop.periods > 0 ? static_cast<double>(loop.exec_total_ns) / static_cast<double>(loop.periods) : 0.0;
+    std::printf(
+        "  loop: %llu periods, exec %.2f / %.2f / %.2f us (min/mean/max), cpu load %.2f%%, overruns %u, "
+        "missed deadlines %u\n",
+        static_cast<unsigned long long>(loop.periods), loop.exec_min_ns * 1e-3, mean * 1e-3, loop.exec_max_ns * 1e-3,
+        100.0 * loop.cpu_load, loop.overruns, loop.missed_deadlines);
     const auto& rt = *m.realtime;
-    std::printf("  real time (%s late ticks): period jitter p50 %.1f / p99 %.1f / max %.1f us, wake latency p50 %.1f / "
-                "p99 %.1f / max %.1f us, skipped periods %llu\n",
-                rt.late_policy.c_str(), rt.period_jitter_us.p50, rt.period_jitter_us.p99, rt.period_jitter_us.max,
-                rt.wake_latency_us.p50, rt.wake_latency_us.p99, rt.wake_latency_us.max,
-                static_cast<unsigned long long>(rt.skipped_periods));
+    std::printf(
+        "  real time (%s late ticks): period jitter p50 %.1f / p99 %.1f / max %.1f us, wake latency p50 %.1f / "
+        "p99 %.1f / max %.1f us, skipped periods %llu\n",
+        rt.late_policy.c_str(), rt.period_jitter_us.p50, rt.period_jitter_us.p99, rt.period_jitter_us.max,
+        rt.wake_latency_us.p50, rt.wake_latency_us.p99, rt.wake_latency_us.max,
+        static_cast<unsigned long long>(rt.skipped_periods));
     std::printf("  jitter histogram [us]:");
     for (std::size_t b = 0; b < funnelfc::hal::kJitterBins; ++b) {
       if (b + 1 < funnelfc::hal::kJitterBins) {
@@ -78,12 +81,12 @@ void printSummary(const funnelfc::sim::Scenario& sc, const RunMetrics& m, const 
   }
   if (m.pil) {
     const auto& p = *m.pil;
-    std::printf("  pil: %s on %s, %llu exchanges, round trip p50 %.1f / p99 %.1f / max %.1f us; host decoder %llu ok, "
-                "%llu rejected; image receiver %u ok, %u rejected\n",
-                p.image.c_str(), p.machine.c_str(), static_cast<unsigned long long>(p.exchanges), p.exchange_us.p50,
-                p.exchange_us.p99, p.exchange_us.max, static_cast<unsigned long long>(p.host_frames_ok),
-                static_cast<unsigned long long>(p.host_frames_rejected), p.firmware_frames_ok,
-                p.firmware_frames_rejected);
+    std::printf(
+        "  pil: %s on %s, %llu exchanges, round trip p50 %.1f / p99 %.1f / max %.1f us; host decoder %llu ok, "
+        "%llu rejected; image receiver %u ok, %u rejected\n",
+        p.image.c_str(), p.machine.c_str(), static_cast<unsigned long long>(p.exchanges), p.exchange_us.p50,
+        p.exchange_us.p99, p.exchange_us.max, static_cast<unsigned long long>(p.host_frames_ok),
+        static_cast<unsigned long long>(p.host_frames_rejected), p.firmware_frames_ok, p.firmware_frames_rejected);
   }
   const std::vector<std::string> failed = m.spec4Failures();
   if (failed.empty()) {
@@ -137,7 +140,8 @@ int main(int argc, char** argv) {
   app.add_flag("--quiet", quiet, "no progress and no summary");
   app.add_flag("--check", check, "exit 1 when a SPEC §4 criterion is not met");
   app.add_flag("--realtime", realtime, "pace the loop by CLOCK_MONOTONIC (absolute deadlines) instead of lockstep");
-  app.add_option("--late-policy", late_policy, "real time: late ticks are skipped (skip) or run back to back (catch-up)");
+  app.add_option("--late-policy", late_policy,
+                 "real time: late ticks are skipped (skip) or run back to back (catch-up)");
   app.add_option("--rate-hz", rate_hz, "control rate [Hz], 250..8000 with a whole-microsecond period");
   app.add_option("--position-divider", position_divider, "run the position loop every N-th period (1..8)");
   app.add_option("--duration", duration_s, "override the scenario's duration [s]");
@@ -158,11 +162,11 @@ int main(int argc, char** argv) {
   app.add_flag("--await-arm", await_arm,
                "with --dds: start disarmed, wait for ARM on rt/<namespace>/command (SET_SCENARIO may come first), "
                "then hold the starting point until START");
-  app.add_option("--await-timeout", await_timeout_s, "give up waiting for ARM after this many seconds (default: never)");
+  app.add_option("--await-timeout", await_timeout_s,
+                 "give up waiting for ARM after this many seconds (default: never)");
   if (const std::optional<int> done = funnelfc::apps::parseCommandLine(app, argc, argv, "funnel-sim")) {
     return *done;
   }
-
 
   try {
     const funnelfc::sim::Scenario scenario = funnelfc::sim::loadScenario(scenario_path);
@@ -172,7 +176,8 @@ int main(int argc, char** argv) {
     options.out_dir = out_dir;
     options.realtime = realtime;
     if (late_policy == "skip" || late_policy == "catch-up") {
-      options.late_policy = late_policy == "skip" ? funnelfc::task::LatePolicy::Skip : funnelfc::task::LatePolicy::CatchUp;
+      options.late_policy =
+          late_policy == "skip" ? funnelfc::task::LatePolicy::Skip : funnelfc::task::LatePolicy::CatchUp;
     } else {
       throw funnelfc::sim::ConfigError("--late-policy: value \"" + funnelfc::sim::printable(late_policy) +
                                        "\" is not allowed (expected \"skip\" or \"catch-up\")");
@@ -184,7 +189,8 @@ int main(int argc, char** argv) {
     }
     options.duration_s = duration_s;
     if (!(dds_options.wait_reader_s >= 0.0 && dds_options.wait_reader_s <= 3600.0)) {
-      throw funnelfc::sim::ConfigError("--dds-wait-reader: value " + funnelfc::sim::showNumber(dds_options.wait_reader_s) +
+      throw funnelfc::sim::ConfigError("--dds-wait-reader: value " +
+                                       funnelfc::sim::showNumber(dds_options.wait_reader_s) +
                                        " is not allowed (expected a time in [0, 3600] s)");
     }
     if (await_arm && !dds) {
@@ -239,10 +245,10 @@ int main(int argc, char** argv) {
     if (!quiet) {
       printSummary(scenario, result.metrics, out_dir);
       if (link) {
-        std::printf("  dds: %llu telemetry samples published, %llu dropped by the queue, %d reader(s) matched at arming\n",
-                    static_cast<unsigned long long>(link->publisher().telemetryPublished()),
-                    static_cast<unsigned long long>(link->publisher().telemetryDrops()),
-                    std::max(link->readersAtStart(), 0));
+        std::printf(
+            "  dds: %llu telemetry samples published, %llu dropped by the queue, %d reader(s) matched at arming\n",
+            static_cast<unsigned long long>(link->publisher().telemetryPublished()),
+            static_cast<unsigned long long>(link->publisher().telemetryDrops()), std::max(link->readersAtStart(), 0));
       }
     }
     return check && !result.metrics.spec4Failures().empty() ? 1 : 0;

@@ -7,8 +7,8 @@
 // Exit status: 0 done (recording finished; command accepted), 1 nothing received, no answer, command rejected or
 // an I/O error, 2 bad arguments (one line "funnel-telemetry: ...").
 
-#include <CLI/CLI.hpp>
 #include <unistd.h>
+#include <CLI/CLI.hpp>
 
 #include <atomic>
 #include <cerrno>
@@ -170,9 +170,9 @@ int record(const RecordOptions& o) {
   dds::StatusSample status;
   std::optional<dds::StatusSample> last_status;
   const auto start = Clock::now();
-  const auto end = o.duration_s ? start + std::chrono::duration_cast<Clock::duration>(
-                                              std::chrono::duration<double>(*o.duration_s))
-                                : Clock::time_point::max();
+  const auto end =
+      o.duration_s ? start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(*o.duration_s))
+                   : Clock::time_point::max();
   auto next_report = start + std::chrono::seconds(1);
   std::uint64_t received_at_report = 0;
   const auto done = [&] { return o.samples && loss.received >= *o.samples; };
@@ -336,8 +336,8 @@ int command(const CommandOptions& o) {
                                          .telemetry = false,
                                          .status = true,
                                          .commands = true});
-  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                           std::chrono::duration<double>(o.timeout_s));
+  const auto deadline =
+      Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.timeout_s));
   const auto left = [&] { return std::max<Clock::duration>(deadline - Clock::now(), Clock::duration::zero()); };
   const std::string where = "on rt/" + o.common.ns + " (domain " + std::to_string(o.common.domain) + ")";
   dds::StatusSample before;

@@ -248,9 +248,7 @@ void operator delete(void* pointer, std::size_t /*size*/) noexcept { release(poi
 void operator delete[](void* pointer, std::size_t /*size*/) noexcept { release(pointer); }
 void operator delete(void* pointer, std::align_val_t /*alignment*/) noexcept { release(pointer); }
 void operator delete[](void* pointer, std::align_val_t /*alignment*/) noexcept { release(pointer); }
-void operator delete(void* pointer, std::size_t /*size*/, std::align_val_t /*alignment*/) noexcept {
-  release(pointer);
-}
+void operator delete(void* pointer, std::size_t /*size*/, std::align_val_t /*alignment*/) noexcept { release(pointer); }
 void operator delete[](void* pointer, std::size_t /*size*/, std::align_val_t /*alignment*/) noexcept {
   release(pointer);
 }

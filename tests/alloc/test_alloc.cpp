@@ -46,9 +46,7 @@ std::string allocationReport() {
   return stack.empty() ? std::string("no allocation") : "first allocation at:\n" + stack;
 }
 
-task::TaskConfig paperConfig() {
-  return sim::loadScenario(FUNNELFC_SOURCE_DIR "/sim_host/scenarios/paper.toml").task;
-}
+task::TaskConfig paperConfig() { return sim::loadScenario(FUNNELFC_SOURCE_DIR "/sim_host/scenarios/paper.toml").task; }
 
 bool allStopped(const hal::MotorCommand& command) {
   for (std::size_t i = 0; i < hal::kMotorCount; ++i) {
@@ -158,10 +156,10 @@ TEST(CountingAllocator, CountsEveryReplaceableFormExactlyOnce) {
   std::free(posix_aligned);
 
   before = counting::count();
-  void* from_new = ::operator new(24, std::align_val_t{128});
+  void* from_new = ::operator new (24, std::align_val_t{128});
   escape(from_new);
   counted_since(before);
-  ::operator delete(from_new, 24, std::align_val_t{128});
+  ::operator delete (from_new, 24, std::align_val_t{128});
 
   before = counting::count();
   void* sized = ::operator new(24);
@@ -269,10 +267,10 @@ struct FlightRecord {
   std::array<std::uint32_t, 6> failsafe_entries{};  ///< Armed → Failsafe transitions, by FailsafeReason
   std::uint32_t rearms = 0;
   std::uint32_t arm_refusals = 0;
-  std::uint32_t left_failsafe_alone = 0;   ///< a failsafe period that ended in another mode without disarm()
-  std::uint32_t unsafe_motor_writes = 0;   ///< a rotor command other than all-stopped outside Armed
-  std::uint64_t funnel_events = 0;         ///< of the armings already ended
-  std::uint64_t saturated_steps = 0;       ///< of the armings already ended
+  std::uint32_t left_failsafe_alone = 0;  ///< a failsafe period that ended in another mode without disarm()
+  std::uint32_t unsafe_motor_writes = 0;  ///< a rotor command other than all-stopped outside Armed
+  std::uint64_t funnel_events = 0;        ///< of the armings already ended
+  std::uint64_t saturated_steps = 0;      ///< of the armings already ended
   // Armed periods by input, and how many of them saturated the mixer or reached a funnel guard.
   std::array<std::uint64_t, kInputCount> armed_periods{};
   std::array<std::uint64_t, kInputCount> saturated_periods{};
@@ -388,10 +386,14 @@ class ScriptedFlight {
     const std::size_t index = variant % 3U;
     auto pick = [&]() -> std::array<float, 3>& {
       switch (field) {
-        case 0: return sample.position_m;
-        case 1: return sample.velocity_m_s;
-        case 2: return sample.attitude_rad;
-        default: return sample.attitude_rate_rad_s;
+        case 0:
+          return sample.position_m;
+        case 1:
+          return sample.velocity_m_s;
+        case 2:
+          return sample.attitude_rad;
+        default:
+          return sample.attitude_rate_rad_s;
       }
     };
     switch (input) {
@@ -399,10 +401,10 @@ class ScriptedFlight {
       case Input::Missing:
         break;
       case Input::FarOff:
-        sample.position_m[0] += 3.0F;   // x: beyond δ0 = 2 m, so the guard is reached at once
-        sample.position_m[2] -= 2.5F;   // z: below the reference, full climb
-        sample.attitude_rad[0] += 0.6F; // roll: 20 δ∞ off (0.6 + tilt_max 0.5 stays under max_tilt 1.3)
-        sample.attitude_rad[2] += 1.0F; // yaw: beyond δ0 = 0.3 rad; yaw torque the rotors cannot give
+        sample.position_m[0] += 3.0F;    // x: beyond δ0 = 2 m, so the guard is reached at once
+        sample.position_m[2] -= 2.5F;    // z: below the reference, full climb
+        sample.attitude_rad[0] += 0.6F;  // roll: 20 δ∞ off (0.6 + tilt_max 0.5 stays under max_tilt 1.3)
+        sample.attitude_rad[2] += 1.0F;  // yaw: beyond δ0 = 0.3 rad; yaw torque the rotors cannot give
         break;
       case Input::NotANumber:
         pick()[index] = kNaN;
@@ -438,14 +440,15 @@ constexpr std::uint32_t kTrackingPeriods = 4000;
 constexpr std::uint32_t kFarOffPeriods = 1500;
 constexpr std::uint32_t kRecoveryPeriods = 2000;
 constexpr std::uint32_t kFailsafeHoldPeriods = 200;  // good samples again: the task must stay in failsafe
-constexpr std::array<Input, 5> kFailsafeCauses = {Input::NotANumber, Input::Infinite, Input::Stale,
-                                                  Input::OutOfRange, Input::Missing};
+constexpr std::array<Input, 5> kFailsafeCauses = {Input::NotANumber, Input::Infinite, Input::Stale, Input::OutOfRange,
+                                                  Input::Missing};
 constexpr std::uint32_t kCycles = 12;
 constexpr std::uint64_t kLoopPeriodsPerCycle =
     kTrackingPeriods + kFarOffPeriods + kRecoveryPeriods + kFailsafeCauses.size() * (1 + kFailsafeHoldPeriods);
 static_assert(kCycles * kLoopPeriodsPerCycle >= kMinPeriods, "the script must run at least kMinPeriods periods");
 
-TEST(ControlTaskAllocation, ControlTaskNeverAllocatesOverHundredThousandPeriodsOfTrackingFunnelEventsSaturationAndFailsafe) {
+TEST(ControlTaskAllocation,
+     ControlTaskNeverAllocatesOverHundredThousandPeriodsOfTrackingFunnelEventsSaturationAndFailsafe) {
   // GIVEN the paper configuration on the lockstep board, configured and armed (initialisation may allocate)
   CountingTelemetry sink;
   ScriptedFlight<CountingTelemetry> flight(sink);
@@ -540,14 +543,14 @@ std::array<control::VehicleState, 12> hostileStates(const control::VehicleState&
 TEST(ControlChainAllocation, ControlChainNeverAllocatesOnHostileStates) {
   // GIVEN the paper chain, configured (initialisation), and the states it will be fed
   constexpr float kDt = 1e-3F;
-  constexpr std::uint32_t kBlockSteps = 100;     // a clean start, then the block's state
-  constexpr std::uint32_t kCleanSteps = 40;      // of each block: zero error before the hostile state
+  constexpr std::uint32_t kBlockSteps = 100;  // a clean start, then the block's state
+  constexpr std::uint32_t kCleanSteps = 40;   // of each block: zero error before the hostile state
   constexpr std::uint32_t kChainSteps = 200'000;
   const task::TaskConfig config = paperConfig();
   control::ControlChain chain;
   chain.configure(config.controller);
-  const control::VehicleState on_reference{{1.0F, 0.0F, 1.0F}, {0.0F, 0.5F, 0.1F}, {0.0F, 0.0F, 0.0F},
-                                           {0.0F, 0.0F, 0.02F}};  // the paper reference at t = 0
+  const control::VehicleState on_reference{
+      {1.0F, 0.0F, 1.0F}, {0.0F, 0.5F, 0.1F}, {0.0F, 0.0F, 0.0F}, {0.0F, 0.0F, 0.02F}};  // the paper reference at t = 0
   const auto hostile = hostileStates(on_reference, config.controller.gains[control::kX].funnel.delta0);
   const control::Trajectory& trajectory = config.trajectory;
   control::ChainOutput out{};

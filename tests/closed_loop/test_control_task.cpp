@@ -240,7 +240,6 @@ TEST_F(ControlTaskTest, RefusedSnapshotsAreCountedNotBlocking) {
   EXPECT_EQ(board.telemetry_.published.back().telemetry_drops, 3U);
 }
 
-
 TEST_F(ControlTaskTest, ANewReferenceStartsNewFunnelsFromTheErrorsAgainstItWithoutAFunnelEvent) {
   // GIVEN a task that has flown long enough for its funnels to have narrowed, the vehicle held where it is
   for (int k = 0; k < 5000; ++k) {

@@ -154,9 +154,9 @@ TEST_F(TaskTiming, GapsBetweenStepsCountAsMissedDeadlines) {
 
 TEST_F(TaskTiming, PeriodJitterFallsIntoItsHistogramBin) {
   stepAt(kStartNs);
-  stepAt(kStartNs + kPeriodNs + 3'000);      // 3 µs late: bin [2, 5)
-  stepAt(kStartNs + 2 * kPeriodNs + 3'000);  // on period again: bin [0, 1)
-  stepAt(kStartNs + 3 * kPeriodNs + 80'000); // 77 µs: bin [50, 100)
+  stepAt(kStartNs + kPeriodNs + 3'000);       // 3 µs late: bin [2, 5)
+  stepAt(kStartNs + 2 * kPeriodNs + 3'000);   // on period again: bin [0, 1)
+  stepAt(kStartNs + 3 * kPeriodNs + 80'000);  // 77 µs: bin [50, 100)
   const auto& h = task.loopStats().jitter_histogram;
   EXPECT_EQ(h[0], 1U);
   EXPECT_EQ(h[2], 1U);

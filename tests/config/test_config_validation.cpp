@@ -107,7 +107,8 @@ std::vector<Case> badFields() {
       {"failsafe.max_speed_m_s", R::Positive, [](TaskConfig& c) { c.sensor_limits.max_speed_m_s = kInf; }},
       {"failsafe.max_tilt_rad", R::Tilt, [](TaskConfig& c) { c.sensor_limits.max_tilt_rad = 0.0F; }},
       {"failsafe.max_rate_rad_s", R::Positive, [](TaskConfig& c) { c.sensor_limits.max_rate_rad_s = -35.0F; }},
-      {"failsafe.stale_timeout_us", R::StaleTimeout, [](TaskConfig& c) { c.sensor_limits.stale_timeout_us = 1'000'001; }},
+      {"failsafe.stale_timeout_us", R::StaleTimeout,
+       [](TaskConfig& c) { c.sensor_limits.stale_timeout_us = 1'000'001; }},
       {"reference.x.offset", R::Finite, [](TaskConfig& c) { c.trajectory.axes[0].offset = kNaN; }},
       {"reference.y.slope", R::Finite, [](TaskConfig& c) { c.trajectory.axes[1].slope = kHugeDouble; }},
       {"reference.z.amplitude", R::Finite, [](TaskConfig& c) { c.trajectory.axes[2].amplitude = -kInf; }},
@@ -163,7 +164,9 @@ TEST(ConfigValidation, ValuesExactlyAtTheBoundsAreJudgedByTheBoundsOpenness) {
   EXPECT_TRUE(checkOf([](TaskConfig& c) { c.controller.vehicle.linear_drag = {0.0F, 0.0F, 0.0F}; }).ok());
   EXPECT_TRUE(checkOf([](TaskConfig& c) { c.controller.mixer.omega_min = 0.0F; }).ok());
   EXPECT_TRUE(checkOf([](TaskConfig& c) { c.controller.mixer.efficiency = {1.0F, 1.0F, 1.0F, 1.0F}; }).ok());
-  EXPECT_TRUE(checkOf([](TaskConfig& c) { c.controller.gains[2].funnel.delta_inf = c.controller.gains[2].funnel.delta0; }).ok());
+  EXPECT_TRUE(checkOf([](TaskConfig& c) {
+                c.controller.gains[2].funnel.delta_inf = c.controller.gains[2].funnel.delta0;
+              }).ok());
   EXPECT_TRUE(checkOf([](TaskConfig& c) { c.rate_hz = kMinRateHz; }).ok());
   EXPECT_TRUE(checkOf([](TaskConfig& c) { c.rate_hz = kMaxRateHz; }).ok());
   EXPECT_TRUE(checkOf([](TaskConfig& c) { c.position_divider = 1; }).ok());
@@ -177,8 +180,9 @@ TEST(ConfigValidation, ValuesExactlyAtTheBoundsAreJudgedByTheBoundsOpenness) {
   EXPECT_EQ(checkOf([](TaskConfig& c) { c.controller.limits.tilt_max_rad = 0.0F; }).rule, ConfigRule::Tilt);
   EXPECT_EQ(checkOf([](TaskConfig& c) { c.rate_hz = kMinRateHz - 1U; }).rule, ConfigRule::RateRange);
   EXPECT_EQ(checkOf([](TaskConfig& c) { c.rate_hz = kMaxRateHz + 1U; }).rule, ConfigRule::RateRange);
-  EXPECT_EQ(checkOf([](TaskConfig& c) { c.controller.settings.recovery_ratio = c.controller.settings.funnel_guard; }).rule,
-            ConfigRule::BelowOther);
+  EXPECT_EQ(
+      checkOf([](TaskConfig& c) { c.controller.settings.recovery_ratio = c.controller.settings.funnel_guard; }).rule,
+      ConfigRule::BelowOther);
   EXPECT_EQ(checkOf([](TaskConfig& c) { c.controller.mixer.omega_min = c.controller.mixer.omega_max; }).rule,
             ConfigRule::AboveOther);
 }
@@ -239,9 +243,10 @@ TEST(ConfigValidation, TheRateRuleHasOneMessage) {
             "value 999 is not allowed (expected a rate in [250, 8000] Hz whose period is a whole number of "
             "microseconds)");
   EXPECT_EQ(sim::configCheckText(checkRate(100)), "value 100 is not allowed (expected an integer in [250, 8000])");
-  EXPECT_EQ(sim::configCheckLine("vehicle.toml", checkRate(999)).rfind("vehicle.toml: field 'controller.control_rate_hz': "
-                                                                     "value 999",
-                                                                     0),
+  EXPECT_EQ(sim::configCheckLine("vehicle.toml", checkRate(999))
+                .rfind("vehicle.toml: field 'controller.control_rate_hz': "
+                       "value 999",
+                       0),
             0U);
 }
 

@@ -50,7 +50,7 @@ TEST(AttitudeReference, ModerateCommandFollowsEquationsEightAndNine) {
     const double norm = std::sqrt(ax * ax + ay * ay + vertical * vertical);
     const double s = std::sin(static_cast<double>(yaw));
     const double c = std::cos(static_cast<double>(yaw));
-    EXPECT_NEAR(ta.roll_rad, std::asin((ax * s - ay * c) / norm), 1e-6) << "ψ = " << yaw;  // eq. (8)
+    EXPECT_NEAR(ta.roll_rad, std::asin((ax * s - ay * c) / norm), 1e-6) << "ψ = " << yaw;     // eq. (8)
     EXPECT_NEAR(ta.pitch_rad, std::atan2(ax * c + ay * s, vertical), 1e-6) << "ψ = " << yaw;  // eq. (9)
     EXPECT_NEAR(ta.thrust_n, kMass_kg * norm, 1e-6 * kMass_kg * norm) << "ψ = " << yaw;
     EXPECT_FALSE(ta.tilt_limited);
@@ -115,10 +115,9 @@ TEST(AttitudeReference, TiltLimitUsesTheFlooredVertical) {
 
 TEST(AttitudeReference, ExtremeCommandsNeverGiveNaN) {
   constexpr float kHuge = 1e30F;
-  for (const Eigen::Vector3f& cmd :
-       {Eigen::Vector3f(kHuge, 0.0F, 0.0F), Eigen::Vector3f(0.0F, -kHuge, 0.0F), Eigen::Vector3f(0.0F, 0.0F, kHuge),
-        Eigen::Vector3f(0.0F, 0.0F, -kHuge), Eigen::Vector3f(kHuge, kHuge, kHuge),
-        Eigen::Vector3f(-kHuge, kHuge, -kHuge)}) {
+  for (const Eigen::Vector3f& cmd : {Eigen::Vector3f(kHuge, 0.0F, 0.0F), Eigen::Vector3f(0.0F, -kHuge, 0.0F),
+                                     Eigen::Vector3f(0.0F, 0.0F, kHuge), Eigen::Vector3f(0.0F, 0.0F, -kHuge),
+                                     Eigen::Vector3f(kHuge, kHuge, kHuge), Eigen::Vector3f(-kHuge, kHuge, -kHuge)}) {
     for (const float yaw : {0.0F, 2.0F, kHuge}) {
       const ThrustAttitude ta = reference(cmd, yaw);
       EXPECT_FALSE(std::isnan(ta.thrust_n)) << cmd.transpose() << ", ψ = " << yaw;

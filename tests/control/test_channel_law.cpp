@@ -10,11 +10,11 @@
 namespace funnelfc::control {
 namespace {
 
-constexpr float kDt = 1e-3F;                // 1 kHz control period [s]
-constexpr float kSteadyState_s = 60.0F;     // 30 funnel time constants: δ = δ∞, δ̇ = δ̈ ≈ 0
+constexpr float kDt = 1e-3F;             // 1 kHz control period [s]
+constexpr float kSteadyState_s = 60.0F;  // 30 funnel time constants: δ = δ∞, δ̇ = δ̈ ≈ 0
 constexpr float kDelta0 = 2.0F;
 constexpr float kDeltaInf = 0.05F;
-constexpr float kRefAccel = 1.7F;           // v̈_d
+constexpr float kRefAccel = 1.7F;             // v̈_d
 constexpr ChannelPlant kPlant{0.3F, 0.082F};  // f, 1/g (an attitude-like channel)
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
@@ -131,8 +131,7 @@ TEST(ChannelLaw, CommandEqualsTheSpecLawWhileTheFunnelMoves) {
     ASSERT_FALSE(status.funnel_event) << "t = " << c.t << ", e = " << c.e;
     const ReferenceLaw expected = referenceLaw(c.t, c.e, c.e_dot);
     // Float rounding of each term (a few ulps) plus that of δ, z, ξ feeding them: 2e-5 of Σ|terms|.
-    EXPECT_NEAR(u, expected.command, 2e-5 * expected.scale) << "t = " << c.t << ", e = " << c.e
-                                                            << ", ė = " << c.e_dot;
+    EXPECT_NEAR(u, expected.command, 2e-5 * expected.scale) << "t = " << c.t << ", e = " << c.e << ", ė = " << c.e_dot;
   }
 }
 

@@ -9,7 +9,7 @@
 namespace funnelfc::control {
 namespace {
 
-constexpr float kDt = 1e-3F;              // 1 kHz control period [s]
+constexpr float kDt = 1e-3F;                // 1 kHz control period [s]
 constexpr float kNaturalFrequency = 40.0F;  // ω_n [rad/s], SPEC §3
 constexpr float kDamping = 0.9F;            // ζ
 constexpr float kStep = 0.3F;               // step size [rad]

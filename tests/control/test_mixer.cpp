@@ -21,8 +21,7 @@ constexpr std::array<float, kRotorCount> kFaulty{0.85F, 0.80F, 0.75F, 0.70F};
 // Ω is a float sqrt of T/(ρb): round-tripping through Ω² loses a few ulps of T ≈ 2 N, i.e. ≪ 1e-4 relative.
 constexpr float kRelTol = 1e-4F;
 
-Mixer configured(const std::array<float, kRotorCount>& efficiency = {1.0F, 1.0F, 1.0F, 1.0F},
-                 float omega_min = 0.0F) {
+Mixer configured(const std::array<float, kRotorCount>& efficiency = {1.0F, 1.0F, 1.0F, 1.0F}, float omega_min = 0.0F) {
   MixerConfig config{};
   config.arm_m = kArm_m;
   config.thrust_coeff = kThrustCoeff;

@@ -10,11 +10,11 @@
 #include <benchmark/benchmark.h>
 #include <time.h>
 
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
-#include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <thread>
 #include <vector>
 

@@ -5,8 +5,8 @@
 //   fake_vehicle --domain N --namespace NS [--samples N] [--rate-hz R] [--csv FILE] [--applied FILE]
 //                [--wait-reader S] [--linger S] [--profile FILE]
 
-#include <CLI/CLI.hpp>
 #include <time.h>
+#include <CLI/CLI.hpp>
 
 #include <atomic>
 #include <chrono>

@@ -56,9 +56,8 @@ CommandValidator inState(ControlState state) {
 class CommandValidatorWithFile : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir = std::filesystem::temp_directory_path() /
-          ("funnelfc_validator_" + std::to_string(getpid()) + "_" +
-           ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir = std::filesystem::temp_directory_path() / ("funnelfc_validator_" + std::to_string(getpid()) + "_" +
+                                                    ::testing::UnitTest::GetInstance()->current_test_info()->name());
     std::filesystem::create_directories(dir);
     file = dir / "paper.toml";
     std::ofstream(file) << "[scenario]\n";
@@ -136,14 +135,22 @@ TEST(CommandValidator, RejectsNonFiniteAndOutOfRangeSetpoints) {
     const char* field;
   };
   const std::vector<Case> cases = {
-      {kNaN, 0, 1, 0, "position_m[0]: value nan"},     {kInf, 0, 1, 0, "position_m[0]: value inf"},
-      {-kInf, 0, 1, 0, "position_m[0]: value -inf"},   {100.01F, 0, 1, 0, "position_m[0]: value 100.01"},
-      {-100.01F, 0, 1, 0, "position_m[0]: value -100.01"}, {0, kNaN, 1, 0, "position_m[1]: value nan"},
-      {0, 1e30F, 1, 0, "position_m[1]: value 1e+30"},  {0, -101, 1, 0, "position_m[1]: value -101"},
-      {0, 0, kNaN, 0, "position_m[2]: value nan"},     {0, 0, -0.01F, 0, "position_m[2]: value -0.01"},
-      {0, 0, 100.5F, 0, "position_m[2]: value 100.5"}, {0, 0, -kInf, 0, "position_m[2]: value -inf"},
-      {0, 0, 1, kNaN, "yaw_rad: value nan"},           {0, 0, 1, 3.2F, "yaw_rad: value 3.2"},
-      {0, 0, 1, -3.2F, "yaw_rad: value -3.2"},         {0, 0, 1, kInf, "yaw_rad: value inf"},
+      {kNaN, 0, 1, 0, "position_m[0]: value nan"},
+      {kInf, 0, 1, 0, "position_m[0]: value inf"},
+      {-kInf, 0, 1, 0, "position_m[0]: value -inf"},
+      {100.01F, 0, 1, 0, "position_m[0]: value 100.01"},
+      {-100.01F, 0, 1, 0, "position_m[0]: value -100.01"},
+      {0, kNaN, 1, 0, "position_m[1]: value nan"},
+      {0, 1e30F, 1, 0, "position_m[1]: value 1e+30"},
+      {0, -101, 1, 0, "position_m[1]: value -101"},
+      {0, 0, kNaN, 0, "position_m[2]: value nan"},
+      {0, 0, -0.01F, 0, "position_m[2]: value -0.01"},
+      {0, 0, 100.5F, 0, "position_m[2]: value 100.5"},
+      {0, 0, -kInf, 0, "position_m[2]: value -inf"},
+      {0, 0, 1, kNaN, "yaw_rad: value nan"},
+      {0, 0, 1, 3.2F, "yaw_rad: value 3.2"},
+      {0, 0, 1, -3.2F, "yaw_rad: value -3.2"},
+      {0, 0, 1, kInf, "yaw_rad: value inf"},
   };
   for (const Case& c : cases) {
     CommandValidator v = inState({hal::TaskMode::Armed, true});
@@ -170,8 +177,8 @@ TEST(CommandValidator, AcceptsSetpointsOnTheBoundsAndCopiesThem) {
 }
 
 TEST(CommandValidator, LimitsAreConfigurable) {
-  CommandValidator v(CommandLimits{.max_horizontal_m = 5, .min_altitude_m = 0.5F, .max_altitude_m = 10,
-                                   .max_yaw_rad = 1});
+  CommandValidator v(
+      CommandLimits{.max_horizontal_m = 5, .min_altitude_m = 0.5F, .max_altitude_m = 10, .max_yaw_rad = 1});
   v.syncVehicle({hal::TaskMode::Armed, false}, 0);
   EXPECT_FALSE(v.process(setpoint(1, 6, 0, 1, 0)).accepted);
   EXPECT_FALSE(v.process(setpoint(1, 0, 0, 0.4F, 0)).accepted);
@@ -239,8 +246,8 @@ TEST_F(CommandValidatorWithFile, EveryKindIsAllowedExactlyInTheDocumentedStates)
       r.scenario_path = file.string();
       const Observable before = observe(v);
       const auto verdict = v.process(r);
-      EXPECT_EQ(verdict.accepted, rule.allowed[s]) << commandKindName(rule.kind) << " in state " << s << ": "
-                                                   << verdict.reason;
+      EXPECT_EQ(verdict.accepted, rule.allowed[s])
+          << commandKindName(rule.kind) << " in state " << s << ": " << verdict.reason;
       if (!verdict.accepted) {
         EXPECT_THAT(verdict.reason, HasSubstr("not allowed while"));
         EXPECT_EQ(observe(v), before);
@@ -265,11 +272,11 @@ TEST(CommandValidator, ARejectedCommandChangesNothingButTheRejectionRecord) {
   ASSERT_TRUE(v.process(request(1, CommandKind::Arm)).accepted);
   ASSERT_TRUE(v.process(request(2, CommandKind::Start)).accepted);
   const Observable before = observe(v);
-  std::vector<CommandRequest> bad = {request(2, CommandKind::Stop),         // old sequence
-                                     request(3, CommandKind::Arm),          // already armed
-                                     request(3, CommandKind::Start),        // already running
-                                     setpoint(3, kNaN, 0, 1, 0),            // not finite
-                                     request(3, CommandKind::SetScenario)}; // empty path
+  std::vector<CommandRequest> bad = {request(2, CommandKind::Stop),          // old sequence
+                                     request(3, CommandKind::Arm),           // already armed
+                                     request(3, CommandKind::Start),         // already running
+                                     setpoint(3, kNaN, 0, 1, 0),             // not finite
+                                     request(3, CommandKind::SetScenario)};  // empty path
   CommandRequest unknown;
   unknown.sequence = 3;
   unknown.kind = 42;

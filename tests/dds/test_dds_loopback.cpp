@@ -26,13 +26,13 @@
 namespace funnelfc::dds {
 namespace {
 
-using ::testing::HasSubstr;
 using test::dds::kWaitLimit;
 using test::dds::syntheticSnapshot;
 using test::dds::syntheticTruth;
 using test::dds::testDomain;
 using test::dds::testNamespace;
 using test::dds::waitUntil;
+using ::testing::HasSubstr;
 
 constexpr std::uint32_t kSamples = 1500;
 
@@ -404,8 +404,8 @@ TEST_F(DdsProfiles, AnXmlProfileReplacesTheCodedQosOfTheEntitiesItDefines) {
   EXPECT_EXIT(printQosWith(file), ::testing::ExitedWithCode(0),
               std::string("qos: ") + kCodedTransports +
                   "; telemetry writer RELIABLE VOLATILE KEEP_LAST 7; status writer RELIABLE TRANSIENT_LOCAL KEEP_LAST "
-                  "1; command reader RELIABLE VOLATILE KEEP_LAST 16 \\| " + kCodedTransports +
-                  "; telemetry reader BEST_EFFORT VOLATILE KEEP_LAST 1600;");
+                  "1; command reader RELIABLE VOLATILE KEEP_LAST 16 \\| " +
+                  kCodedTransports + "; telemetry reader BEST_EFFORT VOLATILE KEEP_LAST 1600;");
   std::filesystem::remove(file);
 }
 

@@ -19,12 +19,12 @@
 namespace funnelfc::test::dds {
 namespace {
 
-using ::testing::HasSubstr;
-using ::testing::StartsWith;
 using test::CliResult;
 using test::fileText;
 using test::quoted;
 using test::runTool;
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
 
 constexpr int kBadArguments = 2;
 constexpr const char* kTimeoutS = "60";  // a hang shows as status 124 instead of a stuck test
@@ -36,9 +36,8 @@ std::size_t lineCount(const std::string& text) {
 class FunnelTelemetryCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir = std::filesystem::temp_directory_path() /
-          ("funnelfc_telemetry_cli_" + std::to_string(getpid()) + "_" +
-           ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir = std::filesystem::temp_directory_path() / ("funnelfc_telemetry_cli_" + std::to_string(getpid()) + "_" +
+                                                    ::testing::UnitTest::GetInstance()->current_test_info()->name());
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     ns = testNamespace();
@@ -97,8 +96,8 @@ TEST_F(FunnelTelemetryCli, RecordsTheRowsTheVehicleOfferedInTheRunnersCsvFormat)
   const auto got = dir / "telemetry.csv";
   // The vehicle waits for the recorder to match, then publishes at 1 kHz.
   std::string both = "(";  // appended piecewise: GCC 12 warns falsely (-Wrestrict) on "literal" + string
-  both.append(vehicle({"--samples", std::to_string(kSamples), "--rate-hz", "1000", "--csv", expected.string(),
-                       "--wait-reader", "20"}));
+  both.append(vehicle(
+      {"--samples", std::to_string(kSamples), "--rate-hz", "1000", "--csv", expected.string(), "--wait-reader", "20"}));
   both.append(" >").append(quoted((dir / "vehicle.out").string())).append(" 2>&1 & ");
   both.append(telemetry({"record", "--out", got.string(), "--samples", std::to_string(kSamples), "--domain", domain,
                          "--namespace", ns, "--duration", "30"}));
@@ -118,7 +117,8 @@ TEST_F(FunnelTelemetryCli, RecordsTheRowsTheVehicleOfferedInTheRunnersCsvFormat)
 
 TEST_F(FunnelTelemetryCli, RecordingWithoutAVehicleWritesNothingAndFails) {
   const auto got = dir / "telemetry.csv";
-  const CliResult r = run({"record", "--out", got.string(), "--duration", "0.5", "--domain", domain, "--namespace", ns});
+  const CliResult r =
+      run({"record", "--out", got.string(), "--duration", "0.5", "--domain", domain, "--namespace", ns});
   EXPECT_EQ(r.status, 1);
   EXPECT_EQ(lineCount(r.err), 1U) << r.err;
   EXPECT_THAT(r.err, StartsWith("funnel-telemetry: no telemetry received on rt/" + ns + "/telemetry"));
@@ -169,12 +169,14 @@ TEST_F(FunnelTelemetryCli, CommandsAreAnsweredAndOnlyAcceptedOnesAreCarriedOut) 
     EXPECT_THAT(out, HasSubstr(steps[i].says)) << out << err;
   }
   // Only the accepted commands reached the vehicle, in order, with their values.
-  EXPECT_EQ(fileText(applied), "1 ARM 0 0 0 0 \n"
-                            "2 START 0 0 0 0 \n"
-                            "3 SET_SETPOINT 1.5 -2 3 0.5 \n"
-                            "4 STOP 0 0 0 0 \n"
-                            "5 DISARM 0 0 0 0 \n"
-                            "6 SET_SCENARIO 0 0 0 0 " + scenario.string() + "\n");
+  EXPECT_EQ(fileText(applied),
+            "1 ARM 0 0 0 0 \n"
+            "2 START 0 0 0 0 \n"
+            "3 SET_SETPOINT 1.5 -2 3 0.5 \n"
+            "4 STOP 0 0 0 0 \n"
+            "5 DISARM 0 0 0 0 \n"
+            "6 SET_SCENARIO 0 0 0 0 " +
+                scenario.string() + "\n");
 }
 
 TEST_F(FunnelTelemetryCli, ACommandWithoutAVehicleTimesOutWithOneLine) {

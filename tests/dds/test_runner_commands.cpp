@@ -38,9 +38,8 @@ const std::filesystem::path kPaper = std::filesystem::path(FUNNELFC_SOURCE_DIR) 
 class CommandedRun : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("funnelfc_commands_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = std::filesystem::temp_directory_path() / ("funnelfc_commands_" + std::to_string(getpid()) + "_" +
+                                                     ::testing::UnitTest::GetInstance()->current_test_info()->name());
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
     ground_config_.domain_id = test::dds::testDomain();
@@ -178,9 +177,9 @@ TEST_F(CommandedRun, MalformedOutOfRangeAndWrongStateCommandsAreRejectedOnStatus
   EXPECT_NE(expectRejected(bad_kind, rejected++).find("kind"), std::string::npos);
   // out of range: a setpoint 500 m up, a NaN setpoint, a yaw beyond π
   EXPECT_NE(expectRejected(setpoint(1, 0.0F, 0.0F, 500.0F, 0.0F), rejected++).find("500"), std::string::npos);
-  EXPECT_NE(expectRejected(setpoint(1, std::numeric_limits<float>::quiet_NaN(), 0.0F, 1.0F, 0.0F), rejected++)
-                .find("nan"),
-            std::string::npos);
+  EXPECT_NE(
+      expectRejected(setpoint(1, std::numeric_limits<float>::quiet_NaN(), 0.0F, 1.0F, 0.0F), rejected++).find("nan"),
+      std::string::npos);
   (void)expectRejected(setpoint(1, 0.0F, 0.0F, 1.0F, 4.0F), rejected++);
   // wrong state: ARM and START while armed and running, SET_SCENARIO while armed
   EXPECT_NE(expectRejected(request(1, dds::CommandKind::Arm), rejected++).find("ARM"), std::string::npos);
@@ -206,7 +205,8 @@ TEST_F(CommandedRun, AnAcceptedSetpointMovesTheReferenceThereAndTheReplayShowsTh
   statusWhere([](const dds::StatusSample& s) { return s.report.running; });
   std::this_thread::sleep_for(milliseconds(500));
   ASSERT_TRUE(ground_->sendCommand(setpoint(1, 0.5F, 0.5F, 1.5F, 0.0F)));
-  const dds::StatusSample s = statusWhere([](const dds::StatusSample& st) { return st.report.last_applied_sequence == 1; });
+  const dds::StatusSample s =
+      statusWhere([](const dds::StatusSample& st) { return st.report.last_applied_sequence == 1; });
   EXPECT_FALSE(s.report.running);  // the mission's clock stops at a setpoint
   EXPECT_EQ(s.commands_accepted, 1U);
   finish();
@@ -252,8 +252,8 @@ TEST_F(CommandedRun, AwaitArmWaitsDisarmedThenArmStartAndDisarmDriveTheRun) {
   ASSERT_TRUE(ground_->sendCommand(request(4, dds::CommandKind::Disarm)));
   finish();  // DISARM ends the run long before its 30 s
   const std::vector<std::string> rows = csvRows();
-  EXPECT_GT(rows.size(), 1200U);   // ≥ 1.5 s of steps between START and DISARM
-  EXPECT_LT(rows.size(), 10000U);  // far less than the 30 s the scenario would run
+  EXPECT_GT(rows.size(), 1200U);                              // ≥ 1.5 s of steps between START and DISARM
+  EXPECT_LT(rows.size(), 10000U);                             // far less than the 30 s the scenario would run
   EXPECT_EQ(column(rows.front(), rows.back(), "mode"), 0.0);  // the last row: disarmed
   // The mission started at START: the reference stood at its starting point until then, then moved.
   EXPECT_NEAR(column(rows.front(), rows[1], "y_ref"), 0.0, 1e-6);

@@ -2,10 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <chrono>
 #include <filesystem>
 #include <string>
-#include <unistd.h>
 
 #include "dds_test_support.hpp"
 #include "funnelfc/dds/ground_link.hpp"
@@ -57,7 +57,8 @@ TEST(RunnerDds, GroundSubscriberReceivesTheRunsTelemetryInStepOrder) {
   std::uint32_t last_step = 0;
   bool in_order = true;
   dds::TelemetrySample sample;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);  // samples sent before matching are lost
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::seconds(2);  // samples sent before matching are lost
   while (received < published && std::chrono::steady_clock::now() < deadline) {
     if (!link.takeTelemetry(sample)) {
       (void)link.waitForTelemetry(std::chrono::milliseconds(100));

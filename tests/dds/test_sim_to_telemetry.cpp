@@ -26,13 +26,13 @@ TEST(SimToTelemetry, RecorderInAnotherProcessGetsTheRunnersRowsForTheSameSteps) 
   const std::filesystem::path run = dir / "run";
   // The recorder starts first and stops 3 s after the run's last sample; the run lasts 10 s at 1 kHz and arms
   // once the recorder's reader has matched (samples written before that would be lost to it).
-  std::string shell = "(timeout 60 " + quoted(FUNNEL_TELEMETRY_EXE) + " record --out " + quoted(recorded.string()) +
-                      " --domain " + domain + " --namespace " + quoted(ns) + " --duration 16 --quiet >" +
-                      quoted((dir / "recorder.out").string()) + " 2>&1 & sleep 1.5; timeout 60 " +
-                      quoted(FUNNEL_SIM_EXE) + " --scenario " +
-                      quoted(std::string(FUNNELFC_SOURCE_DIR) + "/sim_host/scenarios/paper.toml") +
-                      " --realtime --duration 10 --dds --dds-wait-reader 10 --dds-domain " + domain + " --dds-namespace " + quoted(ns) +
-                      " --out " + quoted(run.string()) + " --quiet; status=$?; wait; exit $status)";
+  std::string shell =
+      "(timeout 60 " + quoted(FUNNEL_TELEMETRY_EXE) + " record --out " + quoted(recorded.string()) + " --domain " +
+      domain + " --namespace " + quoted(ns) + " --duration 16 --quiet >" + quoted((dir / "recorder.out").string()) +
+      " 2>&1 & sleep 1.5; timeout 60 " + quoted(FUNNEL_SIM_EXE) + " --scenario " +
+      quoted(std::string(FUNNELFC_SOURCE_DIR) + "/sim_host/scenarios/paper.toml") +
+      " --realtime --duration 10 --dds --dds-wait-reader 10 --dds-domain " + domain + " --dds-namespace " + quoted(ns) +
+      " --out " + quoted(run.string()) + " --quiet; status=$?; wait; exit $status)";
   ASSERT_EQ(std::system(shell.c_str()), 0) << fileText(dir / "recorder.out");
 
   const std::vector<std::string> got = lines(fileText(recorded));

@@ -72,8 +72,8 @@ TEST(FastPowf, SpecialCasesGoToTheLibrary) {
   const float subnormal = std::numeric_limits<float>::denorm_min();
   const struct {
     float x, y;
-  } cases[] = {{0.0F, 0.7F}, {-2.0F, 3.0F}, {-0.0F, 0.5F}, {inf, 0.7F}, {nan, 0.7F}, {2.0F, nan}, {2.0F, inf},
-               {subnormal, 0.5F}, {10.0F, 60.0F}, {1e-30F, 5.0F}};
+  } cases[] = {{0.0F, 0.7F}, {-2.0F, 3.0F}, {-0.0F, 0.5F},     {inf, 0.7F},    {nan, 0.7F},
+               {2.0F, nan},  {2.0F, inf},   {subnormal, 0.5F}, {10.0F, 60.0F}, {1e-30F, 5.0F}};
   for (const auto& c : cases) {
     g_fallbacks = 0;
     const float got = fast(c.x, c.y);

@@ -33,7 +33,8 @@ using protocol::SensorCommand;
 
 const std::filesystem::path kPilImage = FUNNELFC_PIL_IMAGE;
 const std::filesystem::path kFlightImage = FUNNELFC_FLIGHT_IMAGE;
-const std::filesystem::path kPaperScenario = std::filesystem::path(FUNNELFC_SOURCE_DIR) / "sim_host/scenarios/paper.toml";
+const std::filesystem::path kPaperScenario =
+    std::filesystem::path(FUNNELFC_SOURCE_DIR) / "sim_host/scenarios/paper.toml";
 
 constexpr std::uint64_t kPeriodUs = 1000;  // the paper scenario's 1 kHz
 constexpr double kPeriodS = 1e-3;
@@ -468,9 +469,10 @@ TEST(PilLink, RoundTripPerExchange) {
   std::sort(us.begin(), us.end());
   const double p50 = us[us.size() / 2];
   const double p99 = us[static_cast<std::size_t>(0.99 * static_cast<double>(us.size() - 1))];
-  std::printf("[ PIL      ] round trip over %zu exchanges: p50 %.0f us, p99 %.0f us, max %.0f us; "
-              "80 000 exchanges at p50: %.0f s\n",
-              us.size(), p50, p99, us.back(), p50 * 80'000 * 1e-6);
+  std::printf(
+      "[ PIL      ] round trip over %zu exchanges: p50 %.0f us, p99 %.0f us, max %.0f us; "
+      "80 000 exchanges at p50: %.0f s\n",
+      us.size(), p50, p99, us.back(), p50 * 80'000 * 1e-6);
   RecordProperty("round_trip_p50_us", std::to_string(p50));
   RecordProperty("round_trip_p99_us", std::to_string(p99));
 }

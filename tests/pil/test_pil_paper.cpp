@@ -37,9 +37,9 @@ TEST(PilPaper, TheImageFliesThePaperScenarioWithinSpecAsSitlDoesAndItsUartStream
   const std::filesystem::path sitl = dir / "sitl";
 
   // WHEN the image flies the 80 s paper run, and SITL the same scenario
-  const CliResult flown = runTool(FUNNEL_SIM_EXE, {"--scenario", kPaper, "--pil", kPilImage.string(), "--out",
-                                                   pil.string(), "--check", "--quiet"},
-                                  dir, "1500");
+  const CliResult flown = runTool(
+      FUNNEL_SIM_EXE, {"--scenario", kPaper, "--pil", kPilImage.string(), "--out", pil.string(), "--check", "--quiet"},
+      dir, "1500");
   ASSERT_EQ(flown.status, 0) << flown.err;  // --check: exit 1 when a SPEC §4 criterion is not met
   const CliResult reference =
       runTool(FUNNEL_SIM_EXE, {"--scenario", kPaper, "--out", sitl.string(), "--check", "--quiet"}, dir);
@@ -75,8 +75,9 @@ TEST(PilPaper, TheImageFliesThePaperScenarioWithinSpecAsSitlDoesAndItsUartStream
   // and the firmware→host UART capture decodes into the run's telemetry.csv, byte for byte (the plant's truth,
   // which the wire does not carry, taken from the host's rows of the same steps)
   const std::filesystem::path decoded = dir / "decoded.csv";
-  const CliResult d = runTool(FUNNEL_PIL_DECODE_EXE, {"--in", (pil / "uart_from_firmware.bin").string(), "--out",
-                                                      decoded.string(), "--truth", (pil / "telemetry.csv").string()},
+  const CliResult d = runTool(FUNNEL_PIL_DECODE_EXE,
+                              {"--in", (pil / "uart_from_firmware.bin").string(), "--out", decoded.string(), "--truth",
+                               (pil / "telemetry.csv").string()},
                               dir);
   ASSERT_EQ(d.status, 0) << d.err;
   EXPECT_NE(d.out.find("80000 telemetry rows"), std::string::npos) << d.out;
@@ -94,13 +95,12 @@ TEST(PilRun, RepublishesItsTelemetryOnDdsAsASitlRunDoes) {
   const std::string ns = "pil" + std::to_string(getpid());
   const std::filesystem::path run = dir / "run";
   const std::filesystem::path recorded = dir / "recorded.csv";
-  const std::string shell = "(timeout 120 " + quoted(FUNNEL_TELEMETRY_EXE) + " record --out " +
-                            quoted(recorded.string()) + " --domain " + domain + " --namespace " + ns +
-                            " --duration 25 --quiet > " + quoted((dir / "recorder.out").string()) +
-                            " 2>&1 & timeout 120 " + quoted(FUNNEL_SIM_EXE) + " --scenario " + quoted(kPaper) +
-                            " --pil " + quoted(kPilImage.string()) + " --duration 1 --dds --dds-wait-reader 10" +
-                            " --dds-domain " + domain + " --dds-namespace " + ns + " --out " + quoted(run.string()) +
-                            " --quiet; status=$?; wait; exit $status)";
+  const std::string shell =
+      "(timeout 120 " + quoted(FUNNEL_TELEMETRY_EXE) + " record --out " + quoted(recorded.string()) + " --domain " +
+      domain + " --namespace " + ns + " --duration 25 --quiet > " + quoted((dir / "recorder.out").string()) +
+      " 2>&1 & timeout 120 " + quoted(FUNNEL_SIM_EXE) + " --scenario " + quoted(kPaper) + " --pil " +
+      quoted(kPilImage.string()) + " --duration 1 --dds --dds-wait-reader 10" + " --dds-domain " + domain +
+      " --dds-namespace " + ns + " --out " + quoted(run.string()) + " --quiet; status=$?; wait; exit $status)";
   ASSERT_EQ(std::system(shell.c_str()), 0) << fileText(dir / "recorder.out");
   const std::vector<std::string> sent = lines(fileText(run / "telemetry.csv"));
   const std::vector<std::string> got = lines(fileText(recorded));
@@ -121,9 +121,10 @@ TEST(PilRun, SettingsTheImageCannotFollowAreRefusedWithOneLine) {
     std::vector<std::string> extra;
     std::string named;  // the flag the line must name
   };
-  for (const Case& c : {Case{{"--realtime"}, "--realtime"}, Case{{"--switching", "tanh"}, "--switching"},
-                        Case{{"--rate-hz", "500"}, "--rate-hz"}, Case{{"--position-divider", "2"}, "--position-divider"},
-                        Case{{"--dds", "--await-arm"}, "--await-arm"}}) {
+  for (const Case& c :
+       {Case{{"--realtime"}, "--realtime"}, Case{{"--switching", "tanh"}, "--switching"},
+        Case{{"--rate-hz", "500"}, "--rate-hz"}, Case{{"--position-divider", "2"}, "--position-divider"},
+        Case{{"--dds", "--await-arm"}, "--await-arm"}}) {
     std::vector<std::string> args = {"--scenario", kPaper, "--pil", kPilImage.string(), "--quiet"};
     args.insert(args.end(), c.extra.begin(), c.extra.end());
     const CliResult r = runTool(FUNNEL_SIM_EXE, args, dir);
@@ -167,15 +168,16 @@ TEST(PilRun, AScenarioTheImageDoesNotFlyIsRefusedInOneLineNamingWhatDiffers) {
       {"another_gain", "", "", "\n[gains.x]\nalpha = 2.0\n", "(gains differ: image 0x"},
       {"another_rate", "", "", "\n[controller]\ncontrol_rate_hz = 500\n",
        "(control rate differs: image 1000 Hz, scenario 500 Hz)"},
-      {"another_reference", "offset = 1.0\nslope = 0.1", "offset = 1.5\nslope = 0.1", "", "(reference differ: image 0x"},
+      {"another_reference", "offset = 1.0\nslope = 0.1", "offset = 1.5\nslope = 0.1", "",
+       "(reference differ: image 0x"},
   };
   for (const Case& c : cases) {
     const std::filesystem::path file = dir / (std::string(c.name) + ".toml");
     writePaperVariant(file, c.old_text, c.new_text, c.extra);
     const auto start = std::chrono::steady_clock::now();
 
-    const CliResult r = runTool(FUNNEL_SIM_EXE, {"--scenario", file.string(), "--pil", kPilImage.string(), "--quiet"},
-                                dir);
+    const CliResult r =
+        runTool(FUNNEL_SIM_EXE, {"--scenario", file.string(), "--pil", kPilImage.string(), "--quiet"}, dir);
 
     const auto took = std::chrono::steady_clock::now() - start;
     EXPECT_EQ(r.status, 2) << c.name << ": " << r.err;
@@ -188,8 +190,8 @@ TEST(PilRun, AScenarioTheImageDoesNotFlyIsRefusedInOneLineNamingWhatDiffers) {
   // The scenario the image was built from is accepted: the same fingerprint (a 0.1 s run).
   const std::filesystem::path same = dir / "same.toml";
   writePaperVariant(same, "duration_s = 80.0", "duration_s = 0.1", "");
-  const CliResult ok = runTool(FUNNEL_SIM_EXE, {"--scenario", same.string(), "--pil", kPilImage.string(), "--quiet"},
-                               dir);
+  const CliResult ok =
+      runTool(FUNNEL_SIM_EXE, {"--scenario", same.string(), "--pil", kPilImage.string(), "--quiet"}, dir);
   EXPECT_EQ(ok.status, 0) << ok.err;
   std::filesystem::remove_all(dir);
 }

@@ -231,8 +231,8 @@ TEST_F(FunnelPilDecodeCli, WithTheRunsOwnCsvTheDecodedRowsTakeTheHostsTruthOfThe
   for (std::uint32_t p = 1; p <= kPeriods; ++p) {
     if (p != kFlippedPeriod && p != kCutPeriod) {
       std::array<char, sim::kMaxCsvRowChars> text{};
-      expected += std::string(
-          text.data(), sim::formatCsvRow(sim::RecordRow{snapshotOf(p), hostTruth(p)}, text.data(), text.size()));
+      expected += std::string(text.data(),
+                              sim::formatCsvRow(sim::RecordRow{snapshotOf(p), hostTruth(p)}, text.data(), text.size()));
     }
   }
   EXPECT_EQ(readText(csvPath()), expected);

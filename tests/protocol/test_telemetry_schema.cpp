@@ -226,7 +226,7 @@ TEST(TelemetrySchema, EveryLogFieldSurvivesAFlightLogRecordBitForBit) {
   std::mt19937_64 rng(kSeed + 1);
   for (int i = 0; i < kRandomSnapshots; ++i) {
     hal::TelemetrySnapshot sent = randomSnapshot(rng);
-    sent.mode = static_cast<hal::TaskMode>(rng() % 3);                 // the log refuses values outside these
+    sent.mode = static_cast<hal::TaskMode>(rng() % 3);  // the log refuses values outside these
     sent.failsafe_reason = static_cast<hal::FailsafeReason>(rng() % 6);
     sim::FlightLog log;
     log.records.push_back(sim::recordFromSnapshot(sent));

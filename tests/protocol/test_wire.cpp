@@ -123,8 +123,8 @@ TEST(WireFrames, HeaderIsSyncVersionTypeSequenceAndLengthInLittleEndian) {
 }
 
 TEST(WireFrames, HelloCarriesTheConfigFingerprintAtTheDocumentedOffsetsAndSurvivesTheWire) {
-  const protocol::HelloFrame hello{1000, 0x11111111, 0x22222222, 0x33333333, 0x44444444, 0x55555555, 0x66666666,
-                                   0x77777777};
+  const protocol::HelloFrame hello{1000,       0x11111111, 0x22222222, 0x33333333,
+                                   0x44444444, 0x55555555, 0x66666666, 0x77777777};
   const Bytes f = encoded(hello, 0);
   ASSERT_EQ(f.size(), protocol::kHelloFrameBytes);
   EXPECT_EQ(f.size(), 70U);
@@ -361,8 +361,8 @@ TEST(WireConversions, TelemetrySnapshotKeepsEveryCsvColumnThroughTheWire) {
   std::array<char, sim::kMaxCsvRowChars> original{};
   std::array<char, sim::kMaxCsvRowChars> received{};
   const std::size_t n0 = sim::formatCsvRow(sim::RecordRow{s, truth}, original.data(), original.size());
-  const std::size_t n1 = sim::formatCsvRow(sim::RecordRow{protocol::toTelemetrySnapshot(back), truth},
-                                           received.data(), received.size());
+  const std::size_t n1 =
+      sim::formatCsvRow(sim::RecordRow{protocol::toTelemetrySnapshot(back), truth}, received.data(), received.size());
   EXPECT_EQ(std::string(original.data(), n0), std::string(received.data(), n1));
 }
 

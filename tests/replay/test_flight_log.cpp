@@ -262,8 +262,8 @@ TEST_F(FlightLogFile, WrongRecordSizeIsRefused) {
 }
 
 TEST_F(FlightLogFile, FileTruncatedInTheHeaderIsRefused) {
-  for (const std::size_t size : {std::size_t{3}, std::size_t{8}, std::size_t{14}, std::size_t{22},
-                                 layout().header_bytes - 1}) {
+  for (const std::size_t size :
+       {std::size_t{3}, std::size_t{8}, std::size_t{14}, std::size_t{22}, layout().header_bytes - 1}) {
     const std::vector<std::uint8_t> b(bytes_.begin(), bytes_.begin() + static_cast<std::ptrdiff_t>(size));
     EXPECT_THAT(refusal(b), HasSubstr("truncated header at byte")) << size << " bytes";
   }
@@ -272,8 +272,8 @@ TEST_F(FlightLogFile, FileTruncatedInTheHeaderIsRefused) {
 TEST_F(FlightLogFile, AHugeTextLengthInTheHeaderIsRefusedWithoutReadingIt) {
   std::vector<std::uint8_t> b = bytes_;
   putU32(b, 16, 0xFFFFFFF0U);  // the scenario name's length
-  EXPECT_THAT(refusal(b), AllOf(HasSubstr("field 'scenario'"), HasSubstr("length 4294967280"),
-                                HasSubstr("at most 1024 bytes")));
+  EXPECT_THAT(refusal(b),
+              AllOf(HasSubstr("field 'scenario'"), HasSubstr("length 4294967280"), HasSubstr("at most 1024 bytes")));
 }
 
 TEST_F(FlightLogFile, CorruptHeaderIsRefusedByItsCrc) {
@@ -391,8 +391,8 @@ TEST_F(FlightLogFile, PathsThatAreNotLogFilesAreRefusedWithOneLine) {
     }
     return std::string("accepted");
   };
-  EXPECT_THAT(refusedPath(dir / "absent.bin"), AllOf(StartsWith((dir / "absent.bin").string()),
-                                                     HasSubstr("cannot open"), Not(HasSubstr("\n"))));
+  EXPECT_THAT(refusedPath(dir / "absent.bin"),
+              AllOf(StartsWith((dir / "absent.bin").string()), HasSubstr("cannot open"), Not(HasSubstr("\n"))));
   EXPECT_THAT(refusedPath(dir.path()), HasSubstr("is a directory"));
   const std::filesystem::path broken = dir / "line\nbreak.bin";
   EXPECT_THAT(refusedPath(broken), AllOf(HasSubstr("line\\nbreak.bin"), Not(HasSubstr("\n"))));
@@ -496,9 +496,8 @@ TEST(ConfigFingerprint, ChangesWhenAnyOneFieldChanges) {
       {"gains.y.k_s", [](task::TaskConfig& c) { c.controller.gains[1].k_s = 2.5F; }},
       {"gains.z.k_robust", [](task::TaskConfig& c) { c.controller.gains[2].k_robust = 3.5F; }},
       {"gains.roll.boundary", [](task::TaskConfig& c) { c.controller.gains[3].boundary = 0.2F; }},
-      {"gains.x.alpha one ulp", [](task::TaskConfig& c) {
-         c.controller.gains[0].alpha = std::nextafter(c.controller.gains[0].alpha, 10.0F);
-       }},
+      {"gains.x.alpha one ulp",
+       [](task::TaskConfig& c) { c.controller.gains[0].alpha = std::nextafter(c.controller.gains[0].alpha, 10.0F); }},
       {"switching", [](task::TaskConfig& c) { c.controller.settings.switching = control::Switching::Sign; }},
       {"epsilon", [](task::TaskConfig& c) { c.controller.settings.epsilon = 0.03F; }},
       {"funnel_guard", [](task::TaskConfig& c) { c.controller.settings.funnel_guard = 0.98F; }},

@@ -111,8 +111,8 @@ TEST_F(FunnelReplayCli, RunWithRateAndDividerOverridesReplaysWithTheSameOverride
   (void)recordRun(sc, cfg, 1000, logPath());
   const CliResult plain = replayLog(logPath());
   expectRefusedOnOneLine(plain);
-  EXPECT_THAT(plain.err, AllOf(HasSubstr("'rate_hz': the log has 500, the configuration has 1000"),
-                               HasSubstr("--rate-hz")));
+  EXPECT_THAT(plain.err,
+              AllOf(HasSubstr("'rate_hz': the log has 500, the configuration has 1000"), HasSubstr("--rate-hz")));
   const CliResult rate_only = replayLog(logPath(), {"--rate-hz", "500"});
   expectRefusedOnOneLine(rate_only);
   EXPECT_THAT(rate_only.err, HasSubstr("'position_divider'"));
@@ -209,9 +209,8 @@ class FunnelSimReplay : public FunnelReplayCli {
  protected:
   /// Runs funnel-sim on the test's scenario into @p folder and returns its flight log's path.
   std::filesystem::path simulate(const std::filesystem::path& folder) {
-    const CliResult r = runTool(FUNNEL_SIM_EXE, {"--scenario", writeFiles().string(), "--out", folder.string(),
-                                                 "--quiet"},
-                                dir.path());
+    const CliResult r =
+        runTool(FUNNEL_SIM_EXE, {"--scenario", writeFiles().string(), "--out", folder.string(), "--quiet"}, dir.path());
     EXPECT_EQ(r.status, 0) << r.err;
     const std::filesystem::path log = folder / "flight_log.bin";
     EXPECT_TRUE(std::filesystem::is_regular_file(log)) << "funnel-sim wrote no " << log;
@@ -252,8 +251,9 @@ TEST_F(FunnelSimReplay, SimulatedRunWithAFlippedMotorValueIsOneMismatch) {
 
 TEST_F(FunnelSimReplay, RealTimeRunReplaysWithZeroMismatches) {
   // Paced by CLOCK_MONOTONIC: clock times and skipped ticks differ from run to run, the replay still matches.
-  const CliResult sim = runTool(FUNNEL_SIM_EXE, {"--scenario", writeFiles().string(), "--out", (dir / "rt").string(),
-                                                 "--quiet", "--realtime", "--duration", "0.5"},
+  const CliResult sim = runTool(FUNNEL_SIM_EXE,
+                                {"--scenario", writeFiles().string(), "--out", (dir / "rt").string(), "--quiet",
+                                 "--realtime", "--duration", "0.5"},
                                 dir.path());
   ASSERT_EQ(sim.status, 0) << sim.err;
   const CliResult r = replayLog(dir / "rt" / "flight_log.bin");
@@ -262,13 +262,13 @@ TEST_F(FunnelSimReplay, RealTimeRunReplaysWithZeroMismatches) {
 }
 
 TEST_F(FunnelSimReplay, RunWithOverridesReplaysWithTheSameOverrides) {
-  const CliResult sim = runTool(FUNNEL_SIM_EXE, {"--scenario", writeFiles().string(), "--out", (dir / "o").string(),
-                                                 "--quiet", "--rate-hz", "500", "--position-divider", "2",
-                                                 "--switching", "tanh"},
+  const CliResult sim = runTool(FUNNEL_SIM_EXE,
+                                {"--scenario", writeFiles().string(), "--out", (dir / "o").string(), "--quiet",
+                                 "--rate-hz", "500", "--position-divider", "2", "--switching", "tanh"},
                                 dir.path());
   ASSERT_EQ(sim.status, 0) << sim.err;
-  const CliResult r = replayLog(dir / "o" / "flight_log.bin",
-                                {"--rate-hz", "500", "--position-divider", "2", "--switching", "tanh"});
+  const CliResult r =
+      replayLog(dir / "o" / "flight_log.bin", {"--rate-hz", "500", "--position-divider", "2", "--switching", "tanh"});
   EXPECT_EQ(r.status, kMatchStatus) << r.out << r.err;
   EXPECT_THAT(r.out, HasSubstr("1000 steps, 0 mismatches"));
 }

@@ -17,8 +17,8 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
-constexpr std::size_t kSteps = 2000;        // 2 s at 1 kHz
-constexpr std::size_t kFaultStep = 700;     // where a sensor fault is injected
+constexpr std::size_t kSteps = 2000;     // 2 s at 1 kHz
+constexpr std::size_t kFaultStep = 700;  // where a sensor fault is injected
 constexpr std::size_t kFlippedStep = 1234;
 
 class Replay : public ::testing::Test {
@@ -116,7 +116,8 @@ TEST_F(Replay, HeaderMismatchNamesTheFirstFieldThatDiffers) {
               HasSubstr("field 'scenario': the log has \"paper\", the configuration has \"other\""));
   task::TaskConfig c = config;
   c.rate_hz = 500;
-  EXPECT_THAT(*sim::headerMismatch(h, "paper", c), HasSubstr("field 'rate_hz': the log has 1000, the configuration has 500"));
+  EXPECT_THAT(*sim::headerMismatch(h, "paper", c),
+              HasSubstr("field 'rate_hz': the log has 1000, the configuration has 500"));
   c = config;
   c.position_divider = 2;
   EXPECT_THAT(*sim::headerMismatch(h, "paper", c), HasSubstr("field 'position_divider'"));

@@ -203,8 +203,8 @@ inline ::testing::Matcher<const std::string&> isOneLineNaming(const std::filesys
   using ::testing::HasSubstr;
   using ::testing::Not;
   using ::testing::StartsWith;
-  return AllOf(Not(HasSubstr("\n")), StartsWith(file.string() + ":"), HasSubstr("'" + field + "'"),
-               HasSubstr(value), HasSubstr(allowed));
+  return AllOf(Not(HasSubstr("\n")), StartsWith(file.string() + ":"), HasSubstr("'" + field + "'"), HasSubstr(value),
+               HasSubstr(allowed));
 }
 
 }  // namespace funnelfc::test

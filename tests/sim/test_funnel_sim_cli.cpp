@@ -25,7 +25,6 @@ using ::testing::StartsWith;
 constexpr int kBadInputStatus = 2;
 constexpr std::size_t kRowsPerSecond = 1000;
 
-
 std::size_t lineCount(const std::string& text) {
   return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
 }
@@ -52,7 +51,6 @@ class FunnelSimCli : public ScenarioFiles {
 
   /// Runs funnel-sim with @p args, stdout and stderr captured in files of the test's folder.
   CliResult run(const std::vector<std::string>& args) const { return runTool(FUNNEL_SIM_EXE, args, dir.path()); }
-
 
   /// The usual invocation on the test's scenario, quiet, into the run folder.
   CliResult runScenario(std::vector<std::string> extra = {}) {
@@ -191,10 +189,9 @@ TEST_F(FunnelSimCli, ShortValidRunWritesCompleteMetricsAndOneCsvRowPerStep) {
   EXPECT_EQ(r.err, "");
   ASSERT_TRUE(inRunFolder("metrics.json"));
   const nlohmann::json metrics = nlohmann::json::parse(readText(runFolder() / "metrics.json"));
-  for (const char* key :
-       {"scenario", "duration_s", "control_rate_hz", "position_rms_m.nominal_10_40", "position_rms_m.post_fault_45_80",
-        "position_max_error_after_fault_m", "recovery_time_s", "chattering_iadu", "saturated_steps", "wall_time_s",
-        "realtime_factor"}) {
+  for (const char* key : {"scenario", "duration_s", "control_rate_hz", "position_rms_m.nominal_10_40",
+                          "position_rms_m.post_fault_45_80", "position_max_error_after_fault_m", "recovery_time_s",
+                          "chattering_iadu", "saturated_steps", "wall_time_s", "realtime_factor"}) {
     EXPECT_TRUE(hasPath(metrics, key)) << key;
   }
   for (const char* channel : {"x", "y", "z", "roll", "pitch", "yaw"}) {

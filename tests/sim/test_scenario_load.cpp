@@ -14,13 +14,13 @@
 namespace funnelfc::sim {
 namespace {
 
+using test::isOneLineNaming;
 using ::testing::AllOf;
 using ::testing::AnyOf;
 using ::testing::ContainsRegex;
 using ::testing::HasSubstr;
 using ::testing::Not;
 using ::testing::StartsWith;
-using test::isOneLineNaming;
 
 /// The ConfigError line for a file that must not load; a test failure when it loads or throws something else.
 std::string configErrorOf(const std::function<void()>& load) {
@@ -88,61 +88,59 @@ TEST_F(ScenarioFile, UnknownTopLevelKeyIsRefusedListingTheAllowedKeys) {
 
 TEST_F(ScenarioFile, UnknownKeyInScenarioTableIsRefusedListingTheAllowedKeys) {
   scenario.set("[scenario]", "durations_s", "3.0");
-  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "scenario.durations_s", "unknown key",
-                                                     "allowed here:"),
-                                     HasSubstr("duration_s"), HasSubstr("plant_substeps")));
+  EXPECT_THAT(scenarioError(),
+              AllOf(isOneLineNaming(scenarioPath(), "scenario.durations_s", "unknown key", "allowed here:"),
+                    HasSubstr("duration_s"), HasSubstr("plant_substeps")));
 }
 
 TEST_F(ScenarioFile, UnknownKeyInChannelGainsIsRefusedListingTheAllowedKeys) {
   scenario.set("[gains.x]", "alpah", "1.0");
-  EXPECT_THAT(scenarioError(),
-              AllOf(isOneLineNaming(scenarioPath(), "gains.x.alpah", "unknown key", "allowed here:"),
-                    HasSubstr("alpha"), HasSubstr("delta0")));
+  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "gains.x.alpah", "unknown key", "allowed here:"),
+                                     HasSubstr("alpha"), HasSubstr("delta0")));
 }
 
 TEST_F(ScenarioFile, UnknownKeyInBoardChannelGainsNamesTheBoardFile) {
   vehicle.set("[gains.yaw]", "k_robustness", "4.0");
-  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(vehiclePath(), "gains.yaw.k_robustness", "unknown key",
-                                                     "allowed here:"),
-                                     HasSubstr("k_robust")));
+  EXPECT_THAT(scenarioError(),
+              AllOf(isOneLineNaming(vehiclePath(), "gains.yaw.k_robustness", "unknown key", "allowed here:"),
+                    HasSubstr("k_robust")));
 }
 
 TEST_F(ScenarioFile, UnknownKeyInAFaultIsRefusedListingTheAllowedKeys) {
   scenario.set("[[faults]]", "rotor", "2");
-  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "faults[0].rotor", "unknown key",
-                                                     "allowed here:"),
+  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "faults[0].rotor", "unknown key", "allowed here:"),
                                      HasSubstr("efficiency"), HasSubstr("time_s")));
 }
 
 TEST_F(ScenarioFile, UnknownKeyInADisturbanceIsRefusedListingTheAllowedKeys) {
   scenario.set("[[disturbances]]", "amplitude", "2.0");
-  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "disturbances[0].amplitude", "unknown key",
-                                                     "allowed here:"),
-                                     HasSubstr("kind"), HasSubstr("channels"), HasSubstr("start_s")));
+  EXPECT_THAT(scenarioError(),
+              AllOf(isOneLineNaming(scenarioPath(), "disturbances[0].amplitude", "unknown key", "allowed here:"),
+                    HasSubstr("kind"), HasSubstr("channels"), HasSubstr("start_s")));
 }
 
 // --- Wrong types ----------------------------------------------------------------------------------------------
 
 TEST_F(ScenarioFile, NumberWrittenAsStringIsRefusedAsWrongType) {
   scenario.set("[scenario]", "duration_s", "\"80\"");
-  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "scenario.duration_s", "\"80\"",
-                                                     "a duration in (0, 1e6] s"),
-                                     HasSubstr("wrong type")));
+  EXPECT_THAT(scenarioError(),
+              AllOf(isOneLineNaming(scenarioPath(), "scenario.duration_s", "\"80\"", "a duration in (0, 1e6] s"),
+                    HasSubstr("wrong type")));
 }
 
 TEST_F(ScenarioFile, FractionalSubstepCountIsRefusedAsNotAnInteger) {
   scenario.set("[scenario]", "plant_substeps", "2.5");
-  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "scenario.plant_substeps", "2.5",
-                                                     "an integer in [1, 64]"),
-                                     HasSubstr("wrong type")));
+  EXPECT_THAT(scenarioError(),
+              AllOf(isOneLineNaming(scenarioPath(), "scenario.plant_substeps", "2.5", "an integer in [1, 64]"),
+                    HasSubstr("wrong type")));
 }
 
 TEST_F(ScenarioFile, WholeNumberWrittenAsFloatWhereAnIntegerIsExpectedIsShownAsWritten) {
   // "value 4 has the wrong type (expected an integer ...)" would contradict itself.
   scenario.set("[scenario]", "plant_substeps", "4.0");
-  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "scenario.plant_substeps", "wrong type",
-                                                     "an integer in [1, 64]"),
-                                     HasSubstr("value 4.0 ")));
+  EXPECT_THAT(scenarioError(),
+              AllOf(isOneLineNaming(scenarioPath(), "scenario.plant_substeps", "wrong type", "an integer in [1, 64]"),
+                    HasSubstr("value 4.0 ")));
 }
 
 TEST_F(ScenarioFile, InertiaWithTwoElementsIsRefused) {
@@ -159,9 +157,9 @@ TEST_F(ScenarioFile, ArrayOfWrongLengthIsReportedWithWhatWasGiven) {
 
 TEST_F(ScenarioFile, BooleanWrittenAsStringIsRefusedAsWrongType) {
   scenario.set("[controller]", "widen_initial_funnel", "\"true\"");
-  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "controller.widen_initial_funnel", "\"true\"",
-                                                     "true or false"),
-                                     HasSubstr("wrong type")));
+  EXPECT_THAT(scenarioError(),
+              AllOf(isOneLineNaming(scenarioPath(), "controller.widen_initial_funnel", "\"true\"", "true or false"),
+                    HasSubstr("wrong type")));
 }
 
 // --- Non-finite numbers -----------------------------------------------------------------------------------------
@@ -225,8 +223,8 @@ TEST_F(ScenarioFile, NegativeThrustCoefficientIsRefused) {
 TEST_F(ScenarioFile, RefusedValueIsShownAsWrittenWithoutBinaryRoundingNoise) {
   // 2e-6 has no exact binary form; printing it with 17 digits gives -1.9999999999999999e-06.
   vehicle.set("[vehicle]", "thrust_coeff", "-2e-6");
-  EXPECT_THAT(scenarioError(), AllOf(AnyOf(HasSubstr("value -2e-06 "), HasSubstr("value -2e-6 ")),
-                                     Not(HasSubstr("99999"))));
+  EXPECT_THAT(scenarioError(),
+              AllOf(AnyOf(HasSubstr("value -2e-06 "), HasSubstr("value -2e-6 ")), Not(HasSubstr("99999"))));
 }
 
 TEST_F(ScenarioFile, ZeroFunnelRateIsRefused) {
@@ -320,9 +318,9 @@ TEST_F(ScenarioFile, RotorRangeThatCannotLiftTheVehicleIsRefused) {
 TEST_F(ScenarioFile, LiftShortfallShowsTheThrustWithoutRoundingItToZero) {
   // 4 b Ω² = 4 · 2e-6 · 0.1² = 8e-8 N; six decimals would show it as 0.000000 N.
   vehicle.set("[rotors]", "omega_max_rad_s", "0.1");
-  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(vehiclePath(), "rotors.omega_max_rad_s", "0.1",
-                                                     "cannot lift the vehicle"),
-                                     Not(HasSubstr("= 0.000000 N"))));
+  EXPECT_THAT(scenarioError(),
+              AllOf(isOneLineNaming(vehiclePath(), "rotors.omega_max_rad_s", "0.1", "cannot lift the vehicle"),
+                    Not(HasSubstr("= 0.000000 N"))));
 }
 
 TEST_F(ScenarioFile, TruePlantTooHeavyForItsRotorsIsRefused) {
@@ -342,8 +340,8 @@ TEST_F(ScenarioFile, UnknownSwitchingNameIsRefused) {
 
 TEST_F(ScenarioFile, UnknownSwitchingNameOnTheBoardIsRefused) {
   vehicle.set("[controller]", "switching", "\"Sign\"");
-  EXPECT_THAT(scenarioError(), isOneLineNaming(vehiclePath(), "controller.switching", "\"Sign\"",
-                                               "one of \"sign\", \"sat\", \"tanh\""));
+  EXPECT_THAT(scenarioError(),
+              isOneLineNaming(vehiclePath(), "controller.switching", "\"Sign\"", "one of \"sign\", \"sat\", \"tanh\""));
 }
 
 TEST_F(ScenarioFile, UnknownDisturbanceKindIsRefused) {
@@ -425,23 +423,23 @@ TEST_F(ScenarioFile, MalformedScenarioIsRefusedWithLineAndColumn) {
 TEST_F(ScenarioFile, MalformedBoardIsRefusedWithItsPathLineAndColumn) {
   vehicle.append("[vehicle");  // unterminated header on the last line
   const std::string message = scenarioError();
-  EXPECT_THAT(message, AllOf(Not(HasSubstr("\n")), StartsWith(vehiclePath().string() + ":"),
-                             HasSubstr("not valid TOML")));
+  EXPECT_THAT(message,
+              AllOf(Not(HasSubstr("\n")), StartsWith(vehiclePath().string() + ":"), HasSubstr("not valid TOML")));
   EXPECT_THAT(message, ContainsRegex(":[0-9]+:[0-9]+: not valid TOML"));
 }
 
 TEST_F(ScenarioFile, DuplicateKeyIsRefusedAsInvalidToml) {
   scenario.append("[gains.x]\nalpha = 1.0\nalpha = 2.0");
-  EXPECT_THAT(scenarioError(), AllOf(Not(HasSubstr("\n")), StartsWith(scenarioPath().string() + ":"),
-                                     HasSubstr("not valid TOML")));
+  EXPECT_THAT(scenarioError(),
+              AllOf(Not(HasSubstr("\n")), StartsWith(scenarioPath().string() + ":"), HasSubstr("not valid TOML")));
 }
 
 // --- Text that would break the line -------------------------------------------------------------------------------
 
 TEST_F(ScenarioFile, KeyContainingALineBreakIsReportedOnOneLine) {
   scenario.set("", R"("bad\nkey")", "1");
-  EXPECT_THAT(scenarioError(), AllOf(Not(HasSubstr("\n")), StartsWith(scenarioPath().string() + ":"),
-                                     HasSubstr("unknown key")));
+  EXPECT_THAT(scenarioError(),
+              AllOf(Not(HasSubstr("\n")), StartsWith(scenarioPath().string() + ":"), HasSubstr("unknown key")));
 }
 
 TEST_F(ScenarioFile, StringValueContainingALineBreakIsReportedOnOneLine) {

@@ -120,8 +120,8 @@ class ChainParts {
       const auto u = static_cast<unsigned>(axis);
       const control::AxisReference ref = traj.evaluate(axis, t);
       const control::ChannelPlant plant{-drag_per_mass_(axis) * s.velocity(axis), 1.0F};
-      const float raw = laws_[u].update(t, s.position(axis) - ref.value, s.velocity(axis) - ref.rate, ref.accel,
-                                        plant, status_[u]);
+      const float raw =
+          laws_[u].update(t, s.position(axis) - ref.value, s.velocity(axis) - ref.rate, ref.accel, plant, status_[u]);
       accel_(axis) = clampAbs(raw, config_.limits.accel_max[u]);
     }
   }
@@ -153,8 +153,7 @@ class ChainParts {
         e = control::wrapAngle(e);
       }
       const control::ChannelPlant plant{drift[u], inertia[u]};
-      const float raw =
-          laws_[3 + u].update(t, e, rate(axis) - ref[u].rate, ref[u].accel, plant, status_[3 + u]);
+      const float raw = laws_[3 + u].update(t, e, rate(axis) - ref[u].rate, ref[u].accel, plant, status_[3 + u]);
       torque_(axis) = clampAbs(raw, config_.limits.torque_max[u]);
     }
   }
@@ -189,7 +188,7 @@ class ChainParts {
 };
 
 enum Part : std::uint8_t { kTaskStep, kChain, kPositionLoop, kAttitudeReference, kAttitudeLoop, kMixer, kPartCount };
-constexpr std::array<const char*, kPartCount> kPartNames = {"task_step",        "chain",         "position_loop",
+constexpr std::array<const char*, kPartCount> kPartNames = {"task_step",          "chain",         "position_loop",
                                                             "attitude_reference", "attitude_loop", "mixer"};
 
 task::ControlTask<McuBoard> g_task{mcuBoard()};

@@ -62,8 +62,8 @@ UartReceiver g_rx;
 std::array<std::uint8_t, protocol::kMaxFrameBytes> g_tx{};
 
 struct LinkState {
-  std::uint64_t last_frame_ns = 0;  ///< board time of the last delivered SENSOR frame [ns]
-  std::uint32_t last_sequence = 0;  ///< its sequence; 0 before the first
+  std::uint64_t last_frame_ns = 0;     ///< board time of the last delivered SENSOR frame [ns]
+  std::uint32_t last_sequence = 0;     ///< its sequence; 0 before the first
   std::uint32_t unknown_commands = 0;  ///< delivered frames with a command value that is none
 };
 LinkState g_link;
@@ -175,8 +175,8 @@ extern "C" [[noreturn]] void funnelfcAppMain() {
   }
   g_rx.start(kRxPriority);
   constexpr task::ConfigFingerprint kFingerprint = task::fingerprintOf(vehicle::kTaskConfig);
-  constexpr protocol::HelloFrame kHello{kFingerprint.rate_hz,  kFingerprint.vehicle,  kFingerprint.limits,
-                                        kFingerprint.gains,    kFingerprint.settings, kFingerprint.failsafe,
+  constexpr protocol::HelloFrame kHello{kFingerprint.rate_hz,   kFingerprint.vehicle,  kFingerprint.limits,
+                                        kFingerprint.gains,     kFingerprint.settings, kFingerprint.failsafe,
                                         kFingerprint.reference, kFingerprint.whole()};
   send(protocol::encode(kHello, 0, g_tx));
   answer(0, 0, protocol::AnswerKind::Hello);

@@ -31,7 +31,7 @@ ThrustAttitude thrustAttitude(const Eigen::Vector3f& accel_cmd, float yaw_rad, f
   const float c = std::cos(yaw_rad);
   // asin's argument is ≤ 1 in exact arithmetic; clamp it so rounding never yields NaN.
   const float roll_arg = std::clamp((ax * s - ay * c) / norm, -1.0F, 1.0F);
-  out.roll_rad = std::asin(roll_arg);                  // eq. (8)
+  out.roll_rad = std::asin(roll_arg);                     // eq. (8)
   out.pitch_rad = std::atan2(ax * c + ay * s, vertical);  // eq. (9)
   out.thrust_n = mass_kg * norm;
   out.accel = Eigen::Vector3f(ax, ay, vertical - gravity);

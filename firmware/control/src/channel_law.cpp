@@ -50,8 +50,8 @@ float ChannelLaw::update(float t_s, float e, float e_dot, float ref_accel, const
   const TerminalFunction::Sample terminal = terminal_.evaluate(tr.xi);
   const float sig = terminal.value;
   const float sig_slope = terminal.slope;
-  const float surface = tr.xi_dot + gains_.alpha * tr.xi + gains_.beta * sig;         // eq. (13)
-  const float scale = funnel.delta * tr.one_minus_z2;                                   // δ(1 − z²)
+  const float surface = tr.xi_dot + gains_.alpha * tr.xi + gains_.beta * sig;  // eq. (13)
+  const float scale = funnel.delta * tr.one_minus_z2;                          // δ(1 − z²)
   const float surface_phys = scale * surface;
   const float sw = switchingFunction(settings_.switching, surface_phys, gains_.boundary);
 
@@ -61,8 +61,7 @@ float ChannelLaw::update(float t_s, float e, float e_dot, float ref_accel, const
                              2.0F * funnel.delta * tr.z * tr.z_dot * tr.xi_dot;  // ż/(1 − z²) = ξ̇
   const float surface_terms =
       scale * (gains_.alpha * tr.xi_dot + gains_.beta * sig_slope * tr.xi_dot + gains_.k_s * surface);
-  const float u =
-      (-plant.drift + ref_accel + funnel_terms - surface_terms - gains_.k_robust * sw) * plant.inverse_gain;
+  const float u = (-plant.drift + ref_accel + funnel_terms - surface_terms - gains_.k_robust * sw) * plant.inverse_gain;
 
   status.error = e;
   status.delta = funnel.delta;

@@ -73,8 +73,7 @@ ChainStartResult ControlChain::start(float t_s, const VehicleState& state, const
   const PositionResult& position = held_position_;
   const float yaw_ref = trajectory.evaluate(kAxisYaw, t_s).value;
   const ThrustAttitude ta = thrustAttitude(position.accel_cmd, yaw_ref, config_.vehicle.mass_kg,
-                                           config_.vehicle.gravity, tan_tilt_max_,
-                                           config_.limits.min_vertical_accel);
+                                           config_.vehicle.gravity, tan_tilt_max_, config_.limits.min_vertical_accel);
   filters_[0].reset(ta.roll_rad);
   filters_[1].reset(ta.pitch_rad);
   const std::array<float, 3> e0 = {state.attitude.x() - ta.roll_rad, state.attitude.y() - ta.pitch_rad,
@@ -127,8 +126,8 @@ Eigen::Vector3f ControlChain::attitudeLoop(float t_s, const VehicleState& state,
       e = wrapAngle(e);  // yaw error on the shortest way round
     }
     const ChannelPlant plant{drift[u], inertia[u]};
-    const float u_raw = laws_[channel].update(t_s, e, rate(axis) - ref[u].rate, ref[u].accel, plant,
-                                              status.channels[channel]);
+    const float u_raw =
+        laws_[channel].update(t_s, e, rate(axis) - ref[u].rate, ref[u].accel, plant, status.channels[channel]);
     torque(axis) = clampAbs(u_raw, config_.limits.torque_max[u], limited);
     status.reference[channel] = ref[u].value;
   }
@@ -143,8 +142,7 @@ void ControlChain::update(float t_s, float dt_s, const VehicleState& state, cons
   const PositionResult& position = held_position_;
   const AxisReference yaw = trajectory.evaluate(kAxisYaw, t_s);
   const ThrustAttitude ta = thrustAttitude(position.accel_cmd, yaw.value, config_.vehicle.mass_kg,
-                                           config_.vehicle.gravity, tan_tilt_max_,
-                                           config_.limits.min_vertical_accel);
+                                           config_.vehicle.gravity, tan_tilt_max_, config_.limits.min_vertical_accel);
   const FilteredCommand roll = filters_[0].update(ta.roll_rad, dt_s);
   const FilteredCommand pitch = filters_[1].update(ta.pitch_rad, dt_s);
   const std::array<AxisReference, 3> attitude_ref = {AxisReference{roll.value, roll.rate, roll.accel},

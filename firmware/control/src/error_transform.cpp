@@ -16,7 +16,7 @@ TransformedError transformError(float e, float e_dot, const FunnelSample& funnel
   }
   out.z = z;
   out.one_minus_z2 = (1.0F - z) * (1.0F + z);
-  const float inv_one_minus_z2 = 1.0F / out.one_minus_z2;  // one division serves ξ and ξ̇
+  const float inv_one_minus_z2 = 1.0F / out.one_minus_z2;                // one division serves ξ and ξ̇
   out.xi = 0.5F * std::log1p(2.0F * z * (1.0F + z) * inv_one_minus_z2);  // 2z/(1 − z)
   out.z_dot = (e_dot - z * funnel.delta_dot) * inv_delta;
   out.xi_dot = out.z_dot * inv_one_minus_z2;

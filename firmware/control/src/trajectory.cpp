@@ -25,8 +25,7 @@ Trajectory holdAt(float x_m, float y_m, float z_m, float yaw_rad) {
   return t;
 }
 
-Trajectory smoothMove(const std::array<float, 4>& from, const std::array<float, 4>& to, float t0_s,
-                      float duration_s) {
+Trajectory smoothMove(const std::array<float, 4>& from, const std::array<float, 4>& to, float t0_s, float duration_s) {
   constexpr float kTwoPi = 2.0F * std::numbers::pi_v<float>;
   Trajectory t{};
   for (std::size_t i = 0; i < t.axes.size(); ++i) {

@@ -340,8 +340,8 @@ std::size_t encode(const HelloFrame& frame, std::uint32_t sequence, std::span<st
 // --- Decoder -----------------------------------------------------------------------------------------------------
 
 FrameDecoder::FrameDecoder(const DecoderConfig& config)
-    : config_(config),
-      accepted_{config.accept_sensor, config.accept_motor, config.accept_telemetry, config.accept_hello},
+    : config_(config), accepted_{config.accept_sensor, config.accept_motor, config.accept_telemetry,
+                                 config.accept_hello},
       step_{config.sensor_step, config.motor_step, config.telemetry_step, config.hello_step},
       window_{kHeaderBytes} {  // a candidate's header is judged before its first byte is settled
   for (std::size_t i = 0; i < kFrameTypeCount; ++i) {

@@ -82,8 +82,7 @@ void recordLoop(hal::LoopStats& stats, std::uint64_t start_ns, std::uint64_t pre
 }
 
 control::VehicleState toVehicleState(const hal::SensorSnapshot& s) {
-  return {toVector(s.position_m), toVector(s.velocity_m_s), toVector(s.attitude_rad),
-          toVector(s.attitude_rate_rad_s)};
+  return {toVector(s.position_m), toVector(s.velocity_m_s), toVector(s.attitude_rad), toVector(s.attitude_rate_rad_s)};
 }
 
 void fillSnapshot(const hal::SensorSnapshot& sample, const control::ChainOutput& out,

@@ -142,12 +142,11 @@ std::vector<double> TableReader::numberList(std::string_view key, const Range& r
     } else if (const auto* n = item.as_integer()) {
       v = static_cast<double>(n->get());
     } else {
-      fail(key, "element " + std::to_string(i) + " " + describe(item) + " has the wrong type (expected " +
-                    range.text + ")");
+      fail(key,
+           "element " + std::to_string(i) + " " + describe(item) + " has the wrong type (expected " + range.text + ")");
     }
     if (!range.contains(v)) {
-      fail(key, "element " + std::to_string(i) + " value " + show(v) + " is not allowed (expected " + range.text +
-                    ")");
+      fail(key, "element " + std::to_string(i) + " value " + show(v) + " is not allowed (expected " + range.text + ")");
     }
     out.push_back(v);
   }
@@ -288,8 +287,8 @@ std::vector<TableReader> TableReader::tables(std::string_view key) {
   }
   const toml::array* array = node->as_array();
   if (array == nullptr || !array->is_array_of_tables()) {
-    fail(key, "value " + describe(*node) + " has the wrong type (expected an array of tables, [[" +
-                  std::string(key) + "]])");
+    fail(key, "value " + describe(*node) + " has the wrong type (expected an array of tables, [[" + std::string(key) +
+                  "]])");
   }
   for (std::size_t i = 0; i < array->size(); ++i) {
     out.emplace_back(*array->get(i)->as_table(), field(key) + "[" + std::to_string(i) + "]", file_);
@@ -371,8 +370,8 @@ toml::table parseTomlFile(const std::string& file) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec)) {
     const bool exists = std::filesystem::exists(file, ec);
-    throw ConfigError(printable(file) + ": cannot read the file (" +
-                      (exists ? "not a regular file" : "no such file") + ")");
+    throw ConfigError(printable(file) + ": cannot read the file (" + (exists ? "not a regular file" : "no such file") +
+                      ")");
   }
   try {
     return toml::parse_file(file);

@@ -56,14 +56,14 @@ void readVehicle(TableReader& t, PlantParams& p, Fill fill, VehicleTable table) 
 }
 
 void readRotorRange(TableReader& t, PlantParams& p, Fill fill, VehicleTable table) {
-  p.omega_min = t.number("omega_min_rad_s", vehicleRange(table, ConfigRule::NonNegative, kNonNegative),
-                         fill(p.omega_min));
+  p.omega_min =
+      t.number("omega_min_rad_s", vehicleRange(table, ConfigRule::NonNegative, kNonNegative), fill(p.omega_min));
   p.omega_max = t.number("omega_max_rad_s", vehicleRange(table, ConfigRule::Positive, kPositive), fill(p.omega_max));
   // The motor lag is the plant's alone (the controller has no model of it): checked here for both tables.
   p.motor_time_constant_s = t.number("motor_time_constant_s", kNonNegative, fill(p.motor_time_constant_s));
   if (table == VehicleTable::TruePlant && p.omega_max <= p.omega_min) {
-    t.fail("omega_max_rad_s", "value " + showNumber(p.omega_max) + " is not allowed (expected > omega_min_rad_s = " +
-                                  showNumber(p.omega_min) + ")");
+    t.fail("omega_max_rad_s", "value " + showNumber(p.omega_max) +
+                                  " is not allowed (expected > omega_min_rad_s = " + showNumber(p.omega_min) + ")");
   }
 }
 
@@ -73,8 +73,7 @@ void checkLift(TableReader& t, const PlantParams& p) {
   const double weight = p.mass_kg * p.gravity;
   if (max_thrust <= weight) {
     t.fail("omega_max_rad_s", "value " + showNumber(p.omega_max) + " cannot lift the vehicle (4·b·Ω_max² = " +
-                                  showNumber(max_thrust) + " N, need more than m·g = " + showNumber(weight) +
-                                  " N)");
+                                  showNumber(max_thrust) + " N, need more than m·g = " + showNumber(weight) + " N)");
   }
 }
 
@@ -117,9 +116,9 @@ void readAllGains(TableReader& parent, ControllerConfig& c, Fill fill) {
 void readControllerSettings(TableReader& t, task::TaskConfig& task, Fill fill) {
   ControllerConfig& c = task.controller;
   auto f = [&](float v) { return fill(static_cast<double>(v)); };
-  c.settings.switching =
-      parseSwitching(t.choice("switching", {"sign", "sat", "tanh"}, fill(std::string(switchingName(c.settings.switching)))),
-                     t.field("switching"));
+  c.settings.switching = parseSwitching(
+      t.choice("switching", {"sign", "sat", "tanh"}, fill(std::string(switchingName(c.settings.switching)))),
+      t.field("switching"));
   const Range positive = validatedBy(ConfigRule::Positive);
   const Range open_unit = validatedBy(ConfigRule::OpenUnit);
   c.settings.epsilon = static_cast<float>(t.number("epsilon", positive, f(c.settings.epsilon)));
@@ -207,7 +206,8 @@ DisturbanceTerm readDisturbance(TableReader& t) {
   d.start_s = t.number("start_s", kNonNegative, 0.0);
   d.end_s = t.number("end_s", kPositive, 1e300);
   if (d.end_s <= d.start_s) {
-    t.fail("end_s", "value " + showNumber(d.end_s) + " is not allowed (expected > start_s = " + showNumber(d.start_s) + ")");
+    t.fail("end_s",
+           "value " + showNumber(d.end_s) + " is not allowed (expected > start_s = " + showNumber(d.start_s) + ")");
   }
   double scale = t.number("scale", kFinite, 1.0);
   if (kind == "paper") {

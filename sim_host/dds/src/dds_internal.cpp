@@ -7,10 +7,10 @@
 #include <type_traits>
 #include <utility>
 
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
-#include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include "funnelfc/dds/topics.hpp"
 #include "funnelfc/hal/telemetry_schema.hpp"
@@ -58,8 +58,8 @@ const char* durabilityName(fdds::DurabilityQosPolicyKind k) {
 }
 template <class Qos>
 std::string describeAny(const char* what, const Qos& q) {
-  std::string d = std::string(what) + " " + reliabilityName(q.reliability().kind) + " " +
-                  durabilityName(q.durability().kind) + " ";
+  std::string d =
+      std::string(what) + " " + reliabilityName(q.reliability().kind) + " " + durabilityName(q.durability().kind) + " ";
   d += q.history().kind == fdds::KEEP_LAST_HISTORY_QOS ? "KEEP_LAST " + std::to_string(q.history().depth) : "KEEP_ALL";
   return d;
 }
@@ -157,9 +157,8 @@ fdds::DataReaderQos commandReaderQos() {
 
 fdds::DomainParticipantQos participantQos(bool use_profiles, const std::string& name) {
   fdds::DomainParticipantQos q = fdds::PARTICIPANT_QOS_DEFAULT;
-  if (use_profiles &&
-      fdds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(kProfileParticipant, q) ==
-          ReturnCode_t::RETCODE_OK) {
+  if (use_profiles && fdds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(
+                          kProfileParticipant, q) == ReturnCode_t::RETCODE_OK) {
     if (q.name().size() == 0) {
       q.name(name);
     }
@@ -265,8 +264,8 @@ constexpr bool kSameShape =
 
 // A field on DDS (dds = 1) is converted; one that is not (dds = 0) expands to nothing.
 #define FUNNELFC_DDS_TO_0(name, member)
-#define FUNNELFC_DDS_TO_1(name, member)                                                             \
-  static_assert(kSameShape<decltype(s.member), decltype(out.name())>, "IDL type of " #name);        \
+#define FUNNELFC_DDS_TO_1(name, member)                                                      \
+  static_assert(kSameShape<decltype(s.member), decltype(out.name())>, "IDL type of " #name); \
   out.name(toIdl(s.member));
 #define FUNNELFC_DDS_TO(name, member, unit, wire, dds, log, csv, columns) FUNNELFC_DDS_TO_##dds(name, member)
 #define FUNNELFC_DDS_FROM_0(name, member)

@@ -8,13 +8,13 @@
 #include <filesystem>
 #include <string>
 
+#include <funnelfc_msgs/funnelfcPubSubTypes.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
-#include <funnelfc_msgs/funnelfcPubSubTypes.h>
 
 #include "funnelfc/dds/types.hpp"
 

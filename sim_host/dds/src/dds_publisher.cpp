@@ -192,9 +192,8 @@ DdsPublisher::DdsPublisher(PublisherConfig config) : config_(std::move(config)) 
   m.status_writer = m.dds.publisher->create_datawriter(
       m.dds.status, detail::writerQos(*m.dds.publisher, profiles, kProfileStatusWriter, detail::statusWriterQos()));
   m.command_reader = m.dds.subscriber->create_datareader(
-      m.dds.command,
-      detail::readerQos(*m.dds.subscriber, profiles, kProfileCommandReader, detail::commandReaderQos()), &m,
-      fdds::StatusMask::data_available());
+      m.dds.command, detail::readerQos(*m.dds.subscriber, profiles, kProfileCommandReader, detail::commandReaderQos()),
+      &m, fdds::StatusMask::data_available());
   if (m.telemetry_writer == nullptr || m.status_writer == nullptr || m.command_reader == nullptr) {
     detail::destroyParticipant(m.dds);
     throw std::runtime_error("cannot create the DDS writers and reader of namespace " + config_.ns +
@@ -286,8 +285,8 @@ std::string DdsPublisher::lastRejectionReason() const {
 
 int DdsPublisher::telemetryReaders() const {
   fdds::PublicationMatchedStatus s;
-  return impl_->telemetry_writer != nullptr && impl_->telemetry_writer->get_publication_matched_status(s) ==
-                                                   ReturnCode_t::RETCODE_OK
+  return impl_->telemetry_writer != nullptr &&
+                 impl_->telemetry_writer->get_publication_matched_status(s) == ReturnCode_t::RETCODE_OK
              ? s.current_count
              : 0;
 }

@@ -53,8 +53,7 @@ GroundLink::GroundLink(GroundConfig config) : config_(std::move(config)), impl_(
   }
   if (config_.status) {
     m.status_reader = m.dds.subscriber->create_datareader(
-        m.dds.status,
-        detail::readerQos(*m.dds.subscriber, profiles, kProfileStatusReader, detail::statusReaderQos()));
+        m.dds.status, detail::readerQos(*m.dds.subscriber, profiles, kProfileStatusReader, detail::statusReaderQos()));
     ok = ok && m.status_reader != nullptr;
   }
   if (config_.commands) {
@@ -73,9 +72,8 @@ GroundLink::GroundLink(GroundConfig config) : config_(std::move(config)), impl_(
 GroundLink::~GroundLink() { detail::destroyParticipant(impl_->dds); }
 
 bool GroundLink::waitForTelemetry(std::chrono::nanoseconds timeout) {
-  return impl_->telemetry_reader != nullptr &&
-         (impl_->telemetry_reader->get_unread_count() > 0 ||
-          impl_->telemetry_reader->wait_for_unread_message(duration(timeout)));
+  return impl_->telemetry_reader != nullptr && (impl_->telemetry_reader->get_unread_count() > 0 ||
+                                                impl_->telemetry_reader->wait_for_unread_message(duration(timeout)));
 }
 
 bool GroundLink::takeTelemetry(TelemetrySample& out) {

@@ -27,8 +27,8 @@ namespace {
 
 using SteadyClock = std::chrono::steady_clock;
 
-constexpr std::size_t kMaxQemuOutput = 4096;     // QEMU's stderr kept for messages [bytes]
-constexpr std::size_t kStartupTextBytes = 256;   // what a non-PIL image printed, for the message [bytes]
+constexpr std::size_t kMaxQemuOutput = 4096;    // QEMU's stderr kept for messages [bytes]
+constexpr std::size_t kStartupTextBytes = 256;  // what a non-PIL image printed, for the message [bytes]
 constexpr auto kTerminateGrace = std::chrono::milliseconds(1000);
 constexpr auto kExitNoticeWait = std::chrono::milliseconds(500);  // for QEMU's exit status after a hang-up
 constexpr std::uint16_t kElfMachineArm = 40;
@@ -48,7 +48,8 @@ int pollMs(SteadyClock::time_point deadline) {
 void checkImage(const std::filesystem::path& image) {
   std::error_code ec;
   if (image.empty() || !std::filesystem::is_regular_file(image, ec)) {
-    throw std::runtime_error("PIL image " + image.string() + ": no such file (build it: cmake --build --preset fw-<board>)");
+    throw std::runtime_error("PIL image " + image.string() +
+                             ": no such file (build it: cmake --build --preset fw-<board>)");
   }
   std::ifstream in(image, std::ios::binary);
   std::array<unsigned char, 20> head{};
@@ -421,8 +422,7 @@ PilLink::Wait PilLink::nextFrame(TimePoint deadline) {
   }
 }
 
-bool PilLink::awaitPair(bool any_sequence, std::uint32_t sequence, TimePoint deadline, Answer& out,
-                        const char* what) {
+bool PilLink::awaitPair(bool any_sequence, std::uint32_t sequence, TimePoint deadline, Answer& out, const char* what) {
   const TimePoint started = SteadyClock::now();
   // What is awaited, for a message: "exchange 12", or "unsolicited frame" (no sequence awaited).
   const std::string label = any_sequence ? std::string(what) : std::string(what) + " " + std::to_string(sequence);

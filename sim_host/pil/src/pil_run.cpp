@@ -5,14 +5,14 @@
 #include <array>
 #include <chrono>
 #include <cstdio>
-#include <tuple>
 #include <string>
+#include <tuple>
 #include <vector>
 
+#include "funnelfc/pil/image_task.hpp"
 #include "funnelfc/pil/pil_link.hpp"
 #include "funnelfc/protocol/wire.hpp"
 #include "funnelfc/sim/config_reader.hpp"
-#include "funnelfc/pil/image_task.hpp"
 #include "funnelfc/sim/run_core.hpp"
 #include "funnelfc/sim/runner.hpp"
 #include "funnelfc/task/config_fingerprint.hpp"
@@ -57,12 +57,16 @@ std::string fingerprintMismatch(const protocol::HelloFrame& image, const task::C
 
 }  // namespace
 
-using sim::RunError;
 using sim::RotorArray;
+using sim::RunError;
 
 void ImageTask::checkOptions(const sim::RunOptions& opt) const {
-  const char* refused = opt.realtime ? "--realtime" : opt.await_arm ? "--await-arm" : opt.switching ? "--switching"
-                        : opt.rate_hz ? "--rate-hz" : opt.position_divider ? "--position-divider" : nullptr;
+  const char* refused = opt.realtime           ? "--realtime"
+                        : opt.await_arm        ? "--await-arm"
+                        : opt.switching        ? "--switching"
+                        : opt.rate_hz          ? "--rate-hz"
+                        : opt.position_divider ? "--position-divider"
+                                               : nullptr;
   if (refused != nullptr) {
     throw RunError(std::string("--pil: ") + refused +
                    " is not possible (a PIL run is lockstep, and the image's configuration is built in)");
@@ -95,8 +99,7 @@ sim::RunMetrics ImageTask::fly(const sim::Scenario& sc, const sim::RunOptions& o
   }
   // The image flies its built-in configuration: refuse a scenario that describes another one.
   if (const std::string mismatch = fingerprintMismatch(link->hello(), task::fingerprintOf(cfg)); !mismatch.empty()) {
-    throw RunError("--pil: the image flies another configuration than " + sc.source.string() + " (" + mismatch +
-                   ")");
+    throw RunError("--pil: the image flies another configuration than " + sc.source.string() + " (" + mismatch + ")");
   }
 
   std::vector<std::uint64_t> exchange_ns;

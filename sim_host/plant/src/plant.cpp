@@ -34,8 +34,7 @@ RotorWrench Plant::rotorWrench(const RotorArray& omega, const RotorArray& effici
   const RotorArray& t = out.thrust_n;
   const double d = params_.arm_m;
   const double kappa = coeff_.kappa;
-  out.wrench << t[0] + t[1] + t[2] + t[3], d * (t[3] - t[1]), d * (t[2] - t[0]),
-      kappa * (-t[0] + t[1] - t[2] + t[3]);
+  out.wrench << t[0] + t[1] + t[2] + t[3], d * (t[3] - t[1]), d * (t[2] - t[0]), kappa * (-t[0] + t[1] - t[2] + t[3]);
   return out;
 }
 

@@ -203,9 +203,8 @@ bool sameBits(const hal::SensorSnapshot& a, const hal::SensorSnapshot& b) {
     }
     return true;
   };
-  return a.timestamp_us == b.timestamp_us && same(a.position_m, b.position_m) &&
-         same(a.velocity_m_s, b.velocity_m_s) && same(a.attitude_rad, b.attitude_rad) &&
-         same(a.attitude_rate_rad_s, b.attitude_rate_rad_s);
+  return a.timestamp_us == b.timestamp_us && same(a.position_m, b.position_m) && same(a.velocity_m_s, b.velocity_m_s) &&
+         same(a.attitude_rad, b.attitude_rad) && same(a.attitude_rate_rad_s, b.attitude_rate_rad_s);
 }
 
 }  // namespace

@@ -124,9 +124,9 @@ char* formatFloat(char* p, float value) {
   return p + 1;
 }
 
-/// Collects a row's cells, each formatted into its own slot (formatFloat may write up to 20 bytes), then joins them: the cells do not depend on
-/// one another, so their digit arithmetic overlaps instead of waiting on the previous cell's length. A cell
-/// whose value has the same bits as in the previous row keeps its text: many columns (references, funnel
+/// Collects a row's cells, each formatted into its own slot (formatFloat may write up to 20 bytes), then joins them:
+/// the cells do not depend on one another, so their digit arithmetic overlaps instead of waiting on the previous cell's
+/// length. A cell whose value has the same bits as in the previous row keeps its text: many columns (references, funnel
 /// widths after they settle, efficiencies, flags) hold still for long stretches of a run.
 // NOLINTNEXTLINE(cppcoreguidelines-pro-type-member-init): scratch slots, each written before it is read (primed_)
 class RowWriter {

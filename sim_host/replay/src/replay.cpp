@@ -91,9 +91,8 @@ void provokeFailsafe(hal::host::SampleSensors& sensors, const FlightLogRecord& r
       sample.position_m[0] = std::numeric_limits<float>::max();  // finite, beyond any finite limit
       break;
     case hal::FailsafeReason::SensorStale: {
-      const std::uint64_t timeout = config.sensor_limits.stale_timeout_us != 0U
-                                        ? config.sensor_limits.stale_timeout_us
-                                        : task::periodUs(config.rate_hz);
+      const std::uint64_t timeout = config.sensor_limits.stale_timeout_us != 0U ? config.sensor_limits.stale_timeout_us
+                                                                                : task::periodUs(config.rate_hz);
       sample.timestamp_us = now_us >= timeout ? now_us - timeout : 0U;
       break;
     }
@@ -111,8 +110,8 @@ void provokeFailsafe(hal::host::SampleSensors& sensors, const FlightLogRecord& r
 std::optional<std::string> headerMismatch(const FlightLogHeader& h, const std::string& scenario_name,
                                           const task::TaskConfig& config) {
   auto differs = [](const char* field, const std::string& log, const std::string& cfg, const char* expected) {
-    return std::string("field '") + field + "': the log has " + log + ", the configuration has " + cfg +
-           " (expected " + expected + ")";
+    return std::string("field '") + field + "': the log has " + log + ", the configuration has " + cfg + " (expected " +
+           expected + ")";
   };
   auto quoted = [](const std::string& s) { return '"' + printable(s) + '"'; };
   if (h.scenario != scenario_name) {

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <bit>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <sstream>
 
@@ -44,11 +44,10 @@ void MetricsAccumulator::add(const hal::TelemetrySnapshot& s, double t) {
   if (s.mode == hal::TaskMode::Failsafe) {
     ++failsafe_;
   }
-  const std::uint32_t non_finite = nonFinite(s.position_m) | nonFinite(s.attitude_rad) | nonFinite(s.error) |
-                                   nonFinite(s.delta) | nonFinite(s.xi) | nonFinite(s.surface) |
-                                   nonFinite(s.accel_cmd_m_s2) | nonFinite(std::array<float, 1>{s.thrust_n}) |
-                                   nonFinite(s.torque_nm) | nonFinite(s.motors.normalized) |
-                                   nonFinite(s.motors.rotor_speed_rad_s);
+  const std::uint32_t non_finite =
+      nonFinite(s.position_m) | nonFinite(s.attitude_rad) | nonFinite(s.error) | nonFinite(s.delta) | nonFinite(s.xi) |
+      nonFinite(s.surface) | nonFinite(s.accel_cmd_m_s2) | nonFinite(std::array<float, 1>{s.thrust_n}) |
+      nonFinite(s.torque_nm) | nonFinite(s.motors.normalized) | nonFinite(s.motors.rotor_speed_rad_s);
   if (non_finite != 0U) {
     ++non_finite_;
   }
@@ -180,8 +179,8 @@ nlohmann::json RunMetrics::toJson() const {
   for (const std::uint32_t count : loop.jitter_histogram) {
     histogram.push_back(count);
   }
-  const double exec_mean = loop.periods > 0 ? static_cast<double>(loop.exec_total_ns) / static_cast<double>(loop.periods)
-                                            : 0.0;
+  const double exec_mean =
+      loop.periods > 0 ? static_cast<double>(loop.exec_total_ns) / static_cast<double>(loop.periods) : 0.0;
   j["loop"] = {{"periods", loop.periods},
                {"exec_ns", {{"min", loop.exec_min_ns}, {"mean", exec_mean}, {"max", loop.exec_max_ns}}},
                {"overruns", loop.overruns},
@@ -205,12 +204,14 @@ nlohmann::json RunMetrics::toJson() const {
                 {"machine", pil->machine},
                 {"exchanges", pil->exchanges},
                 {"exchange_us", pct(pil->exchange_us)},
-                {"host_decoder", {{"frames_ok", pil->host_frames_ok},
-                                  {"frames_rejected", pil->host_frames_rejected},
-                                  {"bytes_discarded", pil->host_bytes_discarded}}},
-                {"firmware_receiver", {{"frames_ok", pil->firmware_frames_ok},
-                                       {"frames_rejected", pil->firmware_frames_rejected},
-                                       {"bytes_discarded", pil->firmware_bytes_discarded}}},
+                {"host_decoder",
+                 {{"frames_ok", pil->host_frames_ok},
+                  {"frames_rejected", pil->host_frames_rejected},
+                  {"bytes_discarded", pil->host_bytes_discarded}}},
+                {"firmware_receiver",
+                 {{"frames_ok", pil->firmware_frames_ok},
+                  {"frames_rejected", pil->firmware_frames_rejected},
+                  {"bytes_discarded", pil->firmware_bytes_discarded}}},
                 {"target_exec_max_ns", pil->target_exec_max_ns},
                 {"capture_to_firmware", pil->capture_to_firmware},
                 {"capture_from_firmware", pil->capture_from_firmware}};

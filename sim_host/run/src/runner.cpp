@@ -21,8 +21,8 @@
 #include "funnelfc/sim/config_fingerprint.hpp"
 #include "funnelfc/sim/config_reader.hpp"
 #include "funnelfc/sim/mission.hpp"
-#include "funnelfc/sim/run_core.hpp"
 #include "funnelfc/sim/recorder.hpp"
+#include "funnelfc/sim/run_core.hpp"
 #include "funnelfc/task/control_task.hpp"
 #include "funnelfc/task/pacer.hpp"
 
@@ -146,8 +146,8 @@ class Session {
     task_.step();  // publishes its snapshot through the board's TaskSink, paired with truth_
     core_.account(task_.snapshot(), t);
     if (observer_ != nullptr) {
-      observer_->publishStatus(ground::makeStatusReport(
-          task_.snapshot(), mission_.running(), core_.faultFlags(t, rho, task_.mode()), last_applied_));
+      observer_->publishStatus(ground::makeStatusReport(task_.snapshot(), mission_.running(),
+                                                        core_.faultFlags(t, rho, task_.mode()), last_applied_));
     }
     core_.stepPlant(board_.motors().latest(), t);
     core_.report(k);
@@ -364,11 +364,12 @@ PreRunCommands awaitArm(CommandSource& commands, RunObserver* observer, const Ru
         try {
           scenario = loadScenario(std::filesystem::path(std::string(c.scenarioPath())));
         } catch (const ConfigError& e) {
-          commands.reportNotApplied(c.sequence, "command " + std::to_string(c.sequence) + " (SET_SCENARIO): " + e.what());
+          commands.reportNotApplied(c.sequence,
+                                    "command " + std::to_string(c.sequence) + " (SET_SCENARIO): " + e.what());
         }
       } else if (c.kind != ground::CommandKind::Disarm) {
         commands.reportNotApplied(c.sequence, "command " + std::to_string(c.sequence) + " (" +
-                                             ground::commandKindName(c.kind) + "): not applied (disarmed)");
+                                                  ground::commandKindName(c.kind) + "): not applied (disarmed)");
       }
       pre.last_applied = c.sequence;
     }
@@ -447,9 +448,9 @@ RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
                      (ec ? ec.message() : std::string("a file is in the way")) + ")");
     }
     // A new run replaces the folder's results: an earlier run's files must not pass for this one's.
-    for (const char* name : {"metrics.json", "metrics.json.partial", "telemetry.csv", "telemetry.csv.partial",
-                             "flight_log.bin", "flight_log.bin.partial", "uart_to_firmware.bin",
-                             "uart_from_firmware.bin"}) {
+    for (const char* name :
+         {"metrics.json", "metrics.json.partial", "telemetry.csv", "telemetry.csv.partial", "flight_log.bin",
+          "flight_log.bin.partial", "uart_to_firmware.bin", "uart_from_firmware.bin"}) {
       std::filesystem::remove(opt.out_dir / name, ec);
     }
   }

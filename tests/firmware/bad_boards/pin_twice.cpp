@@ -5,14 +5,13 @@
 namespace funnelfc::board::bad_pin_twice {
 using namespace ::funnelfc::board::netduinoplus2;
 namespace s = ::funnelfc::hal::stm32;
-inline constexpr s::MotorOutputSpec kMotors{
-    .channels = {{
-        {s::f4::kTim3, kQemuTimerClockHz, 1, {s::Port::A, 6}, 2},
-        {s::f4::kTim3, kQemuTimerClockHz, 2, {s::Port::A, 7}, 2},
-        {s::f4::kTim3, kQemuTimerClockHz, 3, {s::Port::B, 0}, 2},
-        {s::f4::kTim3, kQemuTimerClockHz, 4, {s::Port::B, 6}, 2},
-    }},
-    .pwm = {}};
+inline constexpr s::MotorOutputSpec kMotors{.channels = {{
+                                                {s::f4::kTim3, kQemuTimerClockHz, 1, {s::Port::A, 6}, 2},
+                                                {s::f4::kTim3, kQemuTimerClockHz, 2, {s::Port::A, 7}, 2},
+                                                {s::f4::kTim3, kQemuTimerClockHz, 3, {s::Port::B, 0}, 2},
+                                                {s::f4::kTim3, kQemuTimerClockHz, 4, {s::Port::B, 6}, 2},
+                                            }},
+                                            .pwm = {}};
 inline constexpr auto kPins = s::claimedPins(kMotors, kTelemetryUart, kExtraPins);
 }  // namespace funnelfc::board::bad_pin_twice
 

@@ -37,10 +37,10 @@ inline constexpr std::uint8_t kCsv = 1U << 3U;   ///< telemetry.csv
 
 /// What the schema says of one field.
 struct FieldInfo {
-  const char* name;        ///< the field's name everywhere: the IDL member, the C++ member where it is one
-  const char* unit;        ///< "m", "rad/s", ...; "1" for counts and ratios, "enum", "bits", "bool"
-  std::uint8_t carriers;   ///< kWire | kDds | kLog | kCsv
-  const char* csv;         ///< telemetry.csv column names, comma-separated, one per element; "" when not in it
+  const char* name;       ///< the field's name everywhere: the IDL member, the C++ member where it is one
+  const char* unit;       ///< "m", "rad/s", ...; "1" for counts and ratios, "enum", "bits", "bool"
+  std::uint8_t carriers;  ///< kWire | kDds | kLog | kCsv
+  const char* csv;        ///< telemetry.csv column names, comma-separated, one per element; "" when not in it
 
   [[nodiscard]] constexpr bool on(std::uint8_t carrier) const { return (carriers & carrier) != 0; }
 };
@@ -90,9 +90,10 @@ constexpr std::uint8_t carriersOf(int wire, int dds, int log, int csv) {
 // clang-format on
 // The rest of LoopStats travels on DDS status (dds::StatusReport), not with each period's record.
 
-#define FUNNELFC_TELEMETRY_INFO(name, unit, wire, dds, log, csv, columns) \
-  ::funnelfc::hal::telemetry::FieldInfo{                                 \
-      #name, unit, ::funnelfc::hal::telemetry::carriersOf(wire, dds, log, csv), columns}
+#define FUNNELFC_TELEMETRY_INFO(name, unit, wire, dds, log, csv, columns)             \
+  ::funnelfc::hal::telemetry::FieldInfo {                                             \
+#name, unit, ::funnelfc::hal::telemetry::carriersOf(wire, dds, log, csv), columns \
+  }
 #define FUNNELFC_TELEMETRY_VISIT_FIELD(name, member, unit, wire, dds, log, csv, columns) \
   v.field(FUNNELFC_TELEMETRY_INFO(name, unit, wire, dds, log, csv, columns), s.member);
 #define FUNNELFC_TELEMETRY_VISIT_PAIR(name, member, unit, wire, dds, log, csv, columns) \

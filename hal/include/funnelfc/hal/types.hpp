@@ -13,11 +13,11 @@ inline constexpr std::size_t kChannelCount = 6;  ///< x, y, z, roll, pitch, yaw
 
 /// One sample of the vehicle state (SPEC §2 frame: x, y horizontal, z up).
 struct SensorSnapshot {
-  std::uint64_t timestamp_us = 0;                  ///< when the sample was taken [µs]
-  std::array<float, 3> position_m{};               ///< x, y, z [m]
-  std::array<float, 3> velocity_m_s{};             ///< [m/s]
-  std::array<float, 3> attitude_rad{};             ///< φ, θ, ψ [rad]
-  std::array<float, 3> attitude_rate_rad_s{};      ///< φ̇, θ̇, ψ̇ [rad/s]
+  std::uint64_t timestamp_us = 0;              ///< when the sample was taken [µs]
+  std::array<float, 3> position_m{};           ///< x, y, z [m]
+  std::array<float, 3> velocity_m_s{};         ///< [m/s]
+  std::array<float, 3> attitude_rad{};         ///< φ, θ, ψ [rad]
+  std::array<float, 3> attitude_rate_rad_s{};  ///< φ̇, θ̇, ψ̇ [rad/s]
 };
 
 /// Motor outputs of one period.
@@ -59,15 +59,15 @@ inline constexpr std::array<std::uint32_t, kJitterBins - 1> kJitterBinEdgesUs = 
 
 /// Loop statistics of the control task (like Betaflight's `tasks` view).
 struct LoopStats {
-  std::uint64_t periods = 0;            ///< steps run while armed or in failsafe
-  std::uint32_t exec_min_ns = 0;        ///< execution time of one step [ns]
+  std::uint64_t periods = 0;      ///< steps run while armed or in failsafe
+  std::uint32_t exec_min_ns = 0;  ///< execution time of one step [ns]
   std::uint32_t exec_max_ns = 0;
-  std::uint64_t exec_total_ns = 0;      ///< sum, for the mean
-  std::uint32_t overruns = 0;           ///< steps that took longer than the period
-  std::uint32_t missed_deadlines = 0;   ///< periods with no step (gaps between step starts)
-  std::uint32_t jitter_max_us = 0;      ///< max |start-to-start interval − period| [µs]
+  std::uint64_t exec_total_ns = 0;                            ///< sum, for the mean
+  std::uint32_t overruns = 0;                                 ///< steps that took longer than the period
+  std::uint32_t missed_deadlines = 0;                         ///< periods with no step (gaps between step starts)
+  std::uint32_t jitter_max_us = 0;                            ///< max |start-to-start interval − period| [µs]
   std::array<std::uint32_t, kJitterBins> jitter_histogram{};  ///< of |interval − period|, see kJitterBinEdgesUs
-  float cpu_load = 0.0F;                ///< execution time / elapsed time, [0, 1]
+  float cpu_load = 0.0F;                                      ///< execution time / elapsed time, [0, 1]
 };
 
 /// Everything the control task reports on one period.
@@ -77,7 +77,7 @@ struct TelemetrySnapshot {
   float time_s = 0.0F;             ///< controller time since arming [s]
   TaskMode mode = TaskMode::Disarmed;
   FailsafeReason failsafe_reason = FailsafeReason::None;
-  std::uint8_t saturated = 0;      ///< the mixer limited this period's request
+  std::uint8_t saturated = 0;          ///< the mixer limited this period's request
   std::uint8_t funnel_event_mask = 0;  ///< bit c set: channel c reached its funnel guard this period
   std::uint8_t tilt_limited = 0;
   std::array<float, 3> position_m{};
@@ -94,10 +94,10 @@ struct TelemetrySnapshot {
   float thrust_n = 0.0F;                         ///< U1 requested
   std::array<float, 3> torque_nm{};              ///< U2, U3, U4 requested
   MotorCommand motors{};
-  std::uint32_t funnel_events = 0;               ///< since start, all channels
-  std::uint32_t saturated_steps = 0;             ///< since start
-  std::uint32_t telemetry_drops = 0;             ///< snapshots the sink refused, since start
-  LoopStats loop{};                              ///< up to the previous step (this one is still running)
+  std::uint32_t funnel_events = 0;    ///< since start, all channels
+  std::uint32_t saturated_steps = 0;  ///< since start
+  std::uint32_t telemetry_drops = 0;  ///< snapshots the sink refused, since start
+  LoopStats loop{};                   ///< up to the previous step (this one is still running)
 };
 
 static_assert(std::is_trivially_copyable_v<SensorSnapshot>);

@@ -64,8 +64,8 @@ ClockStatus configureClocks(const ClockTree& tree) {
   }
 
   // Bus prescalers before the switch, so that no bus is ever over its limit.
-  writeField(cfgr, 0xFCF0U, (ahbCode(tree.ahb_div) << 4U) | (apbCode(tree.apb1_div) << 10U) |
-                                (apbCode(tree.apb2_div) << 13U));
+  writeField(cfgr, 0xFCF0U,
+             (ahbCode(tree.ahb_div) << 4U) | (apbCode(tree.apb1_div) << 10U) | (apbCode(tree.apb2_div) << 13U));
   reg(kRccBase, kRccPllCfgr) = (m & 0x3FU) | ((tree.pll_n & 0x1FFU) << 6U) | (((tree.pll_p / 2U - 1U) & 0x3U) << 16U) |
                                (hse ? kPllSrcHse : 0U) | ((tree.pll_q & 0xFU) << 24U);
   setBits(cr, kCrPllOn);

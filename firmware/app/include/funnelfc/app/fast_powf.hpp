@@ -29,7 +29,7 @@ template <float (*Fallback)(float, float)>
   }
   std::int32_t e = static_cast<std::int32_t>(xbits >> 23U) - 127;
   std::uint32_t mbits = (xbits & 0x007F'FFFFU) | 0x3F80'0000U;  // m ∈ [1, 2)
-  if (mbits > 0x3FB5'04F3U) {  // m > √2: halve it, so that |log2 m| ≤ ½
+  if (mbits > 0x3FB5'04F3U) {                                   // m > √2: halve it, so that |log2 m| ≤ ½
     mbits -= 0x0080'0000U;
     ++e;
   }

@@ -8,11 +8,11 @@ namespace funnelfc::control {
 
 /// Thrust magnitude and desired roll/pitch for one virtual acceleration command.
 struct ThrustAttitude {
-  float thrust_n = 0.0F;       ///< U1 = m·sqrt(U1x² + U1y² + (U1z + g)²) [N]
-  float roll_rad = 0.0F;       ///< φ_d, eq. (8) [rad]
-  float pitch_rad = 0.0F;      ///< θ_d, eq. (9) [rad]
+  float thrust_n = 0.0F;                    ///< U1 = m·sqrt(U1x² + U1y² + (U1z + g)²) [N]
+  float roll_rad = 0.0F;                    ///< φ_d, eq. (8) [rad]
+  float pitch_rad = 0.0F;                   ///< θ_d, eq. (9) [rad]
   Eigen::Vector3f accel{0.0F, 0.0F, 0.0F};  ///< the virtual acceleration actually used [m/s²]
-  bool tilt_limited = false;   ///< the horizontal part was scaled down to respect the tilt limit
+  bool tilt_limited = false;                ///< the horizontal part was scaled down to respect the tilt limit
 };
 
 /// Maps @p accel_cmd (U1x, U1y, U1z) [m/s²] to thrust and attitude for yaw reference @p yaw_rad.

@@ -14,20 +14,20 @@ namespace funnelfc::control {
 /// Gains of one channel.
 struct ChannelGains {
   FunnelParams funnel{};
-  float alpha = 1.0F;     ///< α > 0, linear surface gain [1/s]
-  float beta = 0.3F;      ///< β > 0, terminal surface gain [1/s]
-  float gamma = 0.7F;     ///< γ ∈ (0, 1), terminal exponent
-  float k_s = 2.0F;       ///< k_s > 0, reaching-law feedback gain [1/s]
-  float k_robust = 0.5F;  ///< K > 0, robust bound in physical units [channel unit/s²]
-  float boundary = 0.05F; ///< φ > 0, boundary layer of Sat/Tanh on S_phys [channel unit/s]
+  float alpha = 1.0F;      ///< α > 0, linear surface gain [1/s]
+  float beta = 0.3F;       ///< β > 0, terminal surface gain [1/s]
+  float gamma = 0.7F;      ///< γ ∈ (0, 1), terminal exponent
+  float k_s = 2.0F;        ///< k_s > 0, reaching-law feedback gain [1/s]
+  float k_robust = 0.5F;   ///< K > 0, robust bound in physical units [channel unit/s²]
+  float boundary = 0.05F;  ///< φ > 0, boundary layer of Sat/Tanh on S_phys [channel unit/s]
 };
 
 /// Settings shared by all channels.
 struct ChannelSettings {
   Switching switching = Switching::Sat;
-  float epsilon = 0.02F;        ///< blend radius ε of the terminal function
-  float funnel_guard = 0.99F;   ///< |z| clamp; reaching it is a funnel event
-  float recovery_ratio = 0.6F;  ///< after an event the funnel is re-widened so that |z| = this ratio
+  float epsilon = 0.02F;              ///< blend radius ε of the terminal function
+  float funnel_guard = 0.99F;         ///< |z| clamp; reaching it is a funnel event
+  float recovery_ratio = 0.6F;        ///< after an event the funnel is re-widened so that |z| = this ratio
   bool widen_initial_funnel = false;  ///< start: δ0 = max(δ0, 1.2·|e(0)|) instead of refusing
 };
 
@@ -39,14 +39,14 @@ struct ChannelPlant {
 
 /// What one update computed, for telemetry.
 struct ChannelStatus {
-  float error = 0.0F;       ///< e = v − v_d
-  float delta = 0.0F;       ///< δ(t)
-  float ratio = 0.0F;       ///< z = e/δ after the guard
-  float xi = 0.0F;          ///< ξ
-  float xi_dot = 0.0F;      ///< ξ̇
-  float surface = 0.0F;     ///< S, eq. (13)
-  float surface_phys = 0.0F;///< S_phys = δ(1 − z²)·S [channel unit/s]
-  float command = 0.0F;     ///< U
+  float error = 0.0F;               ///< e = v − v_d
+  float delta = 0.0F;               ///< δ(t)
+  float ratio = 0.0F;               ///< z = e/δ after the guard
+  float xi = 0.0F;                  ///< ξ
+  float xi_dot = 0.0F;              ///< ξ̇
+  float surface = 0.0F;             ///< S, eq. (13)
+  float surface_phys = 0.0F;        ///< S_phys = δ(1 − z²)·S [channel unit/s]
+  float command = 0.0F;             ///< U
   bool funnel_event = false;        ///< the guard was reached on this update
   std::uint32_t funnel_events = 0;  ///< events since start
 };

@@ -28,18 +28,18 @@ using Vec3 = std::array<float, 3>;
 /// The controller's model of the vehicle (paper Table 1 plus the project's drag defaults, SPEC §2).
 struct VehicleModel {
   float mass_kg = 0.8F;
-  float gravity = 9.81F;                       ///< [m/s²]
-  Vec3 inertia{0.082F, 0.082F, 0.149F};        ///< Ixx, Iyy, Izz [kg·m²]
-  Vec3 linear_drag{0.01F, 0.01F, 0.01F};       ///< c_x, c_y, c_z [N·s/m]
-  Vec3 angular_drag{0.01F, 0.01F, 0.01F};      ///< c_φ, c_θ, c_ψ [N·m·s/rad]
+  float gravity = 9.81F;                   ///< [m/s²]
+  Vec3 inertia{0.082F, 0.082F, 0.149F};    ///< Ixx, Iyy, Izz [kg·m²]
+  Vec3 linear_drag{0.01F, 0.01F, 0.01F};   ///< c_x, c_y, c_z [N·s/m]
+  Vec3 angular_drag{0.01F, 0.01F, 0.01F};  ///< c_φ, c_θ, c_ψ [N·m·s/rad]
 };
 
 /// Output limits.
 struct ControlLimits {
   Vec3 accel_max{3.0F, 3.0F, 3.0F};   ///< |U1x|, |U1y|, |U1z| [m/s²]
   Vec3 torque_max{1.2F, 1.2F, 0.5F};  ///< |U2|, |U3|, |U4| [N·m]
-  float tilt_max_rad = 0.5F;                     ///< thrust-vector tilt from vertical [rad]
-  float min_vertical_accel = 1.0F;               ///< floor of U1z + g [m/s²]
+  float tilt_max_rad = 0.5F;          ///< thrust-vector tilt from vertical [rad]
+  float min_vertical_accel = 1.0F;    ///< floor of U1z + g [m/s²]
 };
 
 /// Everything the chain needs; loaded from a board configuration.
@@ -63,7 +63,7 @@ struct VehicleState {
 
 /// The chain's outputs on one period.
 struct ChainOutput {
-  Eigen::Vector3f accel_cmd{0.0F, 0.0F, 0.0F};  ///< U1x, U1y, U1z after limits [m/s²]
+  Eigen::Vector3f accel_cmd{0.0F, 0.0F, 0.0F};     ///< U1x, U1y, U1z after limits [m/s²]
   Eigen::Vector4f wrench{0.0F, 0.0F, 0.0F, 0.0F};  ///< U1 [N], U2, U3, U4 [N·m] requested of the mixer
   MixerOutput mixer{};
 };
@@ -109,8 +109,7 @@ class ControlChain {
     Eigen::Vector3f accel_cmd;
     bool limited;
   };
-  PositionResult positionLoop(float t_s, const VehicleState& state, const Trajectory& trajectory,
-                              ChainStatus& status);
+  PositionResult positionLoop(float t_s, const VehicleState& state, const Trajectory& trajectory, ChainStatus& status);
   Eigen::Vector3f attitudeLoop(float t_s, const VehicleState& state, const std::array<AxisReference, 3>& ref,
                                ChainStatus& status, bool& limited);
 
@@ -121,8 +120,8 @@ class ControlChain {
   PositionResult held_position_{Eigen::Vector3f::Zero(), false};  // last position-loop result
   // Ratios of the model that every period uses, computed by configure().
   float tan_tilt_max_ = 0.5F;
-  Eigen::Vector3f drag_per_mass_{0.0F, 0.0F, 0.0F};             // c/m
-  Eigen::Vector3f gyro_coupling_{0.0F, 0.0F, 0.0F};             // (Iyy − Izz)/Ixx, (Izz − Ixx)/Iyy, (Ixx − Iyy)/Izz
+  Eigen::Vector3f drag_per_mass_{0.0F, 0.0F, 0.0F};  // c/m
+  Eigen::Vector3f gyro_coupling_{0.0F, 0.0F, 0.0F};  // (Iyy − Izz)/Ixx, (Izz − Ixx)/Iyy, (Ixx − Iyy)/Izz
   Eigen::Vector3f angular_drag_per_inertia_{0.0F, 0.0F, 0.0F};  // c/I
 };
 

@@ -12,11 +12,11 @@ inline constexpr int kRotorCount = 4;
 
 /// The '+' airframe: rotor 1 on +x, 2 on −y, 3 on −x, 4 on +y; rotors 1 and 3 turn one way, 2 and 4 the other.
 struct MixerConfig {
-  float arm_m = 0.45F;                ///< d [m]
-  float thrust_coeff = 2e-6F;         ///< b [N/(rad/s)²]
-  float drag_torque_coeff = 2.1e-7F;  ///< k [N·m/(rad/s)²]
-  float omega_min = 0.0F;             ///< [rad/s]
-  float omega_max = 1400.0F;          ///< [rad/s]
+  float arm_m = 0.45F;                                                ///< d [m]
+  float thrust_coeff = 2e-6F;                                         ///< b [N/(rad/s)²]
+  float drag_torque_coeff = 2.1e-7F;                                  ///< k [N·m/(rad/s)²]
+  float omega_min = 0.0F;                                             ///< [rad/s]
+  float omega_max = 1400.0F;                                          ///< [rad/s]
   std::array<float, kRotorCount> efficiency{1.0F, 1.0F, 1.0F, 1.0F};  ///< ρ̂ ∈ (0, 1], the controller's belief
 };
 
@@ -24,12 +24,12 @@ struct MixerConfig {
 struct MixerOutput {
   std::array<float, kRotorCount> rotor_speed_rad_s{};  ///< Ω_i [rad/s]
   std::array<float, kRotorCount> normalized{};         ///< (Ω_i − Ω_min)/(Ω_max − Ω_min) ∈ [0, 1]
-  Eigen::Vector4f achieved{0.0F, 0.0F, 0.0F, 0.0F};     ///< (U1, U2, U3, U4) the rotors produce under ρ̂
-  float roll_pitch_scale = 1.0F;  ///< share of the requested roll/pitch torque kept (1 = all)
-  float yaw_scale = 1.0F;         ///< share of the requested yaw torque kept
-  bool thrust_clipped = false;    ///< collective thrust moved to fit the rotor range
-  bool saturated = false;         ///< any of the above limited the request
-  bool invalid_input = false;     ///< the request was not finite; rotors at Ω_min
+  Eigen::Vector4f achieved{0.0F, 0.0F, 0.0F, 0.0F};    ///< (U1, U2, U3, U4) the rotors produce under ρ̂
+  float roll_pitch_scale = 1.0F;                       ///< share of the requested roll/pitch torque kept (1 = all)
+  float yaw_scale = 1.0F;                              ///< share of the requested yaw torque kept
+  bool thrust_clipped = false;                         ///< collective thrust moved to fit the rotor range
+  bool saturated = false;                              ///< any of the above limited the request
+  bool invalid_input = false;                          ///< the request was not finite; rotors at Ω_min
 };
 
 /// Solves U = M·T for the rotor thrusts T_i = ρ̂_i·b·Ω_i², then fits them into the rotor range with the
@@ -53,9 +53,9 @@ class Mixer {
   Eigen::Matrix4f allocation_ = Eigen::Matrix4f::Identity();     // T = M⁻¹·U
   Eigen::Vector4f thrust_min_ = Eigen::Vector4f::Zero();         // per-rotor T range under ρ̂
   Eigen::Vector4f thrust_max_ = Eigen::Vector4f::Zero();
-  Eigen::Vector4f inverse_gain_ = Eigen::Vector4f::Ones();  // 1/(ρ̂_i b)
+  Eigen::Vector4f inverse_gain_ = Eigen::Vector4f::Ones();   // 1/(ρ̂_i b)
   float inverse_span_ = 0.0F;                                // 1/(Ω_max − Ω_min)
-  Eigen::Vector4f request_bound_ = Eigen::Vector4f::Zero();   // largest |U1|..|U4| the rotors can produce
+  Eigen::Vector4f request_bound_ = Eigen::Vector4f::Zero();  // largest |U1|..|U4| the rotors can produce
 };
 
 }  // namespace funnelfc::control

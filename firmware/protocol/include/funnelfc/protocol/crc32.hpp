@@ -45,10 +45,9 @@ constexpr std::uint32_t crc32Update(std::uint32_t state, const std::uint8_t* byt
   const auto& t = detail::kCrcTables;
   std::size_t i = 0;
   for (; i + 8 <= size; i += 8) {
-    const std::uint32_t lo = state ^ (static_cast<std::uint32_t>(bytes[i]) |
-                                      static_cast<std::uint32_t>(bytes[i + 1]) << 8U |
-                                      static_cast<std::uint32_t>(bytes[i + 2]) << 16U |
-                                      static_cast<std::uint32_t>(bytes[i + 3]) << 24U);
+    const std::uint32_t lo =
+        state ^ (static_cast<std::uint32_t>(bytes[i]) | static_cast<std::uint32_t>(bytes[i + 1]) << 8U |
+                 static_cast<std::uint32_t>(bytes[i + 2]) << 16U | static_cast<std::uint32_t>(bytes[i + 3]) << 24U);
     state = t[7][lo & 0xFFU] ^ t[6][(lo >> 8U) & 0xFFU] ^ t[5][(lo >> 16U) & 0xFFU] ^ t[4][lo >> 24U] ^
             t[3][bytes[i + 4]] ^ t[2][bytes[i + 5]] ^ t[1][bytes[i + 6]] ^ t[0][bytes[i + 7]];
   }

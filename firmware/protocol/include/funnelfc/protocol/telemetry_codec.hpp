@@ -151,8 +151,8 @@ constexpr std::size_t writeTelemetry(const hal::TelemetrySnapshot& s, std::uint8
 
 /// What readTelemetry() found besides the fields.
 struct ReadResult {
-  std::size_t bytes = 0;       ///< telemetryBytes<Carrier>()
-  bool padding_zero = true;    ///< every padding byte was zero
+  std::size_t bytes = 0;     ///< telemetryBytes<Carrier>()
+  bool padding_zero = true;  ///< every padding byte was zero
 };
 
 /// Reads the fields of @p Carrier from @p in into @p s; the fields the block does not carry are left as they are.

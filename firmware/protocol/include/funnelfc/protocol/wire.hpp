@@ -71,10 +71,10 @@ inline constexpr std::size_t kFrameTypeCount = 4;
 
 /// What a TELEMETRY frame answers: whether the task ran a step for it (a row of telemetry.csv) or not.
 enum class AnswerKind : std::uint8_t {
-  Step = 0,      ///< the task stepped: a STEP, a DISARM (which steps with the motors stopped), the watchdog's step
-  Armed = 1,     ///< the answer to ARM: armed (or refused), no step run
-  Hello = 2,     ///< the image's boot frame, sequence 0
-  NotRun = 3,    ///< a SENSOR frame with an unknown command: the task was not touched
+  Step = 0,    ///< the task stepped: a STEP, a DISARM (which steps with the motors stopped), the watchdog's step
+  Armed = 1,   ///< the answer to ARM: armed (or refused), no step run
+  Hello = 2,   ///< the image's boot frame, sequence 0
+  NotRun = 3,  ///< a SENSOR frame with an unknown command: the task was not touched
 };
 
 /// What the host asks of the firmware in a SENSOR frame.
@@ -230,16 +230,16 @@ struct DecoderConfig {
 /// The firmware's receiver: SENSOR frames only, and only in sequence, so that a lost, repeated or late frame
 /// never reaches the control chain.
 inline constexpr DecoderConfig kFirmwareReceiver{.accept_sensor = true,
-                                                .accept_motor = false,
-                                                .accept_telemetry = false,
-                                                .accept_hello = false,
-                                                .reject_out_of_order = true};
+                                                 .accept_motor = false,
+                                                 .accept_telemetry = false,
+                                                 .accept_hello = false,
+                                                 .reject_out_of_order = true};
 /// The host's receiver: MOTOR, TELEMETRY and HELLO frames, sequence reported per frame.
 inline constexpr DecoderConfig kHostReceiver{.accept_sensor = false,
-                                            .accept_motor = true,
-                                            .accept_telemetry = true,
-                                            .accept_hello = true,
-                                            .reject_out_of_order = false};
+                                             .accept_motor = true,
+                                             .accept_telemetry = true,
+                                             .accept_hello = true,
+                                             .reject_out_of_order = false};
 
 /// What a FrameDecoder has counted since it was made. Counters wrap modulo 2³².
 ///

@@ -77,12 +77,12 @@ struct ConfigKey {
 struct ConfigCheck {
   ConfigKey key{};
   ConfigRule rule = ConfigRule::None;
-  int element = -1;              ///< the array element that fails, -1 for a scalar
-  float value = 0.0F;            ///< the offending value (float fields)
-  std::uint32_t integer = 0;     ///< the offending value (integer fields: rates, divider, timeout, enum)
-  const char* other = nullptr;   ///< AboveOther/AtMostOther/BelowOther: the other field's name (delta0)
-  float bound = 0.0F;            ///< ... and its value; Lift: m·g [N]
-  float aux = 0.0F;              ///< Lift: 4·b·Ω_max² [N]
+  int element = -1;             ///< the array element that fails, -1 for a scalar
+  float value = 0.0F;           ///< the offending value (float fields)
+  std::uint32_t integer = 0;    ///< the offending value (integer fields: rates, divider, timeout, enum)
+  const char* other = nullptr;  ///< AboveOther/AtMostOther/BelowOther: the other field's name (delta0)
+  float bound = 0.0F;           ///< ... and its value; Lift: m·g [N]
+  float aux = 0.0F;             ///< Lift: 4·b·Ω_max² [N]
 
   [[nodiscard]] constexpr bool ok() const { return rule == ConfigRule::None; }
 };

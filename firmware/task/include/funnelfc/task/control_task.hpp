@@ -37,8 +37,7 @@ class ControlTask {
       if (config_check_.key.is("controller.control_rate_hz")) {
         return TaskError::InvalidRate;
       }
-      return config_check_.key.is("controller.position_divider") ? TaskError::InvalidDivider
-                                                                 : TaskError::InvalidConfig;
+      return config_check_.key.is("controller.position_divider") ? TaskError::InvalidDivider : TaskError::InvalidConfig;
     }
     const std::uint32_t period = task::periodUs(config.rate_hz);
     config_ = config;

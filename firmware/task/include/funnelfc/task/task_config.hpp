@@ -12,10 +12,10 @@ namespace funnelfc::task {
 
 /// Plausibility limits of a sensor sample; a sample beyond them puts the task in failsafe.
 struct SensorLimits {
-  float max_position_m = 1000.0F;   ///< |x|, |y|, |z|
-  float max_speed_m_s = 50.0F;      ///< |ẋ|, |ẏ|, |ż|
-  float max_tilt_rad = 1.3F;        ///< |φ|, |θ|
-  float max_rate_rad_s = 35.0F;     ///< |φ̇|, |θ̇|, |ψ̇| (2000 °/s, a common gyro range)
+  float max_position_m = 1000.0F;      ///< |x|, |y|, |z|
+  float max_speed_m_s = 50.0F;         ///< |ẋ|, |ẏ|, |ż|
+  float max_tilt_rad = 1.3F;           ///< |φ|, |θ|
+  float max_rate_rad_s = 35.0F;        ///< |φ̇|, |θ̇|, |ψ̇| (2000 °/s, a common gyro range)
   std::uint32_t stale_timeout_us = 0;  ///< a sample at least this old is stale; 0 = one control period
 };
 
@@ -23,8 +23,8 @@ struct SensorLimits {
 struct TaskConfig {
   control::ControllerConfig controller{};
   control::Trajectory trajectory{};
-  std::uint32_t rate_hz = 1000;         ///< control rate [Hz], 1 kHz by default
-  std::uint32_t position_divider = 1;   ///< the position loop runs every N-th period (1..kMaxPositionDivider)
+  std::uint32_t rate_hz = 1000;        ///< control rate [Hz], 1 kHz by default
+  std::uint32_t position_divider = 1;  ///< the position loop runs every N-th period (1..kMaxPositionDivider)
   SensorLimits sensor_limits{};
 };
 

@@ -9,9 +9,9 @@
 
 namespace funnelfc::sim {
 
-/// 64-bit FNV-1a (over 64-bit words) of every field of @p config (controller vehicle, mixer, limits, all gains, settings, command
-/// filter, trajectory, rate, divider, sensor limits), each serialized explicitly; floats by bit pattern.
-/// Any change of any field gives another value (up to hash collisions); equal configurations give equal values
+/// 64-bit FNV-1a (over 64-bit words) of every field of @p config (controller vehicle, mixer, limits, all gains,
+/// settings, command filter, trajectory, rate, divider, sensor limits), each serialized explicitly; floats by bit
+/// pattern. Any change of any field gives another value (up to hash collisions); equal configurations give equal values
 /// on every host.
 [[nodiscard]] std::uint64_t configFingerprint(const task::TaskConfig& config);
 

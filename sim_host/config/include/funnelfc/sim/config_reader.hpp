@@ -31,7 +31,7 @@ struct Range {
   double hi = 0.0;
   bool lo_open = false;
   bool hi_open = false;
-  const char* text = "";  ///< how the interval is shown to the user
+  const char* text = "";    ///< how the interval is shown to the user
   bool any_number = false;  ///< every number passes (also inf, nan): the rule is checked elsewhere
   [[nodiscard]] bool contains(double v) const;
 };

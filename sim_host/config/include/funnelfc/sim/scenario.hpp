@@ -27,10 +27,10 @@ struct Scenario {
   VehicleConfig vehicle;  ///< the vehicle file named by the scenario
   double duration_s = 10.0;
   int plant_substeps = 4;
-  task::TaskConfig task{};   ///< the vehicle's configuration with the scenario's overrides and trajectory
-  PlantParams plant{};       ///< the true plant
+  task::TaskConfig task{};  ///< the vehicle's configuration with the scenario's overrides and trajectory
+  PlantParams plant{};      ///< the true plant
   PlantState initial{};
-  EfficiencySchedule faults; ///< true rotor efficiency over time
+  EfficiencySchedule faults;  ///< true rotor efficiency over time
   DisturbanceProfile disturbances;
   /// First time a fault or disturbance starts [s]; negative when there is none.
   [[nodiscard]] double onsetS() const;

@@ -32,14 +32,14 @@ using ground::CommandLimits;
 using ground::CommandValidator;
 
 struct PublisherConfig {
-  std::uint32_t domain_id = 0;              ///< 0..kMaxDomainId
-  std::string ns{kDefaultNamespace};        ///< vehicle namespace: topics rt/<ns>/...
-  std::filesystem::path profile_file{};     ///< Fast DDS XML profiles; empty: the coded QoS
-  std::uint32_t telemetry_decimation = 1;   ///< publish every N-th snapshot, 1..1000
-  CommandLimits limits{};                   ///< bounds of SET_SETPOINT
-  std::uint32_t status_period_ms = 100;     ///< status heartbeat [ms] (10 Hz), besides every change
-  std::uint32_t idle_sleep_us = 100;        ///< publisher thread's sleep when it has nothing to do [µs]
-  bool start_thread = true;                 ///< false: no draining until start() (tests, benchmarks)
+  std::uint32_t domain_id = 0;             ///< 0..kMaxDomainId
+  std::string ns{kDefaultNamespace};       ///< vehicle namespace: topics rt/<ns>/...
+  std::filesystem::path profile_file{};    ///< Fast DDS XML profiles; empty: the coded QoS
+  std::uint32_t telemetry_decimation = 1;  ///< publish every N-th snapshot, 1..1000
+  CommandLimits limits{};                  ///< bounds of SET_SETPOINT
+  std::uint32_t status_period_ms = 100;    ///< status heartbeat [ms] (10 Hz), besides every change
+  std::uint32_t idle_sleep_us = 100;       ///< publisher thread's sleep when it has nothing to do [µs]
+  bool start_thread = true;                ///< false: no draining until start() (tests, benchmarks)
 };
 
 class DdsPublisher {
@@ -88,7 +88,6 @@ class DdsPublisher {
   /// status, as a rejection by the rules is.
   void reportNotApplied(std::uint32_t sequence, std::string reason);
 
-
   /// Starts the publisher thread when the config said start_thread = false; no effect otherwise.
   void start();
   /// Publishes what is queued and a final status, stops the publisher thread, deletes every DDS entity and the
@@ -100,7 +99,7 @@ class DdsPublisher {
   [[nodiscard]] std::uint32_t commandsAccepted() const;
   [[nodiscard]] std::uint32_t commandsRejected() const;
   [[nodiscard]] std::string lastRejectionReason() const;
-  [[nodiscard]] std::uint32_t statusPublished() const;     ///< status samples written
+  [[nodiscard]] std::uint32_t statusPublished() const;  ///< status samples written
   /// Readers matched on telemetry / status, writers matched on command.
   [[nodiscard]] int telemetryReaders() const;
   [[nodiscard]] int statusReaders() const;

@@ -17,10 +17,10 @@ namespace funnelfc::dds {
 struct GroundConfig {
   std::uint32_t domain_id = 0;
   std::string ns{kDefaultNamespace};
-  std::filesystem::path profile_file{};          ///< Fast DDS XML profiles; empty: the coded QoS
-  bool telemetry = true;                         ///< subscribe to rt/<ns>/telemetry
-  bool status = true;                            ///< subscribe to rt/<ns>/status
-  bool commands = false;                         ///< create a writer on rt/<ns>/command
+  std::filesystem::path profile_file{};                  ///< Fast DDS XML profiles; empty: the coded QoS
+  bool telemetry = true;                                 ///< subscribe to rt/<ns>/telemetry
+  bool status = true;                                    ///< subscribe to rt/<ns>/status
+  bool commands = false;                                 ///< create a writer on rt/<ns>/command
   std::int32_t telemetry_depth = kTelemetryReaderDepth;  ///< reader history (coded QoS only)
 };
 

@@ -31,7 +31,10 @@ class RunLink final : public sim::RunObserver, public sim::CommandSource {
   explicit RunLink(const RunLinkOptions& options);
 
   /// Makes this link the observer and command source of @p options.
-  void attach(sim::RunOptions& options) { options.observer = this; options.commands = this; }
+  void attach(sim::RunOptions& options) {
+    options.observer = this;
+    options.commands = this;
+  }
   /// Waits up to wait_reader_s for a telemetry reader to match.
   void waitForReader();
   /// Publishes what is queued and a final status, and closes the DDS entities (DdsPublisher::shutdown()).

@@ -47,8 +47,8 @@ inline constexpr std::int32_t kTelemetryWriterDepth = 32;
 inline constexpr std::int32_t kTelemetryReaderDepth = 4096;
 inline constexpr std::int32_t kCommandDepth = 16;
 /// Participant transports: shared memory (one host) with these sizes, and UDPv4 (across hosts).
-inline constexpr std::uint32_t kShmSegmentBytes = 4U << 20U;   ///< 4 MiB: ~0.8 s of 8 kHz telemetry buffers
-inline constexpr std::uint32_t kShmPortQueueMessages = 4096;   ///< 0.5 s of 8 kHz telemetry
+inline constexpr std::uint32_t kShmSegmentBytes = 4U << 20U;  ///< 4 MiB: ~0.8 s of 8 kHz telemetry buffers
+inline constexpr std::uint32_t kShmPortQueueMessages = 4096;  ///< 0.5 s of 8 kHz telemetry
 
 /// "rt/<ns>/telemetry" and so on.
 [[nodiscard]] std::string telemetryTopic(std::string_view ns);

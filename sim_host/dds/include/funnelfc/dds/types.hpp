@@ -46,12 +46,12 @@ struct StatusSample {
 
 /// One rt/<ns>/telemetry sample as a ground tool reads it.
 struct TelemetrySample {
-  hal::TelemetrySnapshot snapshot{};   ///< loop statistics are not on this topic (they are on status): zero
-  sim::PlantTruth truth{};             ///< the plant's truth of the period, as far as the topic carries it
-  std::uint64_t sample_sequence = 0;   ///< publisher's count of offered snapshots; gaps are losses
-  std::uint16_t decimation = 1;        ///< sample_sequence advances by this much between published samples
-  std::uint64_t enqueue_time_ns = 0;   ///< CLOCK_MONOTONIC of the publishing host at publish() [ns]
-  std::uint64_t receive_time_ns = 0;   ///< CLOCK_MONOTONIC of the reading host when taken [ns]
+  hal::TelemetrySnapshot snapshot{};  ///< loop statistics are not on this topic (they are on status): zero
+  sim::PlantTruth truth{};            ///< the plant's truth of the period, as far as the topic carries it
+  std::uint64_t sample_sequence = 0;  ///< publisher's count of offered snapshots; gaps are losses
+  std::uint16_t decimation = 1;       ///< sample_sequence advances by this much between published samples
+  std::uint64_t enqueue_time_ns = 0;  ///< CLOCK_MONOTONIC of the publishing host at publish() [ns]
+  std::uint64_t receive_time_ns = 0;  ///< CLOCK_MONOTONIC of the reading host when taken [ns]
 };
 
 /// CLOCK_MONOTONIC [ns]; what the publisher stamps into each telemetry sample.

@@ -33,9 +33,9 @@ inline constexpr std::uint32_t kCommandKindCount = 6;
 
 /// A command as it arrived from the wire: nothing in it is trusted yet.
 struct CommandRequest {
-  std::uint32_t sequence = 0;  ///< must exceed the last accepted one
-  std::uint32_t kind = 0;      ///< raw enumeration value, may be out of range
-  std::string scenario_path;   ///< SET_SCENARIO
+  std::uint32_t sequence = 0;         ///< must exceed the last accepted one
+  std::uint32_t kind = 0;             ///< raw enumeration value, may be out of range
+  std::string scenario_path;          ///< SET_SCENARIO
   std::array<float, 3> position_m{};  ///< SET_SETPOINT: x, y, z [m]
   float yaw_rad = 0.0F;               ///< SET_SETPOINT [rad]
 };
@@ -45,8 +45,8 @@ struct CommandRequest {
 struct Command {
   std::uint32_t sequence = 0;
   CommandKind kind = CommandKind::Disarm;
-  std::array<float, 3> position_m{};  ///< SET_SETPOINT: x, y, z [m], within CommandLimits
-  float yaw_rad = 0.0F;               ///< SET_SETPOINT [rad], within CommandLimits
+  std::array<float, 3> position_m{};                            ///< SET_SETPOINT: x, y, z [m], within CommandLimits
+  float yaw_rad = 0.0F;                                         ///< SET_SETPOINT [rad], within CommandLimits
   std::array<char, kMaxScenarioPathChars + 1> scenario_path{};  ///< SET_SCENARIO: NUL-terminated, an existing file
 
   [[nodiscard]] std::string_view scenarioPath() const { return {scenario_path.data()}; }
@@ -65,9 +65,9 @@ struct ControlState {
 struct StatusReport {
   std::uint64_t timestamp_us = 0;  ///< task clock [µs]
   hal::TaskMode mode = hal::TaskMode::Disarmed;
-  bool running = false;            ///< START applied, not yet STOP or DISARM
+  bool running = false;  ///< START applied, not yet STOP or DISARM
   hal::FailsafeReason failsafe_reason = hal::FailsafeReason::None;
-  std::uint32_t fault_flags = 0;   ///< kFault* bits
+  std::uint32_t fault_flags = 0;  ///< kFault* bits
   std::uint32_t funnel_events = 0;
   std::uint32_t saturated_steps = 0;
   std::uint32_t telemetry_drops = 0;  ///< snapshots the task's sink refused

@@ -71,9 +71,9 @@ class Mission {
   control::Trajectory mission_;    // the scenario's reference, with the mission clock from 0
   control::Trajectory reference_;  // what the task follows
   bool running_ = true;
-  float paused_at_s_ = 0.0F;       // controller time at which the mission's clock stopped
-  float mission_delay_s_ = 0.0F;   // the task follows delayed(mission_, this) while the mission runs
-  bool moving_ = false;            // a commanded move is under way
+  float paused_at_s_ = 0.0F;      // controller time at which the mission's clock stopped
+  float mission_delay_s_ = 0.0F;  // the task follows delayed(mission_, this) while the mission runs
+  bool moving_ = false;           // a commanded move is under way
   float move_end_s_ = 0.0F;
   control::Trajectory after_move_{};
 };

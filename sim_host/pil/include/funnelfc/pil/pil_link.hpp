@@ -19,6 +19,7 @@
 ///
 /// The exchange path allocates nothing after start-up (fixed buffers; only a failure builds its message).
 
+#include <sys/types.h>
 #include <array>
 #include <chrono>
 #include <cstdint>
@@ -26,19 +27,18 @@
 #include <filesystem>
 #include <span>
 #include <string>
-#include <sys/types.h>
 
 #include "funnelfc/protocol/wire.hpp"
 
 namespace funnelfc::pil {
 
 struct PilOptions {
-  std::filesystem::path image;                 ///< the -pil .elf
-  std::string qemu = "qemu-system-arm";        ///< found on PATH
+  std::filesystem::path image;           ///< the -pil .elf
+  std::string qemu = "qemu-system-arm";  ///< found on PATH
   std::string machine = "netduinoplus2";
-  std::filesystem::path capture_to_firmware;   ///< if set: every byte sent is also written here (raw)
-  std::filesystem::path capture_from_firmware; ///< if set: every byte received is also written here (raw)
-  std::chrono::milliseconds timeout{5000};     ///< per exchange and for start-up
+  std::filesystem::path capture_to_firmware;    ///< if set: every byte sent is also written here (raw)
+  std::filesystem::path capture_from_firmware;  ///< if set: every byte received is also written here (raw)
+  std::chrono::milliseconds timeout{5000};      ///< per exchange and for start-up
   /// Keep QEMU's threads (vCPU, main loop) on one CPU, the one it starts on. Every UART byte passes between them;
   /// on one CPU a hand-over needs no cross-CPU wake-up, which makes an exchange faster (see RoundTripPerExchange).
   bool qemu_on_one_cpu = true;
@@ -103,13 +103,13 @@ class PilLink {
 
   PilOptions options_;
   pid_t pid_ = -1;
-  int exit_status_ = -1;      // waitpid status once QEMU has exited
-  int socket_ = -1;           // the connected serial port
-  int stderr_pipe_ = -1;      // QEMU's stderr and stdout (read end)
-  std::filesystem::path dir_;  // temp dir of the socket
-  std::string qemu_output_;    // what QEMU printed (bounded)
-  std::string startup_text_;   // what the image sent before its hello (bounded)
-  bool started_ = false;       // the hello has arrived
+  int exit_status_ = -1;          // waitpid status once QEMU has exited
+  int socket_ = -1;               // the connected serial port
+  int stderr_pipe_ = -1;          // QEMU's stderr and stdout (read end)
+  std::filesystem::path dir_;     // temp dir of the socket
+  std::string qemu_output_;       // what QEMU printed (bounded)
+  std::string startup_text_;      // what the image sent before its hello (bounded)
+  bool started_ = false;          // the hello has arrived
   protocol::HelloFrame hello_{};  // the image's HELLO frame
   std::FILE* capture_to_ = nullptr;
   std::FILE* capture_from_ = nullptr;

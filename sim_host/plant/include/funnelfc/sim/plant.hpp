@@ -17,16 +17,16 @@ using DisturbanceVector = Eigen::Matrix<double, 6, 1>;
 /// True physical parameters of the simulated vehicle.
 struct PlantParams {
   double mass_kg = 0.8;
-  double gravity = 9.81;                                  ///< [m/s²]
-  Eigen::Vector3d inertia{0.082, 0.082, 0.149};           ///< Ixx, Iyy, Izz [kg·m²]
-  double arm_m = 0.45;                                    ///< d [m]
-  double thrust_coeff = 2e-6;                             ///< b [N/(rad/s)²]
-  double drag_torque_coeff = 2.1e-7;                      ///< k [N·m/(rad/s)²]
-  Eigen::Vector3d linear_drag{0.01, 0.01, 0.01};          ///< c_x, c_y, c_z [N·s/m]
-  Eigen::Vector3d angular_drag{0.01, 0.01, 0.01};         ///< c_φ, c_θ, c_ψ [N·m·s/rad]
-  double omega_min = 0.0;                                 ///< rotor speed range [rad/s]
+  double gravity = 9.81;                           ///< [m/s²]
+  Eigen::Vector3d inertia{0.082, 0.082, 0.149};    ///< Ixx, Iyy, Izz [kg·m²]
+  double arm_m = 0.45;                             ///< d [m]
+  double thrust_coeff = 2e-6;                      ///< b [N/(rad/s)²]
+  double drag_torque_coeff = 2.1e-7;               ///< k [N·m/(rad/s)²]
+  Eigen::Vector3d linear_drag{0.01, 0.01, 0.01};   ///< c_x, c_y, c_z [N·s/m]
+  Eigen::Vector3d angular_drag{0.01, 0.01, 0.01};  ///< c_φ, c_θ, c_ψ [N·m·s/rad]
+  double omega_min = 0.0;                          ///< rotor speed range [rad/s]
   double omega_max = 1400.0;
-  double motor_time_constant_s = 0.0;                     ///< first-order rotor lag; 0 = none
+  double motor_time_constant_s = 0.0;  ///< first-order rotor lag; 0 = none
 };
 
 /// Plant state: position, velocity, Euler angles, Euler-angle rates, rotor speeds.
@@ -40,7 +40,7 @@ struct PlantState {
 
 /// Rotor thrusts and the body wrench they produce.
 struct RotorWrench {
-  RotorArray thrust_n{};      ///< T_i = ρ_i·b·Ω_i² [N]
+  RotorArray thrust_n{};                       ///< T_i = ρ_i·b·Ω_i² [N]
   Eigen::Vector4d wrench{0.0, 0.0, 0.0, 0.0};  ///< U1 [N], U2, U3, U4 [N·m]
 };
 

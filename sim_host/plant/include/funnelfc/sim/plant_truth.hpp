@@ -29,15 +29,13 @@ static_assert(std::is_trivially_copyable_v<PlantTruth>);
 
 /// Visits every field of @p s in schema order.
 template <class V, class S>
-  requires std::same_as<std::remove_const_t<S>, PlantTruth>
-constexpr void visitPlantTruth(V&& v, S& s) {
-  FUNNELFC_PLANT_TRUTH_FIELDS(FUNNELFC_TELEMETRY_VISIT_FIELD)
-}
+requires std::same_as<std::remove_const_t<S>, PlantTruth>
+constexpr void visitPlantTruth(V&& v, S& s) { FUNNELFC_PLANT_TRUTH_FIELDS(FUNNELFC_TELEMETRY_VISIT_FIELD) }
 
 /// Visits a run row — the task's snapshot @p snapshot and the plant's truth @p truth of the same period — in the
 /// order of telemetry.csv: the snapshot's control fields, the truth, the snapshot's counters.
 template <class V, hal::telemetry::Snapshot S, class T>
-  requires std::same_as<std::remove_const_t<T>, PlantTruth>
+requires std::same_as<std::remove_const_t<T>, PlantTruth>
 constexpr void visitRunRow(V&& v, S& snapshot, T& truth) {
   hal::telemetry::visitTelemetryControl(v, snapshot);
   visitPlantTruth(v, truth);

@@ -64,7 +64,7 @@ namespace funnelfc::sim {
 inline constexpr std::array<char, 8> kFlightLogMagic = {'F', 'F', 'C', 'L', 'O', 'G', '0', '1'};
 inline constexpr std::array<char, 8> kFlightLogTrailerTag = {'F', 'F', 'C', 'E', 'N', 'D', '0', '1'};
 inline constexpr std::uint32_t kFlightLogVersion = 1;
-inline constexpr std::size_t kRecordBytes = 112;   ///< one record, its CRC included
+inline constexpr std::size_t kRecordBytes = 112;  ///< one record, its CRC included
 inline constexpr std::size_t kTrailerBytes = 28;
 inline constexpr std::size_t kMaxTextBytes = 1024;  ///< longest scenario or switching name
 /// Logs larger than this are refused before they are read into memory (an 80 s run at 8 kHz is ~70 MB).
@@ -72,12 +72,12 @@ inline constexpr std::uintmax_t kMaxFlightLogBytes = std::uintmax_t{1} << 31U;
 
 /// What a log says about the run it comes from.
 struct FlightLogHeader {
-  std::string scenario;                 ///< Scenario::name
-  std::uint32_t rate_hz = 0;            ///< control rate [Hz]
+  std::string scenario;       ///< Scenario::name
+  std::uint32_t rate_hz = 0;  ///< control rate [Hz]
   std::uint32_t position_divider = 0;
-  std::string switching;                ///< switchingName() of the configuration used
-  std::uint64_t config_fingerprint = 0; ///< configFingerprint() of the configuration used
-  hal::SensorSnapshot arming_sample{};  ///< the sample arm() read
+  std::string switching;                 ///< switchingName() of the configuration used
+  std::uint64_t config_fingerprint = 0;  ///< configFingerprint() of the configuration used
+  hal::SensorSnapshot arming_sample{};   ///< the sample arm() read
   /// clock().nowNs() / 1000 as arm() itself read it [µs]: the origin of the controller time time_s. A clock
   /// reading taken before or after arm() differs from it on a real-time board, and the replay then differs.
   std::uint64_t arming_time_us = 0;
@@ -87,13 +87,13 @@ struct FlightLogHeader {
 struct FlightLogRecord {
   std::uint64_t timestamp_us = 0;  ///< TelemetrySnapshot::timestamp_us [µs]
   std::uint32_t step = 0;
-  float time_s = 0.0F;             ///< TelemetrySnapshot::time_s: controller time since arming [s]
+  float time_s = 0.0F;  ///< TelemetrySnapshot::time_s: controller time since arming [s]
   hal::TaskMode mode = hal::TaskMode::Disarmed;
   hal::FailsafeReason failsafe_reason = hal::FailsafeReason::None;
   /// The sample used: timestamp_us is TelemetrySnapshot::sample_timestamp_us. In a period that entered
   /// failsafe the task did not use its sample, and this is still the previous period's.
   hal::SensorSnapshot sample{};
-  hal::MotorCommand motors{};      ///< the command written this period
+  hal::MotorCommand motors{};  ///< the command written this period
 };
 
 /// A whole log in memory.
@@ -109,8 +109,8 @@ struct FlightLog {
 [[nodiscard]] bool sameBits(const FlightLogRecord& a, const FlightLogRecord& b);
 [[nodiscard]] bool sameBits(const FlightLogHeader& a, const FlightLogHeader& b);
 
-/// 64-bit FNV-1a (over 64-bit words) of the records' serialized bytes (as in the file, CRCs excluded): two runs that commanded the
-/// same motors from the same samples give the same value.
+/// 64-bit FNV-1a (over 64-bit words) of the records' serialized bytes (as in the file, CRCs excluded): two runs that
+/// commanded the same motors from the same samples give the same value.
 [[nodiscard]] std::uint64_t hashRecords(std::span<const FlightLogRecord> records);
 
 /// CRC-32 (IEEE 802.3, as zlib's crc32) of @p bytes.

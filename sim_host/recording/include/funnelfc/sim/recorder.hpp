@@ -29,8 +29,9 @@ struct RecordRow {
 [[nodiscard]] std::string csvHeader();
 /// Writes @p value with 8 significant digits and no trailing zeros, fixed for 1e-5 ≤ |v| < 1e8 (0.00125, 1400)
 /// and scientific otherwise (1.25e-7); 0, nan, inf, -inf as such. Returns the end; @p out must have 24 bytes
-/// of room, which may be scribbled past the end. The relative rounding error is at most 5e-8, float's own precision; an exact round trip of every float
-/// would need 9 digits, so bit-exact comparisons use the binary snapshots, not the CSV text.
+/// of room, which may be scribbled past the end. The relative rounding error is at most 5e-8, float's own precision; an
+/// exact round trip of every float would need 9 digits, so bit-exact comparisons use the binary snapshots, not the CSV
+/// text.
 char* formatFloat(char* out, float value);
 inline constexpr std::size_t kMaxCsvRowChars = 2048;
 

@@ -15,16 +15,15 @@ namespace funnelfc::sim {
 
 /// The one-line reason why @p header does not belong to @p scenario_name run with @p config (scenario name,
 /// rate, divider, switching, then the fingerprint, the first that differs); nullopt when it does.
-[[nodiscard]] std::optional<std::string> headerMismatch(const FlightLogHeader& header,
-                                                        const std::string& scenario_name,
+[[nodiscard]] std::optional<std::string> headerMismatch(const FlightLogHeader& header, const std::string& scenario_name,
                                                         const task::TaskConfig& config);
 
 /// The first difference found by a replay.
 struct ReplayMismatch {
-  std::size_t step = 0;        ///< record index (0 = first step after arming)
+  std::size_t step = 0;  ///< record index (0 = first step after arming)
   std::uint64_t timestamp_us = 0;
-  std::string field;           ///< "mode", "failsafe_reason", "motors.rotor_speed_rad_s[2]", "arm", ...
-  std::string recorded;        ///< value as in the log, hex and decimal
+  std::string field;     ///< "mode", "failsafe_reason", "motors.rotor_speed_rad_s[2]", "arm", ...
+  std::string recorded;  ///< value as in the log, hex and decimal
   std::string replayed;
 };
 

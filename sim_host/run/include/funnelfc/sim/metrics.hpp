@@ -22,8 +22,8 @@ struct ChannelMetrics {
 };
 
 /// Names of the control outputs whose chattering index is reported.
-inline constexpr std::array<const char*, 7> kOutputNames = {"u1x", "u1y", "u1z", "thrust", "torque_roll",
-                                                            "torque_pitch", "torque_yaw"};
+inline constexpr std::array<const char*, 7> kOutputNames = {"u1x",         "u1y",          "u1z",       "thrust",
+                                                            "torque_roll", "torque_pitch", "torque_yaw"};
 
 /// p50, p99 and max of a distribution [µs].
 struct Percentiles {
@@ -37,7 +37,7 @@ struct RealtimeReport {
   std::string late_policy;
   bool sched_fifo = false;
   bool memory_locked = false;
-  std::vector<std::string> notes;   ///< what was used or skipped, one line each
+  std::vector<std::string> notes;     ///< what was used or skipped, one line each
   std::uint64_t skipped_periods = 0;  ///< ticks the pacer dropped (late policy)
   Percentiles wake_latency_us;        ///< wake-up time − absolute deadline
   Percentiles period_jitter_us;       ///< |start-to-start interval of control steps − period|
@@ -45,21 +45,21 @@ struct RealtimeReport {
 
 /// What a processor-in-the-loop run measured of its link to the image.
 struct PilReport {
-  std::string image;                   ///< the -pil .elf
-  std::string machine;                 ///< QEMU machine
-  std::uint64_t exchanges = 0;         ///< SENSOR frames answered (ARM included)
-  Percentiles exchange_us;             ///< SENSOR sent → MOTOR and TELEMETRY received, wall time
-  std::uint64_t host_frames_ok = 0;    ///< frames from the image the host decoder delivered
+  std::string image;                 ///< the -pil .elf
+  std::string machine;               ///< QEMU machine
+  std::uint64_t exchanges = 0;       ///< SENSOR frames answered (ARM included)
+  Percentiles exchange_us;           ///< SENSOR sent → MOTOR and TELEMETRY received, wall time
+  std::uint64_t host_frames_ok = 0;  ///< frames from the image the host decoder delivered
   std::uint64_t host_frames_rejected = 0;
   std::uint64_t host_bytes_discarded = 0;
-  std::uint32_t firmware_frames_ok = 0;        ///< the image's receiver, from its last MOTOR frame
+  std::uint32_t firmware_frames_ok = 0;  ///< the image's receiver, from its last MOTOR frame
   std::uint32_t firmware_frames_rejected = 0;
   std::uint32_t firmware_bytes_discarded = 0;
   /// Longest task step as the image timed it (TELEMETRY exec_last_ns, its cycle timer). Under QEMU without
   /// -icount that timer follows the host's clock: emulation time, not the M4's.
   std::uint32_t target_exec_max_ns = 0;
-  std::string capture_to_firmware;     ///< raw UART bytes, host → image (empty: not recorded)
-  std::string capture_from_firmware;   ///< raw UART bytes, image → host (funnel-pil-decode reads it)
+  std::string capture_to_firmware;    ///< raw UART bytes, host → image (empty: not recorded)
+  std::string capture_from_firmware;  ///< raw UART bytes, image → host (funnel-pil-decode reads it)
 };
 
 struct RunMetrics {

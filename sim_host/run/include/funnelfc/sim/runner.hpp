@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
-#include <string>
 #include <stdexcept>
+#include <string>
 
 #include "funnelfc/control/switching.hpp"
 #include "funnelfc/sim/metrics.hpp"
@@ -23,17 +23,17 @@ class RunError : public std::runtime_error {
 };
 
 struct RunOptions {
-  bool realtime = false;                           ///< pace by CLOCK_MONOTONIC instead of lockstep time
+  bool realtime = false;                                  ///< pace by CLOCK_MONOTONIC instead of lockstep time
   task::LatePolicy late_policy = task::LatePolicy::Skip;  ///< real time: what to do with late ticks
-  std::optional<std::uint32_t> rate_hz;            ///< override the control rate
-  std::optional<std::uint32_t> position_divider;   ///< override the position-loop divider
-  std::optional<double> duration_s;                ///< override the scenario's duration
-  bool faults = true;                              ///< apply the scenario's rotor faults
-  bool disturbances = true;                        ///< apply the scenario's disturbances
-  std::optional<control::Switching> switching;     ///< override the configured switching function
-  std::filesystem::path out_dir;                   ///< run folder: metrics.json, flight_log.bin, telemetry.csv
-  bool write_csv = true;                           ///< record telemetry.csv (needs out_dir)
-  bool write_flight_log = true;                    ///< record flight_log.bin for funnel-replay (needs out_dir)
+  std::optional<std::uint32_t> rate_hz;                   ///< override the control rate
+  std::optional<std::uint32_t> position_divider;          ///< override the position-loop divider
+  std::optional<double> duration_s;                       ///< override the scenario's duration
+  bool faults = true;                                     ///< apply the scenario's rotor faults
+  bool disturbances = true;                               ///< apply the scenario's disturbances
+  std::optional<control::Switching> switching;            ///< override the configured switching function
+  std::filesystem::path out_dir;                          ///< run folder: metrics.json, flight_log.bin, telemetry.csv
+  bool write_csv = true;                                  ///< record telemetry.csv (needs out_dir)
+  bool write_flight_log = true;                           ///< record flight_log.bin for funnel-replay (needs out_dir)
   /// Also publishes every period's telemetry and the vehicle's status (sim_host/dds plugs in here); not owned.
   RunObserver* observer = nullptr;
   /// Ground commands carried out before each control step (sim_host/dds); not owned.
@@ -43,7 +43,7 @@ struct RunOptions {
   bool await_arm = false;
   /// Flies the task there instead of on the host (sim_host/pil: a firmware image under QEMU); not owned.
   RemoteTask* remote_task = nullptr;
-  double await_timeout_s = 0.0;                    ///< give up waiting for ARM after this [s]; 0: wait for ever
+  double await_timeout_s = 0.0;  ///< give up waiting for ARM after this [s]; 0: wait for ever
   std::function<void(double sim_s, double total_s)> progress;  ///< called about once a second of wall time
 };
 

@@ -4,8 +4,8 @@
 /// as the lockstep board.
 
 #include <cerrno>
-#include <ctime>
 #include <cstdint>
+#include <ctime>
 
 #include "funnelfc/hal/concepts.hpp"
 #include "funnelfc/hal/host/lockstep_board.hpp"

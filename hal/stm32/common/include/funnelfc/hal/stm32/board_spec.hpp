@@ -53,7 +53,7 @@ struct UartInstance {
 
 /// Prescaler and reload register values of a timer: the update rate is clock / ((psc + 1)(arr + 1)).
 struct Timebase {
-  bool found = false;       ///< an exact pair that fits the timer exists
+  bool found = false;           ///< an exact pair that fits the timer exists
   std::uint32_t prescaler = 0;  ///< PSC
   std::uint32_t reload = 0;     ///< ARR
 };
@@ -89,9 +89,9 @@ struct ControlTimerSpec {
 
 /// The HAL clock: SysTick on the core clock, extended to 64 bits by its own interrupt.
 struct SysTickSpec {
-  std::uint32_t core_hz = 0;  ///< SysTick input (processor clock) [Hz]
+  std::uint32_t core_hz = 0;     ///< SysTick input (processor clock) [Hz]
   std::uint32_t tick_hz = 1000;  ///< wrap rate [Hz]; one wrap is a whole number of ns
-  std::uint8_t priority = 0;  ///< above the control interrupt, so a step never misses a wrap
+  std::uint8_t priority = 0;     ///< above the control interrupt, so a step never misses a wrap
   [[nodiscard]] constexpr std::uint32_t reload() const { return core_hz / tick_hz - 1U; }
   [[nodiscard]] constexpr bool feasible() const {
     return tick_hz != 0 && core_hz % tick_hz == 0 && 1'000'000'000U % tick_hz == 0 &&
@@ -105,7 +105,7 @@ struct MotorChannel {
   std::uint32_t timer_clock_hz = 0;  ///< the timer's kernel clock [Hz]
   std::uint8_t channel = 1;          ///< 1..4
   Pin pin{};
-  std::uint8_t alternate = 0;        ///< GPIO alternate function number
+  std::uint8_t alternate = 0;  ///< GPIO alternate function number
 };
 
 /// Pulse timing of the motor protocol (standard PWM: a 1000..2000 µs pulse in a 400 Hz frame).
@@ -201,8 +201,8 @@ struct UartSpec {
 /// Every pin the board claims: the motors, the UART and @p extra (LEDs, reserved pins).
 template <std::size_t N>
 [[nodiscard]] constexpr std::array<Pin, hal::kMotorCount + 2 + N> claimedPins(const MotorOutputSpec& motors,
-                                                                            const UartSpec& uart,
-                                                                            const std::array<Pin, N>& extra) {
+                                                                              const UartSpec& uart,
+                                                                              const std::array<Pin, N>& extra) {
   std::array<Pin, hal::kMotorCount + 2 + N> pins{};
   std::size_t k = 0;
   for (const MotorChannel& m : motors.channels) {
@@ -249,56 +249,58 @@ struct PinUsedTwice {
 };
 template <bool kOk, std::uint64_t kTimerClockHz, std::uint64_t kRateHz, unsigned kTimerWidthBits>
 struct ControlRateReachable {
-  static_assert(kOk, "loop rate not reachable: ControlRateReachable<ok, timer clock [Hz], rate [Hz], timer bits> above");
+  static_assert(kOk,
+                "loop rate not reachable: ControlRateReachable<ok, timer clock [Hz], rate [Hz], timer bits> above");
   static constexpr bool ok = kOk;
 };
 
 }  // namespace funnelfc::hal::stm32
 
 /// Compile-time validation of board manifest `funnelfc::board::<board>`: put it after the manifest's namespace.
-/// The manifest provides kClockTree (its family's clockTreeValid and coreClockHz are found by ADL), kControlTimer, kSysTick, kMotors, kTelemetryUart, kCycleTimer, kPins, kUartTxBytes and
-/// kTelemetryDepth. Each failure names the board and the problem.
-#define FUNNELFC_CHECK_BOARD(name)                                                                              \
-  static_assert(::funnelfc::hal::stm32::ControlRateReachable<                                                    \
-                    ::funnelfc::board::name::kControlTimer.timebase().found,                                    \
-                    ::funnelfc::board::name::kControlTimer.clock_hz,                                            \
-                    ::funnelfc::board::name::kControlTimer.rate_hz,                                             \
-                    ::funnelfc::board::name::kControlTimer.timer.width_bits>::ok,                               \
-                "board " #name                                                                                  \
-                ": control rate not reachable exactly: no prescaler/reload pair of the control timer divides "   \
-                "its clock into the loop rate without remainder (or the reload does not fit the timer width)");  \
-  static_assert(clockTreeValid(::funnelfc::board::name::kClockTree),                                            \
+/// The manifest provides kClockTree (its family's clockTreeValid and coreClockHz are found by ADL), kControlTimer,
+/// kSysTick, kMotors, kTelemetryUart, kCycleTimer, kPins, kUartTxBytes and kTelemetryDepth. Each failure names the
+/// board and the problem.
+#define FUNNELFC_CHECK_BOARD(name)                                                                                   \
+  static_assert(                                                                                                     \
+      ::funnelfc::hal::stm32::ControlRateReachable<::funnelfc::board::name::kControlTimer.timebase().found,          \
+                                                   ::funnelfc::board::name::kControlTimer.clock_hz,                  \
+                                                   ::funnelfc::board::name::kControlTimer.rate_hz,                   \
+                                                   ::funnelfc::board::name::kControlTimer.timer.width_bits>::ok,     \
+      "board " #name                                                                                                 \
+      ": control rate not reachable exactly: no prescaler/reload pair of the control timer divides "                 \
+      "its clock into the loop rate without remainder (or the reload does not fit the timer width)");                \
+  static_assert(clockTreeValid(::funnelfc::board::name::kClockTree),                                                 \
                 "board " #name ": clock tree outside the MCU's limits (PLL ranges, bus clocks, flash wait states)"); \
-  static_assert(::funnelfc::board::name::kSysTick.core_hz == coreClockHz(::funnelfc::board::name::kClockTree),   \
-                "board " #name ": SysTick core clock differs from the clock tree's core clock");               \
-  static_assert(::funnelfc::board::name::kSysTick.feasible(),                                                   \
-                "board " #name                                                                                  \
-                ": SysTick clock infeasible: core clock / tick rate must be whole, fit 24 bits, and one tick "   \
-                "must be a whole number of ns");                                                                 \
-  static_assert(::funnelfc::board::name::kMotors.timingFeasible(),                                              \
-                "board " #name                                                                                  \
-                ": motor PWM timing infeasible: a motor timer cannot reach the PWM tick exactly, the frame "     \
-                "does not fit its counter, or the pulse range does not fit the frame with enough steps");        \
-  static_assert(::funnelfc::board::name::kMotors.channelsDistinct(),                                            \
-                "board " #name ": two motors on the same timer channel");                                       \
-  static_assert(!::funnelfc::board::name::kMotors.uses(::funnelfc::board::name::kControlTimer.timer),          \
-                "board " #name ": the control timer also drives a motor");                                      \
-  static_assert(!::funnelfc::board::name::kMotors.uses(::funnelfc::board::name::kCycleTimer) &&                \
-                    !(::funnelfc::board::name::kCycleTimer == ::funnelfc::board::name::kControlTimer.timer),   \
-                "board " #name ": the cycle timer is shared with the control timer or a motor");                \
-  static_assert(::funnelfc::board::name::kCycleTimer.width_bits == 32,                                          \
-                "board " #name ": the cycle timer must be a 32-bit timer");                                     \
-  static_assert(::funnelfc::board::name::kTelemetryUart.baudFeasible(),                                         \
-                "board " #name ": UART baud rate not reachable within 2 % from its kernel clock");              \
-  static_assert(::funnelfc::hal::stm32::pinsValid(::funnelfc::board::name::kPins),                              \
-                "board " #name ": a pin is not a real pin (port A..K, number 0..15)");                          \
-  static_assert(::funnelfc::hal::stm32::PinUsedTwice<                                                            \
-                    ::funnelfc::hal::stm32::firstDuplicatePin(::funnelfc::board::name::kPins).port,             \
-                    ::funnelfc::hal::stm32::firstDuplicatePin(::funnelfc::board::name::kPins).number>::ok,      \
-                "board " #name ": a pin is used twice (PinUsedTwice<port, pin> above names it)");                      \
-  static_assert(::funnelfc::hal::stm32::isPowerOfTwo(::funnelfc::board::name::kUartTxBytes) &&                  \
-                    ::funnelfc::board::name::kUartTxBytes >= 256,                                               \
-                "board " #name ": UART TX buffer must be a power of two of at least 256 bytes");                \
-  static_assert(::funnelfc::hal::stm32::isPowerOfTwo(::funnelfc::board::name::kTelemetryDepth) &&              \
-                    ::funnelfc::board::name::kTelemetryDepth >= 2,                                              \
+  static_assert(::funnelfc::board::name::kSysTick.core_hz == coreClockHz(::funnelfc::board::name::kClockTree),       \
+                "board " #name ": SysTick core clock differs from the clock tree's core clock");                     \
+  static_assert(::funnelfc::board::name::kSysTick.feasible(),                                                        \
+                "board " #name                                                                                       \
+                ": SysTick clock infeasible: core clock / tick rate must be whole, fit 24 bits, and one tick "       \
+                "must be a whole number of ns");                                                                     \
+  static_assert(::funnelfc::board::name::kMotors.timingFeasible(),                                                   \
+                "board " #name                                                                                       \
+                ": motor PWM timing infeasible: a motor timer cannot reach the PWM tick exactly, the frame "         \
+                "does not fit its counter, or the pulse range does not fit the frame with enough steps");            \
+  static_assert(::funnelfc::board::name::kMotors.channelsDistinct(),                                                 \
+                "board " #name ": two motors on the same timer channel");                                            \
+  static_assert(!::funnelfc::board::name::kMotors.uses(::funnelfc::board::name::kControlTimer.timer),                \
+                "board " #name ": the control timer also drives a motor");                                           \
+  static_assert(!::funnelfc::board::name::kMotors.uses(::funnelfc::board::name::kCycleTimer) &&                      \
+                    !(::funnelfc::board::name::kCycleTimer == ::funnelfc::board::name::kControlTimer.timer),         \
+                "board " #name ": the cycle timer is shared with the control timer or a motor");                     \
+  static_assert(::funnelfc::board::name::kCycleTimer.width_bits == 32,                                               \
+                "board " #name ": the cycle timer must be a 32-bit timer");                                          \
+  static_assert(::funnelfc::board::name::kTelemetryUart.baudFeasible(),                                              \
+                "board " #name ": UART baud rate not reachable within 2 % from its kernel clock");                   \
+  static_assert(::funnelfc::hal::stm32::pinsValid(::funnelfc::board::name::kPins),                                   \
+                "board " #name ": a pin is not a real pin (port A..K, number 0..15)");                               \
+  static_assert(::funnelfc::hal::stm32::PinUsedTwice<                                                                \
+                    ::funnelfc::hal::stm32::firstDuplicatePin(::funnelfc::board::name::kPins).port,                  \
+                    ::funnelfc::hal::stm32::firstDuplicatePin(::funnelfc::board::name::kPins).number>::ok,           \
+                "board " #name ": a pin is used twice (PinUsedTwice<port, pin> above names it)");                    \
+  static_assert(::funnelfc::hal::stm32::isPowerOfTwo(::funnelfc::board::name::kUartTxBytes) &&                       \
+                    ::funnelfc::board::name::kUartTxBytes >= 256,                                                    \
+                "board " #name ": UART TX buffer must be a power of two of at least 256 bytes");                     \
+  static_assert(::funnelfc::hal::stm32::isPowerOfTwo(::funnelfc::board::name::kTelemetryDepth) &&                    \
+                    ::funnelfc::board::name::kTelemetryDepth >= 2,                                                   \
                 "board " #name ": telemetry queue depth must be a power of two, at least 2")

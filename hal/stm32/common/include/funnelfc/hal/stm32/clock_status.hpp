@@ -8,10 +8,10 @@
 namespace funnelfc::hal::stm32 {
 
 enum class ClockStatus : std::uint8_t {
-  PllFromHse = 0,   ///< the board's clock tree, as designed
-  PllFromHsi = 1,   ///< the crystal did not start; the PLL runs from the internal oscillator instead
-  HsiNoPll = 2,     ///< the PLL did not lock: the core runs on the internal oscillator, timing is off
-  SwitchFailed = 3, ///< the PLL locked but the clock switch was not confirmed
+  PllFromHse = 0,    ///< the board's clock tree, as designed
+  PllFromHsi = 1,    ///< the crystal did not start; the PLL runs from the internal oscillator instead
+  HsiNoPll = 2,      ///< the PLL did not lock: the core runs on the internal oscillator, timing is off
+  SwitchFailed = 3,  ///< the PLL locked but the clock switch was not confirmed
 };
 
 /// Short name for logs: "pll-hse", "pll-hsi", "hsi-no-pll", "switch-failed".

@@ -25,7 +25,7 @@ inline constexpr std::uint32_t kSysTickEnable = 1U << 0;
 inline constexpr std::uint32_t kSysTickInterrupt = 1U << 1;
 inline constexpr std::uint32_t kSysTickProcessorClock = 1U << 2;
 inline constexpr std::uint32_t kSysTickMaxReload = 0x00FF'FFFF;  ///< SysTick is a 24-bit down-counter
-inline constexpr unsigned kPriorityBits = 4;  ///< STM32F4 and H7 implement 4 priority bits
+inline constexpr unsigned kPriorityBits = 4;                     ///< STM32F4 and H7 implement 4 priority bits
 
 /// Core exceptions in the vector table (entries 1..15; entry 0 is the initial stack pointer).
 inline constexpr unsigned kCoreVectorCount = 16;

@@ -44,7 +44,8 @@ void irqOutOfRangeOrUsedTwice();
 /// Builds the table: @p fault for every fault and unused interrupt, @p systick for SysTick, @p irqs for the
 /// device interrupts the image uses. A repeated or out-of-range IRQ number fails to compile.
 template <std::size_t kIrqCount, std::size_t N>
-consteval VectorTable<kIrqCount> makeVectorTable(Handler fault, Handler systick, const std::array<IrqHandler, N>& irqs) {
+consteval VectorTable<kIrqCount> makeVectorTable(Handler fault, Handler systick,
+                                                 const std::array<IrqHandler, N>& irqs) {
   VectorTable<kIrqCount> table{_estack, {}, {}};
   table.core[0] = &funnelfcResetHandler;
   for (std::size_t i = 1; i < table.core.size(); ++i) {

@@ -40,13 +40,13 @@ inline constexpr UartInstance kUsart6{0x4001'1400, 71, 6, {kRccApb2Enr, 5}};
 /// The clock tree: HSE → PLL (M, N, P, Q) → SYSCLK → AHB/APB prescalers.
 struct ClockTree {
   std::uint32_t hse_hz = 8'000'000;
-  std::uint32_t pll_m = 8;    ///< 2..63; VCO input = HSE/M, 1..2 MHz
-  std::uint32_t pll_n = 336;  ///< 50..432; VCO = input·N, 100..432 MHz
-  std::uint32_t pll_p = 2;    ///< 2, 4, 6, 8; SYSCLK = VCO/P
-  std::uint32_t pll_q = 7;    ///< 2..15; USB/SDIO clock = VCO/Q, 48 MHz for USB
-  std::uint32_t ahb_div = 1;  ///< HCLK = SYSCLK/ahb_div
-  std::uint32_t apb1_div = 4; ///< PCLK1 ≤ 42 MHz
-  std::uint32_t apb2_div = 2; ///< PCLK2 ≤ 84 MHz
+  std::uint32_t pll_m = 8;     ///< 2..63; VCO input = HSE/M, 1..2 MHz
+  std::uint32_t pll_n = 336;   ///< 50..432; VCO = input·N, 100..432 MHz
+  std::uint32_t pll_p = 2;     ///< 2, 4, 6, 8; SYSCLK = VCO/P
+  std::uint32_t pll_q = 7;     ///< 2..15; USB/SDIO clock = VCO/Q, 48 MHz for USB
+  std::uint32_t ahb_div = 1;   ///< HCLK = SYSCLK/ahb_div
+  std::uint32_t apb1_div = 4;  ///< PCLK1 ≤ 42 MHz
+  std::uint32_t apb2_div = 2;  ///< PCLK2 ≤ 84 MHz
   std::uint32_t flash_wait_states = 5;
 };
 
@@ -59,11 +59,19 @@ struct ClockTree {
 [[nodiscard]] constexpr std::uint32_t hclkHz(const ClockTree& t) {
   return t.ahb_div == 0 ? 0 : coreClockHz(t) / t.ahb_div;
 }
-[[nodiscard]] constexpr std::uint32_t pclk1Hz(const ClockTree& t) { return t.apb1_div == 0 ? 0 : hclkHz(t) / t.apb1_div; }
-[[nodiscard]] constexpr std::uint32_t pclk2Hz(const ClockTree& t) { return t.apb2_div == 0 ? 0 : hclkHz(t) / t.apb2_div; }
+[[nodiscard]] constexpr std::uint32_t pclk1Hz(const ClockTree& t) {
+  return t.apb1_div == 0 ? 0 : hclkHz(t) / t.apb1_div;
+}
+[[nodiscard]] constexpr std::uint32_t pclk2Hz(const ClockTree& t) {
+  return t.apb2_div == 0 ? 0 : hclkHz(t) / t.apb2_div;
+}
 /// Timers on an APB bus run at twice its clock when the bus is divided (RM0090 §6.2).
-[[nodiscard]] constexpr std::uint32_t apb1TimerHz(const ClockTree& t) { return t.apb1_div == 1 ? pclk1Hz(t) : 2U * pclk1Hz(t); }
-[[nodiscard]] constexpr std::uint32_t apb2TimerHz(const ClockTree& t) { return t.apb2_div == 1 ? pclk2Hz(t) : 2U * pclk2Hz(t); }
+[[nodiscard]] constexpr std::uint32_t apb1TimerHz(const ClockTree& t) {
+  return t.apb1_div == 1 ? pclk1Hz(t) : 2U * pclk1Hz(t);
+}
+[[nodiscard]] constexpr std::uint32_t apb2TimerHz(const ClockTree& t) {
+  return t.apb2_div == 1 ? pclk2Hz(t) : 2U * pclk2Hz(t);
+}
 
 /// The data sheet's limits for the F405 at 2.7–3.6 V, voltage scale 1.
 [[nodiscard]] constexpr bool clockTreeValid(const ClockTree& t) {
@@ -80,8 +88,8 @@ struct ClockTree {
   // One flash wait state per 30 MHz of HCLK (RM0090 table 10, 2.7–3.6 V).
   const std::uint32_t needed_ws = (hclkHz(t) - 1U) / 30'000'000U;
   return vco_in >= 1'000'000 && vco_in <= 2'000'000 && vcoHz(t) >= 100'000'000 && vcoHz(t) <= 432'000'000 &&
-         coreClockHz(t) <= 168'000'000 && usb <= 48'000'000 && pclk1Hz(t) <= 42'000'000 &&
-         pclk2Hz(t) <= 84'000'000 && t.flash_wait_states >= needed_ws && t.flash_wait_states <= 7;
+         coreClockHz(t) <= 168'000'000 && usb <= 48'000'000 && pclk1Hz(t) <= 42'000'000 && pclk2Hz(t) <= 84'000'000 &&
+         t.flash_wait_states >= needed_ws && t.flash_wait_states <= 7;
 }
 
 /// Starts HSE and the PLL and switches SYSCLK to it, each wait bounded (clock_status.hpp).

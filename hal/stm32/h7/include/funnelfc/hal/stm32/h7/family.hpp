@@ -40,13 +40,13 @@ inline constexpr UartInstance kUsart3{0x4000'4800, 39, 3, {kRccApb1lEnr, 18}};
 /// The clock tree: HSE → PLL1 (M, N, P, Q, R) → SYS_CK → D1 (HPRE) → APB prescalers; voltage scale 0 for 480 MHz.
 struct ClockTree {
   std::uint32_t hse_hz = 8'000'000;
-  std::uint32_t pll_m = 1;    ///< 1..63; reference = HSE/M, 2..16 MHz for the wide VCO
-  std::uint32_t pll_n = 120;  ///< 4..512; VCO = reference·N, 192..960 MHz
-  std::uint32_t pll_p = 2;    ///< even, 2..128; SYS_CK = VCO/P
-  std::uint32_t pll_q = 20;   ///< 1..128 (peripheral kernel clocks)
-  std::uint32_t pll_r = 2;    ///< 1..128
-  std::uint32_t hpre_div = 2; ///< HCLK (AXI, AHB) = SYS_CK/hpre ≤ 240 MHz
-  std::uint32_t apb_div = 2;  ///< every APB = HCLK/apb ≤ 120 MHz
+  std::uint32_t pll_m = 1;     ///< 1..63; reference = HSE/M, 2..16 MHz for the wide VCO
+  std::uint32_t pll_n = 120;   ///< 4..512; VCO = reference·N, 192..960 MHz
+  std::uint32_t pll_p = 2;     ///< even, 2..128; SYS_CK = VCO/P
+  std::uint32_t pll_q = 20;    ///< 1..128 (peripheral kernel clocks)
+  std::uint32_t pll_r = 2;     ///< 1..128
+  std::uint32_t hpre_div = 2;  ///< HCLK (AXI, AHB) = SYS_CK/hpre ≤ 240 MHz
+  std::uint32_t apb_div = 2;   ///< every APB = HCLK/apb ≤ 120 MHz
   std::uint32_t flash_wait_states = 4;
   std::uint32_t flash_programming_delay = 2;  ///< WRHIGHFREQ for 185..240 MHz AXI clock
 };
@@ -57,16 +57,20 @@ struct ClockTree {
 [[nodiscard]] constexpr std::uint32_t coreClockHz(const ClockTree& t) {
   return t.pll_p == 0 ? 0 : static_cast<std::uint32_t>(vcoHz(t) / t.pll_p);
 }
-[[nodiscard]] constexpr std::uint32_t hclkHz(const ClockTree& t) { return t.hpre_div == 0 ? 0 : coreClockHz(t) / t.hpre_div; }
+[[nodiscard]] constexpr std::uint32_t hclkHz(const ClockTree& t) {
+  return t.hpre_div == 0 ? 0 : coreClockHz(t) / t.hpre_div;
+}
 [[nodiscard]] constexpr std::uint32_t pclkHz(const ClockTree& t) { return t.apb_div == 0 ? 0 : hclkHz(t) / t.apb_div; }
 /// Timers run at twice a divided APB clock (TIMPRE = 0, RM0433 §8.5.7).
-[[nodiscard]] constexpr std::uint32_t timerHz(const ClockTree& t) { return t.apb_div == 1 ? pclkHz(t) : 2U * pclkHz(t); }
+[[nodiscard]] constexpr std::uint32_t timerHz(const ClockTree& t) {
+  return t.apb_div == 1 ? pclkHz(t) : 2U * pclkHz(t);
+}
 
 [[nodiscard]] constexpr bool clockTreeValid(const ClockTree& t) {
   auto pow2 = [](std::uint32_t d, std::uint32_t max) { return d >= 1 && d <= max && (d & (d - 1)) == 0; };
-  if (t.pll_m < 1 || t.pll_m > 63 || t.pll_n < 4 || t.pll_n > 512 || t.pll_p < 2 || t.pll_p > 128 ||
-      t.pll_p % 2 != 0 || t.pll_q < 1 || t.pll_q > 128 || t.pll_r < 1 || t.pll_r > 128 || !pow2(t.hpre_div, 512) ||
-      !pow2(t.apb_div, 16) || t.hse_hz < 4'000'000 || t.hse_hz > 50'000'000 || t.hse_hz % t.pll_m != 0) {
+  if (t.pll_m < 1 || t.pll_m > 63 || t.pll_n < 4 || t.pll_n > 512 || t.pll_p < 2 || t.pll_p > 128 || t.pll_p % 2 != 0 ||
+      t.pll_q < 1 || t.pll_q > 128 || t.pll_r < 1 || t.pll_r > 128 || !pow2(t.hpre_div, 512) || !pow2(t.apb_div, 16) ||
+      t.hse_hz < 4'000'000 || t.hse_hz > 50'000'000 || t.hse_hz % t.pll_m != 0) {
     return false;
   }
   const std::uint64_t ref = t.hse_hz / t.pll_m;

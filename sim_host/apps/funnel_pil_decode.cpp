@@ -134,6 +134,7 @@ std::optional<std::unordered_map<std::string, funnelfc::sim::PlantTruth>> readTr
   const funnelfc::sim::PlantTruth probe{};
   funnelfc::sim::visitPlantTruth(TruthColumns{truth_names}, probe);
   std::vector<std::size_t> columns;
+  columns.reserve(truth_names.size());
   for (const std::string& n : truth_names) {
     columns.push_back(static_cast<std::size_t>(std::find(names.begin(), names.end(), n) - names.begin()));
   }

@@ -11,7 +11,7 @@ add_library(funnelfc_control STATIC
   control/src/terminal.cpp
   control/src/trajectory.cpp)
 target_include_directories(funnelfc_control PUBLIC control/include)
-target_link_libraries(funnelfc_control PUBLIC Eigen3::Eigen PRIVATE funnelfc_firmware_flags)
+target_link_libraries(funnelfc_control PUBLIC Eigen3::Eigen funnelfc_hal PRIVATE funnelfc_firmware_flags)
 
 add_library(funnelfc_task STATIC task/src/pacer.cpp task/src/task_config.cpp)
 target_include_directories(funnelfc_task PUBLIC task/include)

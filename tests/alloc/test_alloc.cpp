@@ -49,7 +49,7 @@ std::string allocationReport() {
 task::TaskConfig paperConfig() { return sim::loadScenario(FUNNELFC_SOURCE_DIR "/sim_host/scenarios/paper.toml").task; }
 
 bool allStopped(const hal::MotorCommand& command) {
-  for (std::size_t i = 0; i < hal::kMotorCount; ++i) {
+  for (std::size_t i = 0; i < hal::kRotorCount; ++i) {
     if (command.rotor_speed_rad_s[i] != 0.0F || command.normalized[i] != 0.0F) {
       return false;
     }

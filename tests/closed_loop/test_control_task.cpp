@@ -81,7 +81,7 @@ class ControlTaskTest : public ::testing::Test {
     board.clock_.now_us += kPeriodUs;
   }
   static bool finiteAndSafe(const hal::MotorCommand& c) {
-    for (std::size_t i = 0; i < hal::kMotorCount; ++i) {
+    for (std::size_t i = 0; i < hal::kRotorCount; ++i) {
       if (!std::isfinite(c.rotor_speed_rad_s[i]) || !std::isfinite(c.normalized[i]) || c.normalized[i] < 0.0F ||
           c.normalized[i] > 1.0F) {
         return false;
@@ -169,7 +169,7 @@ void expectFailsafeWithinOnePeriod(FakeBoard& board, ControlTask<FakeBoard>& tas
   ASSERT_EQ(board.motors_.written.size(), before + 1);
   EXPECT_EQ(task.mode(), hal::TaskMode::Failsafe);
   const hal::MotorCommand& c = board.motors_.written.back();
-  for (std::size_t i = 0; i < hal::kMotorCount; ++i) {
+  for (std::size_t i = 0; i < hal::kRotorCount; ++i) {
     EXPECT_EQ(c.rotor_speed_rad_s[i], 0.0F);
     EXPECT_EQ(c.normalized[i], 0.0F);
   }

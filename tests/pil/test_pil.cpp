@@ -222,14 +222,14 @@ TEST(PilImage, MotorCommandsAgreeWithTheHostControlTaskFedTheSameSamplesInAClose
     const hal::TelemetrySnapshot& s = host.snapshot();
     ASSERT_EQ(a.motor.mode, s.mode) << "step " << k;
     ASSERT_EQ(a.motor.step, s.step);
-    for (std::size_t i = 0; i < hal::kMotorCount; ++i) {
+    for (std::size_t i = 0; i < hal::kRotorCount; ++i) {
       const float diff = std::fabs(a.motor.motors.normalized[i] - s.motors.normalized[i]);
       max_diff = std::max(max_diff, diff);
       ASSERT_LE(diff, kMotorTolerance) << "step " << k << " motor " << i;
     }
     // THEN the plant follows the firmware's command (the image closes the loop, not the host task)
     sim::RotorArray omega{};
-    for (std::size_t i = 0; i < hal::kMotorCount; ++i) {
+    for (std::size_t i = 0; i < hal::kRotorCount; ++i) {
       omega[i] = a.motor.motors.rotor_speed_rad_s[i];
     }
     plant.step(omega, static_cast<double>(k) * kPeriodS, kPeriodS, sc.plant_substeps, env);

@@ -45,7 +45,7 @@ std::vector<hal::TelemetrySnapshot> syntheticSnapshots() {
       s.attitude_rad[i] = 1e-3F * static_cast<float>(i) - 2e-3F;
       s.attitude_rate_rad_s[i] = 3.5F - static_cast<float>(k);
     }
-    for (std::size_t m = 0; m < hal::kMotorCount; ++m) {
+    for (std::size_t m = 0; m < hal::kRotorCount; ++m) {
       s.motors.rotor_speed_rad_s[m] = 700.0F + 13.25F * static_cast<float>(m + k);
       s.motors.normalized[m] = s.motors.rotor_speed_rad_s[m] / 1400.0F;
     }
@@ -142,7 +142,7 @@ TEST_F(FlightLogFile, WriterAndReaderRoundTripEveryFieldBitForBit) {
       EXPECT_EQ(bits(r.sample.attitude_rad[i]), bits(s.attitude_rad[i]));
       EXPECT_EQ(bits(r.sample.attitude_rate_rad_s[i]), bits(s.attitude_rate_rad_s[i]));
     }
-    for (std::size_t m = 0; m < hal::kMotorCount; ++m) {
+    for (std::size_t m = 0; m < hal::kRotorCount; ++m) {
       EXPECT_EQ(bits(r.motors.rotor_speed_rad_s[m]), bits(s.motors.rotor_speed_rad_s[m]));
       EXPECT_EQ(bits(r.motors.normalized[m]), bits(s.motors.normalized[m]));
     }

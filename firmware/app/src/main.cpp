@@ -113,7 +113,7 @@ void printTelemetry(const hal::TelemetrySnapshot& s) {
     line.text(c == 0 ? "" : ",").fixed(std::fabs(s.error[c]) / s.delta[c], 3);
   }
   line.text(" motors=");
-  for (std::size_t i = 0; i < hal::kMotorCount; ++i) {
+  for (std::size_t i = 0; i < hal::kRotorCount; ++i) {
     line.text(i == 0 ? "" : ",").fixed(s.motors.normalized[i], 3);
   }
   print(line.view());

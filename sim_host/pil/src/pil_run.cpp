@@ -129,7 +129,7 @@ sim::RunMetrics ImageTask::fly(const sim::Scenario& sc, const sim::RunOptions& o
     const double t = core.time(k);
     const std::uint64_t now_us = k * period_us;
     const RotorArray rho = core.efficiency(t);
-    sim::detail::RunCore::prepareSink(sink, true);
+    sim::detail::RunCore::prepareSink(sink, sim::detail::Pacing::Lockstep);
     exchange(protocol::SensorCommand::Step, now_us, static_cast<std::int64_t>(k));
     // The image knows nothing of the plant's truth: the host pairs the period's TELEMETRY frame with its own.
     const hal::TelemetrySnapshot snapshot = protocol::toTelemetrySnapshot(answer.telemetry);

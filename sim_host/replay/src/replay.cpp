@@ -195,9 +195,9 @@ ReplayResult replayFlightLog(const task::TaskConfig& config, const FlightLog& lo
     if (std::bit_cast<std::uint32_t>(snap.time_s) != std::bit_cast<std::uint32_t>(rec.time_s)) {
       note("time_s", showBits(rec.time_s), showBits(snap.time_s));
     }
-    auto compare = [&](const char* name, const std::array<float, hal::kMotorCount>& recorded,
-                       const std::array<float, hal::kMotorCount>& replayed) {
-      for (std::size_t i = 0; i < hal::kMotorCount; ++i) {
+    auto compare = [&](const char* name, const std::array<float, hal::kRotorCount>& recorded,
+                       const std::array<float, hal::kRotorCount>& replayed) {
+      for (std::size_t i = 0; i < hal::kRotorCount; ++i) {
         if (std::bit_cast<std::uint32_t>(recorded[i]) != std::bit_cast<std::uint32_t>(replayed[i])) {
           note(std::string("motors.") + name + "[" + std::to_string(i) + "]", showBits(recorded[i]),
                showBits(replayed[i]));

@@ -64,8 +64,8 @@ PlantTruth RunCore::truth(double t_s, const RotorArray& rho) const {
   return truth;
 }
 
-void RunCore::prepareSink(RunSink& sink, bool lockstep) {
-  if (lockstep && sink.publishing()) {
+void RunCore::prepareSink(RunSink& sink, Pacing pacing) {
+  if (pacing == Pacing::Lockstep && sink.publishing()) {
     sink.waitForRoom();
   }
 }
@@ -113,7 +113,7 @@ RunMetrics RunCore::finish() const {
 /// time, step by step.
 void RunCore::hashOutputs(const hal::TelemetrySnapshot& s) {
   auto mix = [this](std::uint32_t word) { output_hash_ = (output_hash_ ^ word) * 1099511628211ULL; };
-  for (std::size_t i = 0; i < hal::kMotorCount; ++i) {
+  for (std::size_t i = 0; i < hal::kRotorCount; ++i) {
     mix(std::bit_cast<std::uint32_t>(s.motors.rotor_speed_rad_s[i]));
     mix(std::bit_cast<std::uint32_t>(s.motors.normalized[i]));
   }

@@ -142,7 +142,7 @@ class Session {
     if (sink_.publishing()) {
       truth_ = core_.truth(t, rho);
     }
-    RunCore::prepareSink(sink_, !opt_.realtime);
+    RunCore::prepareSink(sink_, opt_.realtime ? detail::Pacing::Realtime : detail::Pacing::Lockstep);
     task_.step();  // publishes its snapshot through the board's TaskSink, paired with truth_
     core_.account(task_.snapshot(), t);
     if (observer_ != nullptr) {

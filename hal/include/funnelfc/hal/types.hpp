@@ -6,10 +6,9 @@
 #include <cstdint>
 #include <type_traits>
 
-namespace funnelfc::hal {
+#include "funnelfc/hal/airframe.hpp"
 
-inline constexpr std::size_t kMotorCount = 4;
-inline constexpr std::size_t kChannelCount = 6;  ///< x, y, z, roll, pitch, yaw
+namespace funnelfc::hal {
 
 /// One sample of the vehicle state (SPEC §2 frame: x, y horizontal, z up).
 struct SensorSnapshot {
@@ -22,8 +21,8 @@ struct SensorSnapshot {
 
 /// Motor outputs of one period.
 struct MotorCommand {
-  std::array<float, kMotorCount> rotor_speed_rad_s{};  ///< Ω_i [rad/s]
-  std::array<float, kMotorCount> normalized{};         ///< [0, 1]
+  std::array<float, kRotorCount> rotor_speed_rad_s{};  ///< Ω_i [rad/s]
+  std::array<float, kRotorCount> normalized{};         ///< [0, 1]
 };
 
 /// Task mode as reported in telemetry: Disarmed → Armed → Failsafe (see docs/design.md for the rules).

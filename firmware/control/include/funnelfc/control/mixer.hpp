@@ -6,9 +6,11 @@
 #include <array>
 #include <cstdint>
 
+#include "funnelfc/hal/airframe.hpp"
+
 namespace funnelfc::control {
 
-inline constexpr int kRotorCount = 4;
+inline constexpr int kRotorCount = static_cast<int>(hal::kRotorCount);  ///< as an Eigen index
 
 /// The '+' airframe: rotor 1 on +x, 2 on −y, 3 on −x, 4 on +y; rotors 1 and 3 turn one way, 2 and 4 the other.
 struct MixerConfig {

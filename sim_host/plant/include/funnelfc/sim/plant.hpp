@@ -5,9 +5,11 @@
 #include <Eigen/Core>
 #include <array>
 
+#include "funnelfc/hal/airframe.hpp"
+
 namespace funnelfc::sim {
 
-inline constexpr int kRotors = 4;
+inline constexpr int kRotors = static_cast<int>(hal::kRotorCount);
 inline constexpr int kMaxSubsteps = 64;
 inline constexpr int kMaxGridPoints = 2 * kMaxSubsteps + 1;  ///< RK4 stage times of one period
 using RotorArray = std::array<double, kRotors>;

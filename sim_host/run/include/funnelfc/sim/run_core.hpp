@@ -22,6 +22,9 @@
 
 namespace funnelfc::sim::detail {
 
+/// How a run's periods are paced: lockstep (as fast as the loop goes; nothing may drop) or by the clock.
+enum class Pacing : std::uint8_t { Lockstep, Realtime };
+
 /// The sinks of a run's rows: the run recorder and an observer, each optional. A row is the task's snapshot and
 /// the plant's truth of the same period. The task sees the recorder's answer only, so its snapshot (and every
 /// control output) is the same with an observer or without; the observer counts its own drops.
@@ -87,7 +90,7 @@ class RunCore {
   [[nodiscard]] PlantTruth truth(double t_s, const RotorArray& rho) const;
   /// Before a control step in lockstep: waits for room in the sink's queues (the runner waits, never the task).
   /// Nothing when the sink publishes nowhere or the run is paced in real time.
-  static void prepareSink(RunSink& sink, bool lockstep);
+  static void prepareSink(RunSink& sink, Pacing pacing);
   /// The status fault flags at @p t_s for efficiencies @p rho and task mode @p mode.
   [[nodiscard]] std::uint32_t faultFlags(double t_s, const RotorArray& rho, hal::TaskMode mode) const;
 

@@ -119,7 +119,7 @@ struct PwmTiming {
 
 /// All motor outputs of the board, in rotor order (rotor 1 on +x, 2 on −y, 3 on −x, 4 on +y).
 struct MotorOutputSpec {
-  std::array<MotorChannel, hal::kMotorCount> channels{};
+  std::array<MotorChannel, hal::kRotorCount> channels{};
   PwmTiming pwm{};
 
   [[nodiscard]] constexpr std::uint32_t prescaler(std::size_t i) const {
@@ -200,10 +200,10 @@ struct UartSpec {
 
 /// Every pin the board claims: the motors, the UART and @p extra (LEDs, reserved pins).
 template <std::size_t N>
-[[nodiscard]] constexpr std::array<Pin, hal::kMotorCount + 2 + N> claimedPins(const MotorOutputSpec& motors,
+[[nodiscard]] constexpr std::array<Pin, hal::kRotorCount + 2 + N> claimedPins(const MotorOutputSpec& motors,
                                                                               const UartSpec& uart,
                                                                               const std::array<Pin, N>& extra) {
-  std::array<Pin, hal::kMotorCount + 2 + N> pins{};
+  std::array<Pin, hal::kRotorCount + 2 + N> pins{};
   std::size_t k = 0;
   for (const MotorChannel& m : motors.channels) {
     pins[k++] = m.pin;

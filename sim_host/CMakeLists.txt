@@ -1,6 +1,7 @@
 # The host simulation, a folder per concern (docs/design.md, "Host simulation"):
 #   plant/      the true vehicle: rigid body, rotors, faults and disturbances (double precision)
 #   config/     vehicle and scenario files (TOML) into the task's configuration and the plant's
+#   output/     outputs that never lose data: written beside the target under a lock, renamed into place
 #   recording/  the run folder: telemetry.csv and the flight log (format, writer), written off the control thread
 #   replay/     the bit-exact replay of a flight log through the control task (funnel-replay)
 #   mission/    the mission and what ground commands do to it (pure)
@@ -25,8 +26,14 @@ add_library(funnelfc_plant STATIC plant/src/plant.cpp plant/src/environment.cpp)
 target_include_directories(funnelfc_plant PUBLIC plant/include)
 target_link_libraries(funnelfc_plant PUBLIC Eigen3::Eigen funnelfc_hal PRIVATE funnelfc_host_flags)
 
+# Run folders and output files written beside their target and renamed into place when complete.
+add_library(funnelfc_output STATIC output/src/staged_output.cpp)
+target_include_directories(funnelfc_output PUBLIC output/include)
+target_link_libraries(funnelfc_output PRIVATE funnelfc_text funnelfc_host_flags)
+
 add_library(funnelfc_config STATIC config/src/config_reader.cpp config/src/scenario.cpp
-                                   config/src/config_fingerprint.cpp)
+                                   config/src/config_fingerprint.cpp
+                                   config/src/toml_limits.cpp)
 target_include_directories(funnelfc_config PUBLIC config/include)
 target_link_libraries(funnelfc_config PUBLIC funnelfc_plant funnelfc_task funnelfc_text tomlplusplus::tomlplusplus
                       PRIVATE funnelfc_host_flags)
@@ -55,7 +62,7 @@ target_link_libraries(funnelfc_mission PUBLIC funnelfc_control funnelfc_ground P
 add_library(funnelfc_sim STATIC run/src/runner.cpp run/src/run_core.cpp run/src/metrics.cpp)
 target_include_directories(funnelfc_sim PUBLIC run/include)
 target_link_libraries(funnelfc_sim
-  PUBLIC funnelfc_config funnelfc_recording funnelfc_mission funnelfc_ground funnelfc_task funnelfc_hal_host
+  PUBLIC funnelfc_config funnelfc_recording funnelfc_output funnelfc_mission funnelfc_ground funnelfc_task funnelfc_hal_host
          nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE funnelfc_host_flags)
 
@@ -75,4 +82,4 @@ target_link_libraries(funnel-telemetry PRIVATE funnelfc_dds funnelfc_sim CLI11::
 
 # A firmware→host PIL capture (MOTOR and TELEMETRY frames) decoded into telemetry.csv.
 add_executable(funnel-pil-decode apps/funnel_pil_decode.cpp)
-target_link_libraries(funnel-pil-decode PRIVATE funnelfc_recording funnelfc_protocol CLI11::CLI11 funnelfc_host_flags)
+target_link_libraries(funnel-pil-decode PRIVATE funnelfc_recording funnelfc_output funnelfc_protocol CLI11::CLI11 funnelfc_host_flags)

@@ -66,6 +66,7 @@ add_subdirectory(benchmarks)
 add_subdirectory(firmware)
 add_subdirectory(protocol)
 add_subdirectory(pil)
+add_subdirectory(output)
 
 # The plotting tool, with Debian's python3 (matplotlib, numpy).
 add_test(NAME tools.plot_run COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_plot_run.py)

@@ -8,5 +8,5 @@ out=${1:-runs/paper}
 bash tools/setup.sh
 cmake --preset host >/dev/null
 cmake --build --preset host --target funnel-sim
-./build/host/sim_host/funnel-sim --scenario sim_host/scenarios/paper.toml --out "$out"
+./build/host/sim_host/funnel-sim --scenario sim_host/scenarios/paper.toml --out "$out" --force  # the main job replaces its own earlier run
 /usr/bin/python3 tools/plot_run.py "$out"

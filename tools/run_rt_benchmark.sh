@@ -13,5 +13,5 @@ cmake --build --preset host --target funnel-sim
 for rate in 1000 4000; do
   echo "== ${rate} Hz, ${seconds} s, real time"
   ./build/host/sim_host/funnel-sim --scenario sim_host/scenarios/paper.toml --realtime --rate-hz "$rate" \
-    --duration "$seconds" --out "runs/realtime_${rate}hz" | grep -E 'loop:|real time|histogram|note:|wall time'
+    --duration "$seconds" --out "runs/realtime_${rate}hz" --force | grep -E 'loop:|real time|histogram|note:|wall time'
 done

@@ -7,9 +7,12 @@
 // each TELEMETRY frame with its truth of the period): then each decoded row takes the truth of the host's row with
 // the same t_s, and the summary says how many rows found one.
 //
+// The CSV is written beside --out and renamed into place when complete; an existing --out needs --force and
+// stays as it was when the decoder fails or finds nothing.
+//
 // Exit status: 0 at least one TELEMETRY frame was decoded (rejected frames are reported, not fatal); 1 the
-// stream holds no valid TELEMETRY frame (the CSV is written with its header only); 2 bad input (a flag, an
-// unreadable capture, an unwritable output), with one line on stderr and no CSV.
+// stream holds no valid TELEMETRY frame (nothing is written); 2 bad input (a flag, an unreadable or oversized
+// capture, an unwritable output), with one line on stderr and no CSV.
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -32,9 +35,11 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "funnelfc/output/staged_output.hpp"
 #include "funnelfc/protocol/wire.hpp"
 #include "funnelfc/sim/config_reader.hpp"
 #include "funnelfc/sim/recorder.hpp"
+#include "funnelfc/text/printable.hpp"
 
 namespace {
 
@@ -45,6 +50,8 @@ constexpr int kDecoded = 0;
 constexpr int kNoTelemetry = 1;
 constexpr int kBadInput = 2;
 constexpr std::size_t kReadChunkBytes = std::size_t{64} * 1024;
+/// The largest capture read [bytes]: an 80 s paper run at 8 kHz is about 230 MB.
+constexpr std::uintmax_t kMaxCaptureBytes = std::uintmax_t{1} << 30U;
 
 /// What the decoder writes for the plant's truth, which no capture holds.
 constexpr funnelfc::sim::PlantTruth kNoTruth = [] {
@@ -192,13 +199,16 @@ int main(int argc, char** argv) {
       "runner's telemetry.csv format; corrupt, truncated and out-of-place bytes are skipped and counted in the\n"
       "summary line. The wire carries no plant truth: the truth columns (rho1..rho4) are nan, or with --truth\n"
       "taken from the row of the same t_s in the run's own telemetry.csv (written by the host).\n"
+      "The CSV is written beside --out and renamed into place when complete (an existing --out needs --force).\n"
       "Exit status: 0 at least one TELEMETRY frame decoded (rejected frames are reported, not fatal);\n"
-      "1 no valid TELEMETRY frame in the capture (the CSV holds its header only); 2 bad input (a flag, an\n"
-      "unreadable capture, an unwritable output), one line on stderr and no CSV.");
+      "1 no valid TELEMETRY frame in the capture (nothing written); 2 bad input (a flag, an unreadable or\n"
+      "oversized capture, an unwritable output), one line on stderr and no CSV.");
   std::string in_path;
   std::string out_path;
   app.add_option("--in", in_path, "the captured byte stream of the firmware→host direction")->required();
   app.add_option("--out", out_path, "the telemetry.csv to write")->required();
+  bool force = false;
+  app.add_flag("--force", force, "replace the file --out names (it is kept until the new one is complete)");
   std::string truth_path;
   app.add_option("--truth", truth_path,
                  "the run's own telemetry.csv: the plant's truth of each decoded row comes from its row of the "
@@ -211,6 +221,12 @@ int main(int argc, char** argv) {
   if (std::filesystem::is_directory(in_path, ec)) {
     return refuse("--in", in_path, "is a directory", "expected a capture file");
   }
+  if (std::filesystem::exists(in_path, ec) && !std::filesystem::is_regular_file(in_path, ec)) {
+    return refuse("--in", in_path, "is not a regular file", "expected a capture file, not a device or a pipe");
+  }
+  if (const std::uintmax_t size = std::filesystem::file_size(in_path, ec); !ec && size > kMaxCaptureBytes) {
+    return refuse("--in", in_path, "holds " + std::to_string(size) + " bytes", "expected at most 1 GiB");
+  }
   std::FILE* in = std::fopen(in_path.c_str(), "rb");
   if (in == nullptr) {
     return refuse("--in", in_path, "cannot open for reading: " + lastError(), "expected a readable capture file");
@@ -219,9 +235,14 @@ int main(int argc, char** argv) {
     std::fclose(in);
     return refuse("--out", out_path, "is the capture itself", "expected another file than --in");
   }
-  if (std::filesystem::is_directory(out_path, ec)) {
+  std::optional<funnelfc::output::StagedOutput> staged;
+  try {
+    staged.emplace(out_path, funnelfc::output::OutputKind::File,
+                   force ? funnelfc::output::Replace::Allow : funnelfc::output::Replace::Refuse, "--out");
+  } catch (const funnelfc::output::OutputError& e) {
     std::fclose(in);
-    return refuse("--out", out_path, "is a directory", "expected a file path");
+    std::cerr << kTool << ": " << funnelfc::text::oneLine(e.what()) << '\n';
+    return kBadInput;
   }
   std::unordered_map<std::string, funnelfc::sim::PlantTruth> truth;
   if (!truth_path.empty()) {
@@ -233,8 +254,8 @@ int main(int argc, char** argv) {
     }
     truth = std::move(*read);
   }
-  // Written as <out>.partial and renamed at the end, like the runner's files: a failed run leaves no CSV.
-  const std::string partial = out_path + ".partial";
+  // Written as <out>.partial (under the lock <out>.lock) and renamed at the end: a failed run leaves no CSV.
+  const std::string partial = staged->path().string();
   std::FILE* out = std::fopen(partial.c_str(), "wb");
   if (out == nullptr) {
     const std::string why = lastError();
@@ -244,8 +265,7 @@ int main(int argc, char** argv) {
   auto abandon = [&](const char* flag, const std::string& value, const std::string& what, const char* allowed) {
     std::fclose(in);
     std::fclose(out);
-    std::filesystem::remove(partial, ec);
-    return refuse(flag, value, what, allowed);
+    return refuse(flag, value, what, allowed);  // the staged file goes with `staged`
   };
 
   const std::string header = funnelfc::sim::csvHeader();
@@ -259,8 +279,13 @@ int main(int argc, char** argv) {
   std::uint64_t motor_frames = 0;
   std::uint64_t no_step = 0;     // TELEMETRY frames that answer no step
   std::uint64_t truth_rows = 0;  // rows that found their truth in --truth
+  std::uintmax_t read_bytes = 0;
   while (true) {
     const std::size_t got = std::fread(chunk.data(), 1, chunk.size(), in);
+    read_bytes += got;
+    if (read_bytes > kMaxCaptureBytes) {  // a file that grows while it is read
+      return abandon("--in", in_path, "holds more than 1 GiB", "expected at most 1 GiB");
+    }
     std::span<const std::uint8_t> rest(chunk.data(), got);
     while (decoder.push(rest)) {
       if (const std::optional<protocol::TelemetryFrame> t = decoder.telemetryFrame()) {
@@ -294,15 +319,19 @@ int main(int argc, char** argv) {
   std::fclose(in);
   const bool written = std::ferror(out) == 0;
   if (std::fclose(out) != 0 || !written) {
-    std::filesystem::remove(partial, ec);
     return refuse("--out", out_path, "write error: " + lastError(), "expected a writable path with room");
   }
-  std::filesystem::rename(partial, out_path, ec);
-  if (ec) {
-    const std::string why = ec.message();
-    std::filesystem::remove(partial, ec);
-    return refuse("--out", out_path, "cannot rename " + partial + ": " + why, "expected a writable path");
-  }
   printSummary(rows, no_step, motor_frames, decoder.counters(), truth_path, truth_rows);
-  return rows > 0 ? kDecoded : kNoTelemetry;
+  if (rows == 0) {
+    std::cerr << kTool << ": no valid TELEMETRY frame in " << funnelfc::output::shown(in_path) << "; "
+              << funnelfc::output::shown(out_path) << " not written\n";
+    return kNoTelemetry;  // a header-only CSV would replace an existing file with nothing
+  }
+  try {
+    staged->commit();
+  } catch (const funnelfc::output::OutputError& e) {
+    std::cerr << kTool << ": " << funnelfc::text::oneLine(e.what()) << '\n';
+    return kBadInput;
+  }
+  return kDecoded;
 }

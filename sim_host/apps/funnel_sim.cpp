@@ -1,8 +1,10 @@
 // funnel-sim: runs a scenario in software-in-the-loop and writes its run folder.
 
+#include <signal.h>
 #include <unistd.h>
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -19,6 +21,21 @@
 namespace {
 
 using funnelfc::sim::RunMetrics;
+
+/// Set by SIGINT and SIGTERM: the run ends at its next period and keeps the old run folder (RunOptions::stop).
+std::atomic<bool> g_stop{false};
+
+extern "C" void requestStop(int /*signal*/) { g_stop.store(true); }
+
+/// The first SIGINT or SIGTERM ends the run cleanly; a second one (the handler is reset) ends the process.
+void installStopHandlers() {
+  struct sigaction action {};
+  action.sa_handler = requestStop;
+  action.sa_flags = SA_RESETHAND;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
 
 std::string cell(double v, const char* format = "%.4g") {
   if (!std::isfinite(v)) {
@@ -105,6 +122,9 @@ void printSummary(const funnelfc::sim::Scenario& sc, const RunMetrics& m, const 
 
 }  // namespace
 
+/// Exit status of a run ended by SIGINT or SIGTERM (128 + SIGINT, as a shell reports it).
+constexpr int kExitInterrupted = 130;
+
 // Outside its try blocks only CLI11's setup and std::bad_alloc can throw; std::terminate's message ends those.
 // NOLINTNEXTLINE(bugprone-exception-escape): see above
 int main(int argc, char** argv) {
@@ -124,6 +144,7 @@ int main(int argc, char** argv) {
   funnelfc::pil::PilOptions pil_options;
   double pil_timeout_s = 5.0;
   bool quiet = false;
+  bool force = false;
   bool check = false;
   bool realtime = false;
   std::string late_policy = "skip";
@@ -131,7 +152,11 @@ int main(int argc, char** argv) {
   std::optional<std::uint32_t> position_divider;
   std::optional<double> duration_s;
   app.add_option("--scenario", scenario_path, "scenario file (TOML)")->required();
-  app.add_option("--out", out_dir, "run folder for telemetry.csv and metrics.json");
+  app.add_option("--out", out_dir,
+                 "run folder for telemetry.csv, flight_log.bin and metrics.json (written beside it as <out>.partial "
+                 "and renamed into place when the run is complete)");
+  app.add_flag("--force", force,
+               "replace the finished run that --out holds (it is kept until the new one is complete)");
   app.add_option("--switching", switching, "override the switching function: sign, sat or tanh");
   app.add_flag("--no-faults", no_faults, "run without the scenario's rotor faults");
   app.add_flag("--no-disturbances", no_disturbances, "run without the scenario's disturbances");
@@ -173,7 +198,19 @@ int main(int argc, char** argv) {
     funnelfc::sim::RunOptions options;
     options.faults = !no_faults;
     options.disturbances = !no_disturbances;
+    if (app.count("--out") > 0 && out_dir.empty()) {
+      throw funnelfc::sim::ConfigError("--out: value \"\" is not allowed (expected a path to a run folder)");
+    }
+    if (app.count("--switching") > 0 && switching.empty()) {
+      throw funnelfc::sim::ConfigError(
+          "--switching: value \"\" is not allowed (expected \"sign\", \"sat\" or \"tanh\")");
+    }
+    if (force && out_dir.empty()) {
+      throw funnelfc::sim::ConfigError("--force: only with --out");
+    }
     options.out_dir = out_dir;
+    options.replace_output = force;
+    options.stop = &g_stop;
     options.realtime = realtime;
     if (late_policy == "skip" || late_policy == "catch-up") {
       options.late_policy =
@@ -235,6 +272,7 @@ int main(int argc, char** argv) {
       link->attach(options);
       link->waitForReader();
     }
+    installStopHandlers();
     const funnelfc::sim::RunResult result = funnelfc::sim::runScenario(scenario, options);
     if (link) {
       link->shutdown();
@@ -252,8 +290,11 @@ int main(int argc, char** argv) {
       }
     }
     return check && !result.metrics.spec4Failures().empty() ? 1 : 0;
+  } catch (const funnelfc::sim::RunInterrupted& e) {  // a signal: the old run folder is as it was
+    std::cerr << "\nfunnel-sim: " << funnelfc::text::oneLine(e.what()) << '\n';
+    return kExitInterrupted;
   } catch (const std::exception& e) {  // ConfigError, RunError and anything else: one line, exit 2
-    std::cerr << "funnel-sim: " << funnelfc::sim::printable(e.what()) << '\n';
+    std::cerr << "funnel-sim: " << funnelfc::text::oneLine(e.what()) << '\n';
     return 2;
   }
 }

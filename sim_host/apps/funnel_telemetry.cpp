@@ -13,19 +13,24 @@
 #include <atomic>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "cli.hpp"
 #include "funnelfc/dds/ground_link.hpp"
 #include "funnelfc/dds/topics.hpp"
+#include "funnelfc/output/staged_output.hpp"
 #include "funnelfc/sim/config_reader.hpp"
 #include "funnelfc/sim/recorder.hpp"
+#include "funnelfc/text/printable.hpp"
 
 namespace {
 
@@ -97,6 +102,7 @@ struct RecordOptions {
   std::optional<double> duration_s;
   std::optional<std::uint64_t> samples;
   bool quiet = false;
+  bool force = false;
 };
 
 /// Counts received samples and the losses between them from gaps in the publisher's sequence.
@@ -138,16 +144,30 @@ int record(const RecordOptions& o) {
                                          .telemetry = true,
                                          .status = true});
 
-  const std::filesystem::path out = o.out;
-  std::filesystem::path partial = out;
-  partial += ".partial";
+  // Written beside the target under its lock and renamed into place at the end (Ctrl-C ends a recording
+  // normally); checked before anything is received.
+  std::optional<funnelfc::output::StagedOutput> staged;
+  try {
+    staged.emplace(o.out, funnelfc::output::OutputKind::File,
+                   o.force ? funnelfc::output::Replace::Allow : funnelfc::output::Replace::Refuse, "--out");
+  } catch (const funnelfc::output::OutputError& e) {
+    throw UsageError(e.what());
+  }
+  const std::filesystem::path& partial = staged->path();
   std::FILE* file = std::fopen(partial.c_str(), "wb");
   if (file == nullptr) {
-    throw UsageError("--out: value \"" + printable(o.out) + "\" is not allowed (cannot create " +
-                     printable(partial.string()) + ")");
+    throw UsageError("--out: cannot create " + funnelfc::output::shown(partial) + " (" + std::strerror(errno) + ")");
   }
   const std::string header = funnelfc::sim::csvHeader();
-  bool io_ok = std::fwrite(header.data(), 1, header.size(), file) == header.size();
+  bool io_ok = true;
+  int write_errno = 0;  // the first failure's reason
+  auto note = [&](bool ok) {
+    if (!ok && io_ok) {
+      write_errno = errno;
+    }
+    io_ok = io_ok && ok;
+  };
+  note(std::fwrite(header.data(), 1, header.size(), file) == header.size());
 
   installSignalHandlers();
   const std::string topic = dds::telemetryTopic(o.common.ns);
@@ -161,7 +181,7 @@ int record(const RecordOptions& o) {
   std::vector<char> buffer(kFlushAt + funnelfc::sim::kMaxCsvRowChars);
   std::size_t used = 0;
   auto flush = [&] {
-    io_ok = (used == 0 || std::fwrite(buffer.data(), 1, used, file) == used) && io_ok;
+    note(used == 0 || std::fwrite(buffer.data(), 1, used, file) == used);
     used = 0;
   };
 
@@ -197,11 +217,15 @@ int record(const RecordOptions& o) {
                            last_status->report.running != status.report.running ||
                            last_status->report.failsafe_reason != status.report.failsafe_reason ||
                            last_status->commands_rejected != status.commands_rejected ||
-                           last_status->commands_accepted != status.commands_accepted;
+                           last_status->commands_accepted != status.commands_accepted ||
+                           last_status->last_failure_reason != status.last_failure_reason;
       if (changed && !o.quiet) {
         std::printf("funnel-telemetry: status: %s\n", describeStatus(status).c_str());
         if (last_status && status.commands_rejected != last_status->commands_rejected) {
           std::printf("funnel-telemetry: status: last rejection: %s\n", status.last_rejection_reason.c_str());
+        }
+        if (status.last_failure_reason != (last_status ? last_status->last_failure_reason : std::string())) {
+          std::printf("funnel-telemetry: status: the vehicle failed: %s\n", status.last_failure_reason.c_str());
         }
       }
       last_status = status;
@@ -220,23 +244,24 @@ int record(const RecordOptions& o) {
     }
   }
   flush();
-  io_ok = std::fflush(file) == 0 && io_ok;
-  io_ok = std::fclose(file) == 0 && io_ok;
-  std::error_code ec;
+  note(std::fflush(file) == 0);
+  note(std::fclose(file) == 0);
   if (loss.received == 0 || !io_ok) {
-    std::filesystem::remove(partial, ec);  // nothing or a damaged file is not presented as a recording
+    // Nothing or a damaged file is not presented as a recording: the staged file goes, the target stays.
     if (!io_ok) {
-      std::fprintf(stderr, "funnel-telemetry: %s: write error\n", printable(partial.string()).c_str());
+      std::fprintf(stderr, "funnel-telemetry: %s: write error (%s); %s is unchanged\n",
+                   funnelfc::output::shown(partial).c_str(), std::strerror(write_errno),
+                   funnelfc::output::shown(staged->target()).c_str());
     } else {
       std::fprintf(stderr, "funnel-telemetry: no telemetry received on %s (domain %lld); nothing written\n",
                    topic.c_str(), static_cast<long long>(o.common.domain));
     }
     return kFailed;
   }
-  std::filesystem::rename(partial, out, ec);
-  if (ec) {
-    std::fprintf(stderr, "funnel-telemetry: %s: cannot rename to %s\n", printable(partial.string()).c_str(),
-                 printable(o.out).c_str());
+  try {
+    staged->commit();
+  } catch (const funnelfc::output::OutputError& e) {
+    std::fprintf(stderr, "funnel-telemetry: %s\n", funnelfc::text::oneLine(e.what()).c_str());
     return kFailed;
   }
   std::printf("funnel-telemetry: received %llu, lost %llu (%.3f %%)\n", static_cast<unsigned long long>(loss.received),
@@ -268,8 +293,12 @@ float parseNumber(const std::string& text, const char* field) {
   errno = 0;
   char* end = nullptr;
   const float v = std::strtof(text.c_str(), &end);
-  if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE) {
+  if (text.empty() || end != text.c_str() + text.size()) {
     throw UsageError(std::string(field) + ": value \"" + printable(text) + "\" is not a number");
+  }
+  if (errno == ERANGE && std::isinf(v)) {  // underflow is a number: a subnormal or 0, which the vehicle judges
+    throw UsageError(std::string(field) + ": value \"" + printable(text) +
+                     "\" is not allowed (beyond float's range, |v| <= 3.4e38)");
   }
   return v;
 }
@@ -358,10 +387,23 @@ int command(const CommandOptions& o) {
     return kFailed;
   }
   dds::StatusSample now = before;
+  // Every answer is one of: rejected (by the rules, or not applied by the vehicle, with its line), failed (the
+  // vehicle's run ended with an error after taking it, with why), applied. A rejection or failure can come after
+  // "accepted", so each status is checked for both before it counts as progress.
+  const auto refused = [&](const dds::StatusSample& s) {
+    if (s.commands_rejected > before.commands_rejected && s.last_rejected_sequence == request.sequence) {
+      std::printf("funnel-telemetry: rejected: %s\n", s.last_rejection_reason.c_str());
+      return true;
+    }
+    if (s.last_failed_sequence >= request.sequence && !s.last_failure_reason.empty()) {
+      std::printf("funnel-telemetry: %s failed: %s\n", name.c_str(), s.last_failure_reason.c_str());
+      return true;
+    }
+    return false;
+  };
   bool accepted = false;
   while (link.waitForStatus(now, left())) {
-    if (now.commands_rejected > before.commands_rejected && now.last_rejected_sequence == request.sequence) {
-      std::printf("funnel-telemetry: rejected: %s\n", now.last_rejection_reason.c_str());
+    if (refused(now)) {
       return kFailed;
     }
     if (now.commands_accepted > before.commands_accepted && now.last_accepted_sequence >= request.sequence) {
@@ -383,6 +425,14 @@ int command(const CommandOptions& o) {
                   funnelfc::sim::showNumber(o.timeout_s).c_str());
       return 0;
     }
+    if (refused(now)) {
+      return kFailed;
+    }
+  }
+  // A command the vehicle could not apply counts as carried out too, after its rejection: the status that
+  // advances last_applied_sequence already holds that rejection (the publisher reads it when it writes).
+  if (refused(now)) {
+    return kFailed;
   }
   std::printf("funnel-telemetry: %s applied: %s\n", name.c_str(), describeStatus(now).c_str());
   link.waitForAcknowledgments(std::chrono::milliseconds(200));
@@ -402,6 +452,7 @@ int main(int argc, char** argv) {
   record_app->add_option("--duration", rec.duration_s, "stop after this many seconds [s]");
   record_app->add_option("--samples", rec.samples, "stop after this many samples");
   record_app->add_flag("--quiet", rec.quiet, "print only the summary line");
+  record_app->add_flag("--force", rec.force, "replace the file --out names (it is kept until the recording ends)");
   addCommon(record_app, rec.common);
 
   CommandOptions cmd;
@@ -411,6 +462,7 @@ int main(int argc, char** argv) {
   command_app->add_option("--timeout", cmd.timeout_s, "how long to wait for the vehicle's answer [s] (default 5)");
   addCommon(command_app, cmd.common);
 
+  funnelfc::apps::requireDecimalNumbers(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -73,6 +73,7 @@ std::vector<Case> badFields() {
       {"rotors.omega_max_rad_s", R::AboveOther, [](TaskConfig& c) { c.controller.mixer.omega_min = 1500.0F; }},
       {"rotors.efficiency_estimate", R::HalfOpenUnit, [](TaskConfig& c) { c.controller.mixer.efficiency[1] = 0.0F; }},
       {"rotors.omega_max_rad_s", R::Lift, [](TaskConfig& c) { c.controller.mixer.omega_max = 300.0F; }},
+      {"rotors.omega_max_rad_s", R::RotorFinite, [](TaskConfig& c) { c.controller.mixer.omega_max = 1e20F; }},
       {"limits.accel_max_m_s2", R::Positive, [](TaskConfig& c) { c.controller.limits.accel_max[0] = kTinyDouble; }},
       {"limits.torque_max_nm", R::Positive, [](TaskConfig& c) { c.controller.limits.torque_max[2] = -kInf; }},
       {"limits.tilt_max_rad", R::Tilt, [](TaskConfig& c) { c.controller.limits.tilt_max_rad = 1.6F; }},

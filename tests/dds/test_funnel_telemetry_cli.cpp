@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "../common/cli_tool.hpp"
+#include "../sim/scenario_files.hpp"
 #include "dds_test_support.hpp"
 
 namespace funnelfc::test::dds {
@@ -24,6 +25,7 @@ using test::fileText;
 using test::quoted;
 using test::runTool;
 using ::testing::HasSubstr;
+using ::testing::Not;
 using ::testing::StartsWith;
 
 constexpr int kBadArguments = 2;
@@ -126,6 +128,47 @@ TEST_F(FunnelTelemetryCli, RecordingWithoutAVehicleWritesNothingAndFails) {
   EXPECT_FALSE(std::filesystem::exists(dir / "telemetry.csv.partial"));
 }
 
+TEST_F(FunnelTelemetryCli, TheGroundHearsWhyAScenarioWasNotAppliedAndWhyArmingFailed) {
+  // GIVEN funnel-sim awaiting ARM with a scenario whose initial error is outside the x funnel, and a scenario
+  // file that exists but does not load
+  TomlText far = paperScenario();
+  far.set("[initial]", "position_m", "[5.0, 0.0, 0.0]");
+  writeText(dir / "vehicle.toml", paperVehicle().str());
+  writeText(dir / "far.toml", far.str());
+  writeText(dir / "bad.toml", "[scenario]\n");
+  std::string script = "timeout 60 " + quoted(FUNNEL_SIM_EXE) + " --scenario " + quoted((dir / "far.toml").string()) +
+                       " --dds --dds-domain " + domain + " --dds-namespace " + ns +
+                       " --await-arm --await-timeout 40 --quiet --out " + quoted((dir / "run").string()) + " >" +
+                       quoted((dir / "sim.out").string()) + " 2>" + quoted((dir / "sim.err").string()) + " & pid=$!\n";
+  const std::vector<std::vector<std::string>> commands = {{"scenario", (dir / "bad.toml").string()}, {"arm"}};
+  for (std::size_t i = 0; i < commands.size(); ++i) {
+    std::vector<std::string> args = {"command"};
+    args.insert(args.end(), commands[i].begin(), commands[i].end());
+    args.insert(args.end(), {"--domain", domain, "--namespace", ns, "--timeout", "15"});
+    const std::string tag = dir.string() + "/step" + std::to_string(i);
+    script += telemetry(args) + " >" + quoted(tag + ".out") + " 2>" + quoted(tag + ".err") + "; echo $? >" +
+              quoted(tag + ".rc") + "\n";
+  }
+  script += "wait $pid; echo $? >" + quoted((dir / "sim.rc").string()) + "\n";
+  std::ofstream(dir / "script.sh") << script;
+  ASSERT_EQ(std::system(("/bin/sh " + quoted((dir / "script.sh").string())).c_str()), 0);
+
+  // THEN SET_SCENARIO is answered as rejected with the loader's line, not as applied
+  const std::string set = fileText(dir / "step0.out");
+  EXPECT_EQ(std::stoi(fileText(dir / "step0.rc")), 1) << set << fileText(dir / "step0.err");
+  EXPECT_THAT(set, HasSubstr("rejected: command 1 (SET_SCENARIO): " + (dir / "bad.toml").string() + ": field"));
+  EXPECT_THAT(set, Not(HasSubstr("applied")));
+  // AND ARM is answered as failed, with the vehicle's reason
+  const std::string arm = fileText(dir / "step1.out");
+  EXPECT_EQ(std::stoi(fileText(dir / "step1.rc")), 1) << arm << fileText(dir / "step1.err");
+  EXPECT_THAT(arm, HasSubstr("command 2 (ARM) failed: "));
+  EXPECT_THAT(arm, HasSubstr("'gains.x.delta0'"));
+  // AND the vehicle exits 2 with the same line, and no run folder
+  EXPECT_EQ(std::stoi(fileText(dir / "sim.rc")), 2) << fileText(dir / "sim.err");
+  EXPECT_THAT(fileText(dir / "sim.err"), HasSubstr("'gains.x.delta0'"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "run"));
+}
+
 TEST_F(FunnelTelemetryCli, CommandsAreAnsweredAndOnlyAcceptedOnesAreCarriedOut) {
   const auto applied = dir / "applied.txt";
   const auto scenario = dir / "paper.toml";
@@ -196,7 +239,10 @@ TEST_F(FunnelTelemetryCli, BadArgumentsGiveOneLineAndExitTwo) {
       {"record", "--out", out, "--domain", "-1"},
       {"record", "--out", out, "--namespace", "bad name"},
       {"record", "--out", out, "--namespace", "/quad0"},
-      {"record", "--out", (dir / "missing" / "x.csv").string()},
+      {"record", "--out", (dir / "a_file" / "x.csv").string()},  // a folder that cannot be made
+      {"record", "--out", dir.string()},                         // a folder, not a file
+      {"record", "--out", (dir / "earlier.csv").string()},       // an earlier recording, without --force
+      {"record", "--out", out, "--duration", "0x10"},
       {"record", "--out", out, "--duration", "0"},
       {"record", "--out", out, "--duration", "nan"},
       {"record", "--out", out, "--samples", "0"},
@@ -212,6 +258,8 @@ TEST_F(FunnelTelemetryCli, BadArgumentsGiveOneLineAndExitTwo) {
       {"command", "arm", "--timeout", "0"},
       {"command", "arm", "--domain", "999"},
   };
+  std::ofstream(dir / "a_file") << "not a folder\n";
+  std::ofstream(dir / "earlier.csv") << "an earlier recording\n";
   for (const auto& args : cases) {
     std::string shown;
     for (const auto& a : args) {
@@ -225,6 +273,7 @@ TEST_F(FunnelTelemetryCli, BadArgumentsGiveOneLineAndExitTwo) {
   }
   EXPECT_FALSE(std::filesystem::exists(dir / "x.csv"));
   EXPECT_FALSE(std::filesystem::exists(dir / "x.csv.partial"));
+  EXPECT_EQ(fileText(dir / "earlier.csv"), "an earlier recording\n");
 }
 
 }  // namespace

@@ -259,17 +259,32 @@ TEST_F(CommandedRun, AwaitArmWaitsDisarmedThenArmStartAndDisarmDriveTheRun) {
   EXPECT_NEAR(column(rows.front(), rows[1], "y_ref"), 0.0, 1e-6);
   EXPECT_GT(std::fabs(column(rows.front(), rows[rows.size() - 2], "y_ref")), 0.1);
   EXPECT_EQ(result_.metrics.failsafe_steps, 0U);
+  // The metrics tell the flight that was flown: ended by DISARM, its duration and real-time factor from the
+  // periods stepped, not from the scenario's 30 s.
+  EXPECT_EQ(result_.metrics.ended, RunEnd::Disarmed);
+  EXPECT_DOUBLE_EQ(result_.metrics.scheduled_duration_s, 30.0);
+  EXPECT_NEAR(result_.metrics.duration_s, static_cast<double>(rows.size() - 1) * 1e-3, 2e-3);
+  EXPECT_LT(result_.metrics.realtime_factor, 2.0);  // a real-time run: about 1, never 30 s over a few
 }
 
 TEST_F(CommandedRun, AwaitArmGivesUpWithOneLineWhenNoArmComes) {
+  // GIVEN an earlier run in the run folder, which the awaited one would replace
+  std::filesystem::create_directories(dir_ / "run");
+  std::ofstream(dir_ / "run" / "metrics.json") << "the earlier run";
   start(10.0, [](RunOptions& o) {
     o.await_arm = true;
     o.await_timeout_s = 1.0;
+    o.replace_output = true;
   });
   runner_.join();
   EXPECT_FALSE(finished_);
   EXPECT_NE(error_.find("--await-timeout"), std::string::npos) << error_;
   EXPECT_EQ(error_.find('\n'), std::string::npos);
+  // THEN the earlier run is as it was (the wait did not wipe it), and the ground hears why the vehicle stopped
+  EXPECT_EQ(test::fileText(dir_ / "run" / "metrics.json"), "the earlier run");
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "run.partial"));
+  const dds::StatusSample s = statusWhere([](const dds::StatusSample& st) { return !st.last_failure_reason.empty(); });
+  EXPECT_NE(s.last_failure_reason.find("--await-timeout"), std::string::npos) << s.last_failure_reason;
 }
 
 }  // namespace

@@ -248,7 +248,7 @@ TEST_F(FunnelPilDecodeCli, ATruthFileThatIsNoTelemetryCsvIsRefusedWithOneLine) {
   EXPECT_THAT(r.err, HasSubstr("--truth"));
 }
 
-TEST_F(FunnelPilDecodeCli, CaptureWithoutTelemetryFramesExitsOneWithAHeaderOnlyCsv) {
+TEST_F(FunnelPilDecodeCli, CaptureWithoutTelemetryFramesExitsOneAndWritesNothing) {
   Bytes capture;
   for (std::uint32_t p = 1; p <= 5; ++p) {
     append(capture, encoded(protocol::toMotorFrame(snapshotOf(p), {}), p));
@@ -256,7 +256,8 @@ TEST_F(FunnelPilDecodeCli, CaptureWithoutTelemetryFramesExitsOneWithAHeaderOnlyC
   capture.push_back(0x00);
   const CliResult r = decode(capture);
   EXPECT_EQ(r.status, kNoTelemetryStatus) << r.err;
-  EXPECT_EQ(readText(csvPath()), sim::csvHeader());
+  EXPECT_FALSE(std::filesystem::exists(csvPath()));
+  EXPECT_THAT(r.err, HasSubstr("not written"));
   EXPECT_THAT(r.out, AllOf(StartsWith("funnel-pil-decode: 0 telemetry rows (0 answers without a step skipped), 5 "
                                       "motor frames;"),
                            HasSubstr("bytes discarded 1\n")));
@@ -289,7 +290,39 @@ TEST_F(FunnelPilDecodeCli, TheBootHelloAndTheArmAnswerGiveNoRowsAsInSitl) {
 TEST_F(FunnelPilDecodeCli, EmptyCaptureExitsOne) {
   const CliResult r = decode({});
   EXPECT_EQ(r.status, kNoTelemetryStatus) << r.err;
-  EXPECT_EQ(readText(csvPath()), sim::csvHeader());
+  EXPECT_FALSE(std::filesystem::exists(csvPath()));
+}
+
+TEST_F(FunnelPilDecodeCli, ACaptureWithoutTelemetryLeavesAnEarlierCsvAsItWas) {
+  // GIVEN an earlier decoded CSV at --out
+  writeText(csvPath(), "an earlier decoding\n");
+  Bytes capture;
+  append(capture, encoded(protocol::toMotorFrame(snapshotOf(1), {}), 1));
+  writeText(capturePath(), std::string_view(reinterpret_cast<const char*>(capture.data()), capture.size()));
+  // WHEN a capture without TELEMETRY frames is decoded over it, even with --force
+  const CliResult r = run({"--in", capturePath().string(), "--out", csvPath().string(), "--force"});
+  // THEN it exits 1 and the earlier file is untouched (no header-only CSV in its place)
+  EXPECT_EQ(r.status, kNoTelemetryStatus) << r.err;
+  EXPECT_EQ(readText(csvPath()), "an earlier decoding\n");
+  EXPECT_FALSE(std::filesystem::exists(csvPath().string() + ".partial"));
+}
+
+TEST_F(FunnelPilDecodeCli, AnExistingOutputNeedsForce) {
+  writeText(csvPath(), "an earlier decoding\n");
+  writeText(capturePath(), "");
+  const CliResult r = run({"--in", capturePath().string(), "--out", csvPath().string()});
+  EXPECT_EQ(r.status, kBadInputStatus);
+  EXPECT_EQ(lineCount(r.err), 1U) << r.err;
+  EXPECT_THAT(r.err, AllOf(HasSubstr("--out"), HasSubstr("--force")));
+  EXPECT_EQ(readText(csvPath()), "an earlier decoding\n");
+}
+
+TEST_F(FunnelPilDecodeCli, AnEndlessInputIsRefusedAtOnce) {
+  // /dev/zero never ends: it is no capture file, and the decoder must not read it for ever
+  const CliResult r = run({"--in", "/dev/zero", "--out", csvPath().string()});
+  expectRefusedOnOneLine(r);
+  EXPECT_THAT(r.err, AllOf(HasSubstr("--in '/dev/zero'"), HasSubstr("not a regular file")));
+  EXPECT_FALSE(std::filesystem::exists(csvPath()));
 }
 
 TEST_F(FunnelPilDecodeCli, MissingCaptureIsRefusedWithStatusTwoAndOneLine) {
@@ -308,12 +341,13 @@ TEST_F(FunnelPilDecodeCli, DirectoryAsCaptureIsRefusedWithStatusTwoAndOneLine) {
 
 TEST_F(FunnelPilDecodeCli, UnwritableOutputIsRefusedWithStatusTwoAndOneLine) {
   writeText(capturePath(), "");
-  const std::string out = (dir / "no_such_folder" / "telemetry.csv").string();
+  writeText(dir / "a_file", "not a folder\n");
+  const std::string out = (dir / "a_file" / "telemetry.csv").string();
   const CliResult r = run({"--in", capturePath().string(), "--out", out});
   EXPECT_EQ(r.status, kBadInputStatus);
   EXPECT_EQ(lineCount(r.err), 1U) << r.err;
-  EXPECT_THAT(r.err, AllOf(StartsWith("funnel-pil-decode: --out '" + out + "'"), HasSubstr("cannot create"),
-                           HasSubstr("expected a writable path")));
+  EXPECT_THAT(
+      r.err, AllOf(StartsWith("funnel-pil-decode: --out: '" + out + "' cannot be made"), HasSubstr("is not a folder")));
 }
 
 TEST_F(FunnelPilDecodeCli, OutputOverTheCaptureIsRefusedAndTheCaptureKept) {

@@ -6,8 +6,10 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -219,12 +221,166 @@ TEST_F(FunnelSimCli, RunWithoutCsvIntoAnEarlierRunFolderDoesNotKeepTheEarlierTel
 
   // WHEN a different run is written there without telemetry
   scenario.set("[scenario]", "duration_s", "0.5");
-  const CliResult r = runScenario({"--no-csv"});
+  const CliResult r = runScenario({"--no-csv", "--force"});
 
   // THEN the folder does not pair the new metrics with the earlier run's telemetry
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(inRunFolder("metrics.json"));
   EXPECT_FALSE(inRunFolder("telemetry.csv"));
+}
+
+// --- Run folders that never lose data ----------------------------------------------------------------------------
+
+/// The files of a run folder and their bytes.
+std::map<std::string, std::string> folderBytes(const std::filesystem::path& folder) {
+  std::map<std::string, std::string> out;
+  for (const auto& entry : std::filesystem::directory_iterator(folder)) {
+    out[entry.path().filename().string()] = readText(entry.path());
+  }
+  return out;
+}
+
+class RunFolders : public FunnelSimCli {
+ protected:
+  /// A finished 1 s run in the run folder; returns its files.
+  std::map<std::string, std::string> earlierRun() {
+    const CliResult r = runScenario();
+    EXPECT_EQ(r.status, 0) << r.err;
+    return folderBytes(runFolder());
+  }
+  [[nodiscard]] bool nothingBeside() const {
+    return !std::filesystem::exists(dir / "run.partial") && !std::filesystem::exists(dir / "run.lock");
+  }
+};
+
+TEST_F(RunFolders, ARefusedRunLeavesTheEarlierRunAsItWas) {
+  const auto before = earlierRun();
+  ASSERT_EQ(before.size(), 3U);  // metrics.json, telemetry.csv, flight_log.bin
+  // A run refused after its files are read: the duration holds no control period.
+  const CliResult r = runScenario({"--force", "--duration", "1e-9"});
+  EXPECT_EQ(r.status, kBadInputStatus);
+  EXPECT_EQ(lineCount(r.err), 1U) << r.err;
+  EXPECT_EQ(folderBytes(runFolder()), before);
+  EXPECT_TRUE(nothingBeside());
+}
+
+TEST_F(RunFolders, AFinishedRunIsReplacedOnlyWithForce) {
+  const auto before = earlierRun();
+  const CliResult r = runScenario();
+  EXPECT_EQ(r.status, kBadInputStatus);
+  EXPECT_EQ(lineCount(r.err), 1U) << r.err;
+  EXPECT_THAT(r.err, AllOf(HasSubstr("holds a finished run"), HasSubstr("--force")));
+  EXPECT_EQ(folderBytes(runFolder()), before);
+  EXPECT_TRUE(nothingBeside());
+}
+
+TEST_F(RunFolders, AReplacingRunLeavesNothingOfTheOldRun) {
+  earlierRun();
+  test::writeText(runFolder() / "x_position.png", "a plot of the earlier run");
+  scenario.set("[scenario]", "duration_s", "0.5");
+  const CliResult r = runScenario({"--force"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_FALSE(inRunFolder("x_position.png"));
+  EXPECT_EQ(lineCount(readText(runFolder() / "telemetry.csv")), 1 + kRowsPerSecond / 2);
+  EXPECT_TRUE(nothingBeside());
+}
+
+TEST_F(RunFolders, ARefusedRunIntoANewFolderLeavesNoFolderBehind) {
+  const std::filesystem::path deep = dir / "new" / "deeper" / "run";
+  const CliResult r = run({"--scenario", writeFiles().string(), "--out", deep.string(), "--duration", "1e-9"});
+  EXPECT_EQ(r.status, kBadInputStatus) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "new"));
+}
+
+TEST_F(RunFolders, ASecondWriterIsRefusedAndASignalKeepsTheEarlierRun) {
+  // GIVEN a finished run, and a real-time run replacing it (10 s)
+  const auto before = earlierRun();
+  scenario.set("[scenario]", "duration_s", "10.0");
+  BackgroundTool first(
+      FUNNEL_SIM_EXE,
+      {"--scenario", writeFiles().string(), "--out", runFolder().string(), "--force", "--realtime", "--quiet"},
+      dir.path(), "first");
+  ASSERT_TRUE(first.started());
+  ASSERT_TRUE(waitForPath(dir / "run.partial" / "flight_log.bin.partial"));
+  // WHEN a second run wants the same folder THEN it is refused at once, naming the first
+  const CliResult second = runScenario({"--force"});
+  EXPECT_EQ(second.status, kBadInputStatus);
+  EXPECT_EQ(lineCount(second.err), 1U) << second.err;
+  EXPECT_THAT(second.err, HasSubstr("is being written by another process (pid"));
+  // WHEN the first is interrupted THEN the earlier run is intact and the new one clearly partial
+  first.signal(SIGINT);
+  const CliResult r = first.wait();
+  EXPECT_EQ(r.status, 130) << r.err;
+  EXPECT_THAT(r.err, AllOf(HasSubstr("interrupted at t = "), HasSubstr("run.partial")));
+  EXPECT_EQ(folderBytes(runFolder()), before);
+  const nlohmann::json partial = nlohmann::json::parse(readText(dir / "run.partial" / "metrics.json"));
+  EXPECT_EQ(partial.value("ended", ""), "interrupted");
+  EXPECT_LT(partial.value("duration_s", 99.0), 10.0);
+  EXPECT_FALSE(std::filesystem::exists(dir / "run.lock"));
+}
+
+TEST_F(RunFolders, SigtermEndsARealtimeRunLikeSigint) {
+  scenario.set("[scenario]", "duration_s", "10.0");
+  BackgroundTool run(FUNNEL_SIM_EXE,
+                     {"--scenario", writeFiles().string(), "--out", runFolder().string(), "--realtime", "--quiet"},
+                     dir.path(), "run");
+  ASSERT_TRUE(waitForPath(dir / "run.partial" / "flight_log.bin.partial"));
+  run.signal(SIGTERM);
+  const CliResult r = run.wait();
+  EXPECT_EQ(r.status, 130) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(runFolder()));  // no run folder that looks finished
+  EXPECT_TRUE(std::filesystem::exists(dir / "run.partial" / "metrics.json"));
+}
+
+TEST_F(RunFolders, NumbersAreDecimalAndEmptyValuesAreRefused) {
+  const std::string file = writeFiles().string();
+  const CliResult hex = run({"--scenario", file, "--duration", "0x10"});
+  EXPECT_EQ(hex.status, kBadInputStatus);
+  EXPECT_THAT(hex.err, AllOf(HasSubstr("--duration"), HasSubstr("\"0x10\" is not a decimal number")));
+  const CliResult out = run({"--scenario", file, "--out", ""});
+  EXPECT_EQ(out.status, kBadInputStatus);
+  EXPECT_THAT(out.err, HasSubstr("--out: value \"\" is not allowed"));
+  const CliResult switching = run({"--scenario", file, "--switching", ""});
+  EXPECT_EQ(switching.status, kBadInputStatus);
+  EXPECT_THAT(switching.err, HasSubstr("--switching: value \"\" is not allowed"));
+}
+
+// --- Honest metrics ------------------------------------------------------------------------------------------------
+
+TEST_F(FunnelSimCli, AFailsafePeriodIsNotReportedAsTracking) {
+  // GIVEN a speed limit that the take-off exceeds: the task goes to failsafe and the rotors stop
+  scenario.set("[failsafe]", "max_speed_m_s", "0.02");
+  const CliResult r = runScenario({"--check"});
+  // THEN --check fails, and the metrics say from when the vehicle was not flown
+  EXPECT_EQ(r.status, 1) << r.err;
+  const nlohmann::json m = nlohmann::json::parse(readText(runFolder() / "metrics.json"));
+  const double onset = m.value("failsafe_onset_s", -1.0);
+  EXPECT_GT(onset, 0.0);
+  EXPECT_LT(onset, 1.0);
+  EXPECT_GT(m.value("failsafe_steps", 0), 0);
+  bool named = false;
+  for (const auto& line : m["spec4_failures"]) {
+    named = named || line.get<std::string>().starts_with("failsafe from t = ");
+  }
+  EXPECT_TRUE(named) << m["spec4_failures"].dump();
+}
+
+// --- Smaller ones ------------------------------------------------------------------------------------------------
+
+TEST_F(FunnelSimCli, AVehiclePathThatIsAFolderIsNotReportedAsMissing) {
+  std::filesystem::create_directory(dir / "a_folder");
+  scenario.set("[scenario]", "vehicle", "\"a_folder\"");
+  const CliResult r = runScenario();
+  expectRefusedOnOneLine(r);
+  EXPECT_THAT(r.err, AllOf(HasSubstr("field 'scenario.vehicle'"), HasSubstr("is not a regular file")));
+}
+
+TEST_F(FunnelSimCli, AScenarioNameLongerThanTheFlightLogHoldsIsRefusedBeforeFlying) {
+  scenario.set("[scenario]", "name", "\"" + std::string(1025, 'n') + "\"");
+  const CliResult r = runScenario();
+  expectRefusedOnOneLine(r);
+  EXPECT_THAT(r.err, AllOf(HasSubstr("field 'scenario.name'"), HasSubstr("1025 bytes"), HasSubstr("at most 1024")));
+  EXPECT_LT(r.err.size(), 600U);
 }
 
 }  // namespace

@@ -121,8 +121,9 @@ TEST_F(RunnerStart, RunFolderThatIsAFileIsRefusedOnOneLine) {
   RunOptions options;
   options.out_dir = runFolder();
 
-  EXPECT_THAT(runErrorOf(sc, options),
-              AllOf(Not(HasSubstr("\n")), StartsWith(runFolder().string() + ":"), HasSubstr("run folder")));
+  EXPECT_THAT(runErrorOf(sc, options), AllOf(Not(HasSubstr("\n")), StartsWith("--out: '" + runFolder().string() + "'"),
+                                             HasSubstr("is not a folder"), HasSubstr("run folder")));
+  EXPECT_EQ(test::readText(runFolder()), "not a folder\n");
 }
 
 TEST_F(RunnerStart, DurationShorterThanOneControlPeriodIsRefused) {

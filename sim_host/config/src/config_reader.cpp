@@ -1,11 +1,16 @@
 #include "funnelfc/sim/config_reader.hpp"
 
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <sstream>
+
+#include "funnelfc/sim/toml_limits.hpp"
 
 namespace funnelfc::sim {
 namespace {
@@ -373,8 +378,29 @@ toml::table parseTomlFile(const std::string& file) {
     throw ConfigError(printable(file) + ": cannot read the file (" + (exists ? "not a regular file" : "no such file") +
                       ")");
   }
+  // Read here with a cap (a file may grow while it is read, or be endless), checked against the limits the
+  // parser cannot take beyond, then parsed from memory.
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    throw ConfigError(printable(file) + ": cannot read the file (" + std::strerror(errno) + ")");
+  }
+  std::string text;
+  text.resize(kTomlLimits.max_bytes + 1);
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  if (in.bad()) {
+    throw ConfigError(printable(file) + ": cannot read the file (a read error)");
+  }
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > kTomlLimits.max_bytes) {
+    throw ConfigError(printable(file) + ": not allowed: the file holds more than " +
+                      std::to_string(kTomlLimits.max_bytes) + " bytes (expected at most " +
+                      std::to_string(kTomlLimits.max_bytes) + ")");
+  }
+  if (const std::optional<std::string> violation = tomlLimitViolation(text)) {
+    throw ConfigError(printable(file) + ": not allowed: " + *violation);
+  }
   try {
-    return toml::parse_file(file);
+    return toml::parse(text, file);
   } catch (const toml::parse_error& e) {
     const auto& where = e.source().begin;
     if (where.line == 0) {

@@ -289,6 +289,10 @@ VehicleConfig loadVehicle(const std::filesystem::path& file) {
 
   TableReader vehicle = required(top, "vehicle", "a [vehicle] table with name");
   config.name = vehicle.text("name");
+  if (config.name.size() > kMaxNameBytes) {
+    vehicle.fail("name", "a value of " + std::to_string(config.name.size()) +
+                             " bytes is not allowed (expected at most " + std::to_string(kMaxNameBytes) + ")");
+  }
   vehicle.text("description", "");
   readVehicle(vehicle, config.plant, all, VehicleTable::Model);
   vehicle.finish();
@@ -326,13 +330,19 @@ Scenario loadScenario(const std::filesystem::path& file) {
 
   TableReader meta = required(top, "scenario", "a [scenario] table with name, vehicle and duration_s");
   sc.name = meta.text("name");
+  if (sc.name.size() > kMaxNameBytes) {
+    meta.fail("name", "a value of " + std::to_string(sc.name.size()) + " bytes is not allowed (expected at most " +
+                          std::to_string(kMaxNameBytes) + ")");
+  }
   sc.description = meta.text("description", "");
   const std::string vehicle_ref = meta.text("vehicle");
   const std::filesystem::path vehicle_path = file.parent_path() / vehicle_ref;
-  if (!std::filesystem::is_regular_file(vehicle_path)) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(vehicle_path, ec)) {
+    const bool exists = std::filesystem::exists(vehicle_path, ec);
     meta.fail("vehicle", "value \"" + vehicle_ref +
                              "\" is not allowed (expected a vehicle file, relative to the scenario; " +
-                             vehicle_path.string() + " does not exist)");
+                             vehicle_path.string() + (exists ? " is not a regular file)" : " does not exist)"));
   }
   sc.duration_s = meta.number("duration_s", Range{0.0, 1e6, true, false, "a duration in (0, 1e6] s"});
   sc.plant_substeps = static_cast<int>(meta.integer("plant_substeps", 1, 64, 4));

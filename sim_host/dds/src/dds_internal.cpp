@@ -334,6 +334,8 @@ void toMessage(const StatusSample& in, msg::Status& out) {
   out.last_applied_sequence(r.last_applied_sequence);
   out.last_rejected_sequence(in.last_rejected_sequence);
   out.last_rejection_reason(in.last_rejection_reason.substr(0, kMaxReasonChars));
+  out.last_failed_sequence(in.last_failed_sequence);
+  out.last_failure_reason(in.last_failure_reason.substr(0, kMaxReasonChars));
 }
 
 void fromMessage(const msg::Status& in, StatusSample& out) {
@@ -366,6 +368,8 @@ void fromMessage(const msg::Status& in, StatusSample& out) {
   out.last_accepted_sequence = in.last_accepted_sequence();
   out.last_rejected_sequence = in.last_rejected_sequence();
   out.last_rejection_reason = in.last_rejection_reason().to_string();
+  out.last_failed_sequence = in.last_failed_sequence();
+  out.last_failure_reason = in.last_failure_reason().to_string();
 }
 
 void toMessage(const CommandRequest& in, msg::Command& out) {

@@ -62,6 +62,8 @@ struct DdsPublisher::Impl final : public fdds::DataReaderListener {
   // Listener thread and publisher thread.
   mutable std::mutex mutex;
   CommandValidator validator;
+  std::uint32_t failed_sequence = 0;
+  std::string failure_reason;
   msg::Command command_sample;
 
   std::thread thread;
@@ -107,6 +109,8 @@ struct DdsPublisher::Impl final : public fdds::DataReaderListener {
       s.last_accepted_sequence = validator.lastAcceptedSequence();
       s.last_rejected_sequence = validator.lastRejectedSequence();
       s.last_rejection_reason = validator.lastRejectionReason();
+      s.last_failed_sequence = failed_sequence;
+      s.last_failure_reason = failure_reason;
     }
     detail::toMessage(s, out);
     if (status_writer->write(&out)) {
@@ -239,6 +243,15 @@ void DdsPublisher::reportNotApplied(std::uint32_t sequence, std::string reason) 
   impl_->command_event.store(true, std::memory_order_release);
 }
 
+void DdsPublisher::reportFailure(std::string reason) {
+  {
+    const std::lock_guard lock(impl_->mutex);
+    impl_->failed_sequence = std::max(impl_->validator.lastAcceptedSequence(), impl_->failed_sequence);
+    impl_->failure_reason = std::move(reason);
+  }
+  impl_->command_event.store(true, std::memory_order_release);
+}
+
 void DdsPublisher::start() {
   Impl& m = *impl_;
   if (m.started || m.shut) {
@@ -260,6 +273,11 @@ void DdsPublisher::shutdown() {
   m.stop.store(true, std::memory_order_release);
   m.thread.join();
   m.shut = true;
+  // The final status is the ground's answer to the last commands (applied, rejected, failed): give the readers
+  // a moment to acknowledge it before the participant goes.
+  if (m.status_writer != nullptr) {
+    m.status_writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(0, 300'000'000));
+  }
   detail::destroyParticipant(m.dds);
   m.telemetry_writer = nullptr;
   m.status_writer = nullptr;

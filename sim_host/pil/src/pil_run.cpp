@@ -125,7 +125,7 @@ sim::RunMetrics ImageTask::fly(const sim::Scenario& sc, const sim::RunOptions& o
                    "): its configuration refuses the scenario's initial state");
   }
   sim::RunObserver* observer = sink.observer();
-  for (std::uint64_t k = 0; k < core.steps(); ++k) {
+  for (std::uint64_t k = 0; k < core.steps() && !core.stopRequested(); ++k) {
     const double t = core.time(k);
     const std::uint64_t now_us = k * period_us;
     const RotorArray rho = core.efficiency(t);

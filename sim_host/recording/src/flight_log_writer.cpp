@@ -1,5 +1,6 @@
 #include "funnelfc/sim/flight_log_writer.hpp"
 
+#include <cerrno>
 #include <cstdio>
 #include <system_error>
 
@@ -51,6 +52,7 @@ bool FlightLogWriter::open(const std::filesystem::path& path, const FlightLogHea
   std::filesystem::remove(path_, ignored);  // an earlier run's log must not pass for this one's
   file_ = std::fopen(partial_.c_str(), "wb");
   if (file_ == nullptr) {
+    errno_ = errno;
     return false;
   }
   // Touched once here, so that the pages are in place before the first record (not faulted in one by one as
@@ -94,6 +96,9 @@ bool FlightLogWriter::put(const std::uint8_t* bytes, std::size_t size) {
 bool FlightLogWriter::flush() {
   if (!buffer_.empty() && !failed_) {
     failed_ = std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size();
+    if (failed_ && errno_ == 0) {
+      errno_ = errno;
+    }
   }
   buffer_.clear();
   return !failed_;
@@ -109,6 +114,7 @@ bool FlightLogWriter::close() {
   ok = std::fclose(file_) == 0 && ok;
   file_ = nullptr;
   if (!ok) {
+    errno_ = errno_ != 0 ? errno_ : errno;
     return false;
   }
   std::error_code ec;

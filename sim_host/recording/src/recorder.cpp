@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cerrno>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -307,7 +308,9 @@ void RunRecorder::writerLoop() {
   CsvRowFormatter csv;
   auto flush = [&] {
     if (file_ != nullptr && used > 0 && std::fwrite(buffer, 1, used, file_) != used) {
-      io_error_.store(true);
+      if (!io_error_.exchange(true)) {
+        csv_errno_.store(errno);
+      }
     }
     used = 0;
   };
@@ -357,7 +360,12 @@ bool RunRecorder::close() {
     ok = log_.close() && ok;
   }
   if (file_ != nullptr) {
-    ok = std::fflush(file_) == 0 && ok;
+    if (std::fflush(file_) != 0) {
+      ok = false;
+      if (csv_errno_.load() == 0) {
+        csv_errno_.store(errno);
+      }
+    }
     std::fclose(file_);
     file_ = nullptr;
     std::error_code ec;
@@ -369,6 +377,16 @@ bool RunRecorder::close() {
     ok = ok && !ec;
   }
   return ok;
+}
+
+std::string RunRecorder::failure() const {
+  if (const int err = csv_errno_.load(); err != 0) {
+    return "telemetry.csv: " + std::string(std::strerror(err));
+  }
+  if (const int err = log_.errorNumber(); err != 0) {
+    return "flight_log.bin: " + std::string(std::strerror(err));
+  }
+  return "an I/O error";
 }
 
 }  // namespace funnelfc::sim

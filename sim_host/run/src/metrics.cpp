@@ -39,17 +39,40 @@ MetricsAccumulator::MetricsAccumulator(double onset_s, double position_delta_inf
     : onset_s_(onset_s), after_s_(onset_s >= 0.0 ? onset_s : 40.0), threshold_(position_delta_inf),
       period_s_(period_s) {}
 
+const char* runEndName(RunEnd end) {
+  switch (end) {
+    case RunEnd::Disarmed:
+      return "disarmed";
+    case RunEnd::Interrupted:
+      return "interrupted";
+    case RunEnd::Complete:
+    default:
+      return "complete";
+  }
+}
+
 void MetricsAccumulator::add(const hal::TelemetrySnapshot& s, double t) {
   last_time_ = t;
-  if (s.mode == hal::TaskMode::Failsafe) {
-    ++failsafe_;
-  }
+  ++steps_;
   const std::uint32_t non_finite =
       nonFinite(s.position_m) | nonFinite(s.attitude_rad) | nonFinite(s.error) | nonFinite(s.delta) | nonFinite(s.xi) |
       nonFinite(s.surface) | nonFinite(s.accel_cmd_m_s2) | nonFinite(std::array<float, 1>{s.thrust_n}) |
       nonFinite(s.torque_nm) | nonFinite(s.motors.normalized) | nonFinite(s.motors.rotor_speed_rad_s);
   if (non_finite != 0U) {
     ++non_finite_;
+  }
+  saturated_ += s.saturated;
+  tilt_limited_ += s.tilt_limited;
+  funnel_events_ = s.funnel_events;
+  drops_ = s.telemetry_drops;
+  if (s.mode == hal::TaskMode::Failsafe) {
+    ++failsafe_;
+    if (failsafe_onset_s_ < 0.0) {
+      failsafe_onset_s_ = t;
+    }
+  }
+  if (failsafe_onset_s_ >= 0.0) {
+    return;  // not flown from the first failsafe on: a frozen snapshot is not tracking
   }
   for (std::size_t c = 0; c < 6; ++c) {
     const double e = s.error[c];
@@ -81,7 +104,7 @@ void MetricsAccumulator::add(const hal::TelemetrySnapshot& s, double t) {
   }
   // Each output straight from the snapshot: an array of them built first is written to the stack in halves and
   // read back whole, which the store buffer cannot forward (a stall of its own on every step).
-  const bool first = steps_ == 0;
+  const bool first = tracked_ == 0;
   auto track = [&](std::size_t i, float output) {
     const double v = output;
     if (!first) {
@@ -100,11 +123,8 @@ void MetricsAccumulator::add(const hal::TelemetrySnapshot& s, double t) {
     cmd_min_ = std::min(cmd_min_, static_cast<double>(cmd));
     cmd_max_ = std::max(cmd_max_, static_cast<double>(cmd));
   }
-  saturated_ += s.saturated;
-  tilt_limited_ += s.tilt_limited;
-  funnel_events_ = s.funnel_events;
-  drops_ = s.telemetry_drops;
-  ++steps_;
+  last_tracked_time_ = t;
+  ++tracked_;
 }
 
 void MetricsAccumulator::finish(RunMetrics& m) const {
@@ -113,7 +133,7 @@ void MetricsAccumulator::finish(RunMetrics& m) const {
   for (std::size_t c = 0; c < 6; ++c) {
     m.channels[c].max_funnel_ratio = max_ratio_[c];
     m.channels[c].funnel_events = events_[c];
-    m.channels[c].rms_error = steps_ > 0 ? std::sqrt(sum_sq_[c] / static_cast<double>(steps_)) : RunMetrics::kNone;
+    m.channels[c].rms_error = tracked_ > 0 ? std::sqrt(sum_sq_[c] / static_cast<double>(tracked_)) : RunMetrics::kNone;
   }
   auto rms = [](const Window& w) {
     return w.count > 0 ? std::sqrt(w.sum_sq / static_cast<double>(w.count)) : RunMetrics::kNone;
@@ -126,7 +146,7 @@ void MetricsAccumulator::finish(RunMetrics& m) const {
     m.recovery_time_s = RunMetrics::kNone;
   } else if (last_exceed_ < 0.0) {
     m.recovery_time_s = 0.0;
-  } else if (last_exceed_ + period_s_ > last_time_) {
+  } else if (last_exceed_ + period_s_ > last_tracked_time_) {
     m.recovery_time_s = RunMetrics::kNone;  // still outside at the end of the run
   } else {
     m.recovery_time_s = last_exceed_ + period_s_ - after_s_;
@@ -135,6 +155,7 @@ void MetricsAccumulator::finish(RunMetrics& m) const {
   m.saturated_steps = saturated_;
   m.tilt_limited_steps = tilt_limited_;
   m.failsafe_steps = failsafe_;
+  m.failsafe_onset_s = failsafe_onset_s_ >= 0.0 ? failsafe_onset_s_ : RunMetrics::kNone;
   m.funnel_events = funnel_events_;
   m.non_finite_steps = non_finite_;
   m.motor_command_min = steps_ > 0 ? cmd_min_ : 0.0;
@@ -147,6 +168,8 @@ nlohmann::json RunMetrics::toJson() const {
   j["scenario"] = scenario;
   j["switching"] = switching;
   j["duration_s"] = duration_s;
+  j["scheduled_duration_s"] = scheduled_duration_s;
+  j["ended"] = runEndName(ended);
   j["control_rate_hz"] = control_rate_hz;
   j["steps"] = steps;
   j["fault_onset_s"] = numberOrNull(fault_onset_s);
@@ -165,6 +188,7 @@ nlohmann::json RunMetrics::toJson() const {
   j["saturated_steps"] = saturated_steps;
   j["tilt_limited_steps"] = tilt_limited_steps;
   j["failsafe_steps"] = failsafe_steps;
+  j["failsafe_onset_s"] = numberOrNull(failsafe_onset_s);
   j["funnel_events"] = funnel_events;
   j["non_finite_steps"] = non_finite_steps;
   j["motor_command_range"] = {motor_command_min, motor_command_max};
@@ -250,7 +274,12 @@ std::vector<std::string> RunMetrics::spec4Failures() const {
                      "] (need inside [0, 1])");
   }
   if (failsafe_steps != 0) {
-    failed.push_back(std::to_string(failsafe_steps) + " failsafe steps (need 0)");
+    failed.push_back("failsafe from t = " + fmt(failsafe_onset_s) + " s: the vehicle was not flown from then on (" +
+                     std::to_string(failsafe_steps) + " failsafe steps, need 0)");
+  }
+  if (ended != RunEnd::Complete) {
+    failed.push_back(std::string("the run was ") + runEndName(ended) + " at t = " + fmt(duration_s) + " s of " +
+                     fmt(scheduled_duration_s) + " s (need the whole scenario)");
   }
   return failed;
 }

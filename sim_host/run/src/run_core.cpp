@@ -93,6 +93,7 @@ void RunCore::stepPlant(const hal::MotorCommand& command, double t_s) {
   const RotorArray omega{command.rotor_speed_rad_s[0], command.rotor_speed_rad_s[1], command.rotor_speed_rad_s[2],
                          command.rotor_speed_rad_s[3]};
   plant_.step(omega, t_s, period_s_, sc_.plant_substeps, env_);
+  ++periods_;
 }
 
 void RunCore::report(std::uint64_t k) {
@@ -106,6 +107,10 @@ RunMetrics RunCore::finish() const {
   RunMetrics m;
   metrics_->finish(m);
   m.control_output_hash = output_hash_;
+  m.duration_s = static_cast<double>(periods_) * period_s_;
+  if (periods_ < steps_) {  // only a DISARM command or RunOptions::stop end a run early
+    m.ended = stopRequested() ? RunEnd::Interrupted : RunEnd::Disarmed;
+  }
   return m;
 }
 

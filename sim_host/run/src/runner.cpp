@@ -18,6 +18,7 @@
 
 #include "funnelfc/hal/host/lockstep_board.hpp"
 #include "funnelfc/hal/host/realtime_board.hpp"
+#include "funnelfc/output/staged_output.hpp"
 #include "funnelfc/sim/config_fingerprint.hpp"
 #include "funnelfc/sim/config_reader.hpp"
 #include "funnelfc/sim/mission.hpp"
@@ -63,9 +64,18 @@ std::string startErrorLine(const Scenario& sc, const task::TaskConfig& cfg, task
              " is not allowed (expected > |e(0)| = " + show(std::fabs(start.error)) +
              "; raise it or set controller.widen_initial_funnel = true)";
     }
+    case task::TaskError::InputOutOfRange: {
+      const task::SensorLimits& l = cfg.sensor_limits;
+      return head + "field 'initial': the initial state is beyond the failsafe limits (expected |position| <= " +
+             show(l.max_position_m) + " m, |velocity| <= " + show(l.max_speed_m_s) +
+             " m/s, |roll|, |pitch| <= " + show(l.max_tilt_rad) + " rad, |rates| <= " + show(l.max_rate_rad_s) +
+             " rad/s; see [failsafe])";
+    }
+    case task::TaskError::NotDisarmed:
+      return head + "the control task was not disarmed at arming (expected a disarmed task)";
     case task::TaskError::None:
     default:
-      return head + "the control task did not start";
+      return head + "the control task did not start (task error " + std::to_string(static_cast<int>(error)) + ")";
   }
 }
 
@@ -166,8 +176,8 @@ class Session {
   }
 
   [[nodiscard]] std::uint64_t steps() const { return core_.steps(); }
-  /// A DISARM command ended the run.
-  [[nodiscard]] bool ended() const { return ended_; }
+  /// A DISARM command or RunOptions::stop ended the run.
+  [[nodiscard]] bool ended() const { return ended_ || core_.stopRequested(); }
   [[nodiscard]] std::uint32_t periodUs() const { return core_.periodUs(); }
 
  private:
@@ -314,7 +324,7 @@ RunMetrics runRealtime(const Scenario& sc, const RunOptions& opt, const task::Ta
       start_ns.push_back(now);
       session.controlPeriod(k, now / 1000U);
     }
-    for (std::uint32_t i = 0; i < tick.skipped && k < steps; ++i, ++k) {
+    for (std::uint32_t i = 0; i < tick.skipped && k < steps && !session.ended(); ++i, ++k) {
       session.heldPeriod(k);
     }
   }
@@ -381,11 +391,71 @@ PreRunCommands awaitArm(CommandSource& commands, RunObserver* observer, const Ru
       observer->publishStatus(idle);
     }
     const double waited_s = std::chrono::duration<double>(Clock::now() - begin).count();
+    if (opt.stop != nullptr && opt.stop->load(std::memory_order_relaxed)) {
+      throw RunInterrupted("interrupted while waiting for ARM; nothing was flown");
+    }
     if (opt.await_timeout_s > 0.0 && waited_s >= opt.await_timeout_s) {
       throw RunError("--await-timeout: no ARM command within " + show(opt.await_timeout_s) + " s");
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
+}
+
+RunResult runStaged(const Scenario& sc, const RunOptions& opt) {
+  // The scenario flown: a SET_SCENARIO before ARM may replace the one given.
+  std::optional<Scenario> replaced;
+  PreRunCommands pre;
+  if (opt.await_arm) {
+    Scenario loaded = sc;
+    pre = awaitArm(*opt.commands, opt.observer, opt, loaded);
+    replaced = std::move(loaded);
+  }
+  const Scenario& flown = replaced ? *replaced : sc;
+  const Scenario* scenario = &flown;
+  Scenario adjusted;
+  if (opt.duration_s) {
+    adjusted = flown;
+    adjusted.duration_s = *opt.duration_s;
+    scenario = &adjusted;
+  }
+  task::TaskConfig cfg = effectiveConfig(flown, opt);
+  const auto t0 = Clock::now();
+  RunResult result;
+  std::unique_ptr<RunRecorder> recorder;  // on the heap: its queue is megabytes
+  if (!opt.out_dir.empty()) {
+    try {
+      recorder = std::make_unique<RunRecorder>(opt.out_dir, opt.write_csv);
+    } catch (const std::runtime_error& e) {
+      throw RunError(e.what());
+    }
+  }
+  RunSink sink(recorder.get(), opt.observer);
+  result.metrics = runLoop(*scenario, opt, cfg, sink, pre);
+  const bool interrupted = result.metrics.ended == RunEnd::Interrupted;
+  if (recorder) {
+    if (!recorder->close()) {
+      throw RunError(opt.out_dir.string() + ": writing telemetry.csv or flight_log.bin failed (" + recorder->failure() +
+                     ")");
+    }
+    result.csv_rows = recorder->rows();
+  }
+  RunMetrics& m = result.metrics;
+  m.wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  m.realtime_factor = m.wall_time_s > 0.0 ? m.duration_s / m.wall_time_s : 0.0;
+  m.scenario = flown.name;
+  m.switching = switchingName(cfg.controller.settings.switching);
+  m.scheduled_duration_s = scenario->duration_s;
+  m.position_divider = cfg.position_divider;
+  m.control_rate_hz = cfg.rate_hz;
+  if (!opt.out_dir.empty()) {
+    writeJsonAtomically(opt.out_dir / "metrics.json", m.toJson());
+  }
+  if (interrupted) {
+    throw RunInterrupted(
+        "interrupted at t = " + show(m.duration_s) + " s of " + show(scenario->duration_s) + " s" +
+        (opt.out_dir.empty() ? std::string() : "; the partial run is in " + output::shown(opt.out_dir)));
+  }
+  return result;
 }
 
 }  // namespace
@@ -440,67 +510,46 @@ RunResult runScenario(const Scenario& sc, const RunOptions& opt) {
   if (opt.remote_task != nullptr) {
     opt.remote_task->checkOptions(opt);
   }
-  if (!opt.out_dir.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(opt.out_dir, ec);
-    if (ec || !std::filesystem::is_directory(opt.out_dir)) {
-      throw RunError(opt.out_dir.string() + ": cannot create the run folder (" +
-                     (ec ? ec.message() : std::string("a file is in the way")) + ")");
-    }
-    // A new run replaces the folder's results: an earlier run's files must not pass for this one's.
-    for (const char* name :
-         {"metrics.json", "metrics.json.partial", "telemetry.csv", "telemetry.csv.partial", "flight_log.bin",
-          "flight_log.bin.partial", "uart_to_firmware.bin", "uart_from_firmware.bin"}) {
-      std::filesystem::remove(opt.out_dir / name, ec);
-    }
-  }
-  // The scenario flown: a SET_SCENARIO before ARM may replace the one given.
-  std::optional<Scenario> replaced;
-  PreRunCommands pre;
-  if (opt.await_arm) {
-    Scenario loaded = sc;
-    pre = awaitArm(*opt.commands, opt.observer, opt, loaded);
-    replaced = std::move(loaded);
-  }
-  const Scenario& flown = replaced ? *replaced : sc;
-  const Scenario* scenario = &flown;
-  Scenario adjusted;
-  if (opt.duration_s) {
-    adjusted = flown;
-    adjusted.duration_s = *opt.duration_s;
-    scenario = &adjusted;
-  }
-  task::TaskConfig cfg = effectiveConfig(flown, opt);
-  const auto t0 = Clock::now();
-  RunResult result;
-  std::unique_ptr<RunRecorder> recorder;  // on the heap: its queue is megabytes
+  // The run folder is written as <out_dir>.partial under a lock and renamed into place when complete: a refused,
+  // failed or interrupted run leaves the old results as they were.
+  std::optional<output::StagedOutput> folder;
   if (!opt.out_dir.empty()) {
     try {
-      recorder = std::make_unique<RunRecorder>(opt.out_dir, opt.write_csv);
-    } catch (const std::runtime_error& e) {
+      folder.emplace(opt.out_dir, output::OutputKind::Folder,
+                     opt.replace_output ? output::Replace::Allow : output::Replace::Refuse, "--out");
+    } catch (const output::OutputError& e) {
       throw RunError(e.what());
     }
   }
-  RunSink sink(recorder.get(), opt.observer);
-  result.metrics = runLoop(*scenario, opt, cfg, sink, pre);
-  if (recorder) {
-    if (!recorder->close()) {
-      throw RunError(opt.out_dir.string() + ": writing telemetry.csv or flight_log.bin failed");
+  RunOptions staged = opt;  // the loops write into the staging folder
+  if (folder) {
+    staged.out_dir = folder->path();
+  }
+  // The ground hears of a failure too: status answers its commands as failed, with this line.
+  auto tellGround = [&](const char* what) {
+    if (opt.commands != nullptr) {
+      opt.commands->reportFailure(what);
     }
-    result.csv_rows = recorder->rows();
+  };
+  try {
+    RunResult result = runStaged(sc, staged);
+    if (folder) {
+      folder->commit();
+    }
+    return result;
+  } catch (const RunInterrupted& e) {
+    if (folder) {
+      folder->keepPartial();
+    }
+    tellGround(e.what());
+    throw;
+  } catch (const output::OutputError& e) {
+    tellGround(e.what());
+    throw RunError(e.what());
+  } catch (const std::exception& e) {
+    tellGround(e.what());
+    throw;
   }
-  RunMetrics& m = result.metrics;
-  m.wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
-  m.realtime_factor = m.wall_time_s > 0.0 ? scenario->duration_s / m.wall_time_s : 0.0;
-  m.scenario = flown.name;
-  m.switching = switchingName(cfg.controller.settings.switching);
-  m.duration_s = scenario->duration_s;
-  m.position_divider = cfg.position_divider;
-  m.control_rate_hz = cfg.rate_hz;
-  if (!opt.out_dir.empty()) {
-    writeJsonAtomically(opt.out_dir / "metrics.json", m.toJson());
-  }
-  return result;
 }
 
 }  // namespace funnelfc::sim

@@ -33,6 +33,7 @@ enum class ConfigRule : std::uint8_t {
   AtMostOther,     ///< <= another field
   BelowOther,      ///< < another field
   Lift,            ///< 4·b·Ω_max² > m·g (ConfigCheck::bound = m·g, ConfigCheck::aux = 4·b·Ω_max²)
+  RotorFinite,     ///< the rotors' thrust 4·b·Ω_max² and drag torque 4·d·Ω_max² are finite floats
   RateRange,       ///< an integer in [kMinRateHz, kMaxRateHz]
   RatePeriod,      ///< a rate whose period is a whole number of µs
   DividerRange,    ///< an integer in [1, kMaxPositionDivider]
@@ -110,6 +111,8 @@ struct ConfigCheck {
       return "<";
     case ConfigRule::Lift:
       return "lift 4*b*omega_max^2 > m*g";  // ASCII: compilers print it escaped otherwise (ConfigAccepted)
+    case ConfigRule::RotorFinite:
+      return "a speed whose thrust 4*b*omega_max^2 and drag torque 4*d*omega_max^2 are finite floats";
     case ConfigRule::RateRange:
       return "an integer in [250, 8000]";
     case ConfigRule::RatePeriod:
@@ -254,8 +257,17 @@ inline constexpr std::array<const char*, 4> kAxisKeys = {"x", "y", "z", "yaw"};
   if (c.result().ok()) {
     // The lift check in float, as the mixer computes thrust: all four rotors at Ω_max against the weight.
     const float max_thrust = 4.0F * m.thrust_coeff * m.omega_max * m.omega_max;
+    const float max_drag_torque = 4.0F * m.drag_torque_coeff * m.omega_max * m.omega_max;
     const float weight = v.mass_kg * v.gravity;
-    if (!(max_thrust > weight)) {
+    if (!detail::holds(R::Finite, max_thrust) || !detail::holds(R::Finite, max_drag_torque) ||
+        !detail::holds(R::Finite, m.omega_max * m.omega_max)) {
+      // Ω_max² itself, or a thrust or torque from it, beyond float: the mixer would see inf (Ω_max = 1e20).
+      ConfigCheck rotor{};
+      rotor.key = omega_max_key;
+      rotor.rule = R::RotorFinite;
+      rotor.value = m.omega_max;
+      c.fail(rotor);
+    } else if (!(max_thrust > weight)) {
       ConfigCheck lift{};
       lift.key = omega_max_key;
       lift.rule = R::Lift;

@@ -2,6 +2,7 @@
 /// @file
 /// Boards and scenarios as TOML files, validated on load.
 
+#include <cstddef>
 #include <filesystem>
 #include <string>
 
@@ -48,6 +49,9 @@ struct Scenario {
 [[nodiscard]] control::Switching parseSwitching(const std::string& name, const std::string& what);
 
 /// Channel names in telemetry order.
+/// The longest scenario or vehicle name [bytes] (the flight log's header holds it).
+inline constexpr std::size_t kMaxNameBytes = 1024;
+
 inline constexpr std::array<const char*, 6> kChannelNames = {"x", "y", "z", "roll", "pitch", "yaw"};
 
 }  // namespace funnelfc::sim

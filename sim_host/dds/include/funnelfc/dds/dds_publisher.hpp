@@ -87,6 +87,9 @@ class DdsPublisher {
   /// parse, a command that no longer applies): counted as rejected with @p reason (one line) and answered on
   /// status, as a rejection by the rules is.
   void reportNotApplied(std::uint32_t sequence, std::string reason);
+  /// The vehicle's run failed with @p reason (one line): every accepted command not carried out never will be.
+  /// Answered on status as failed for the commands up to the last accepted one.
+  void reportFailure(std::string reason);
 
   /// Starts the publisher thread when the config said start_thread = false; no effect otherwise.
   void start();

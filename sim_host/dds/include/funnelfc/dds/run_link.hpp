@@ -44,6 +44,7 @@ class RunLink final : public sim::RunObserver, public sim::CommandSource {
   void publishStatus(const ground::StatusReport& report) override { (void)publisher_.publishStatus(report); }
   void waitForRoom() override { publisher_.waitForRoom(); }
   bool poll(ground::Command& out) override { return publisher_.pollCommand(out); }
+  void reportFailure(std::string reason) override { publisher_.reportFailure(std::move(reason)); }
   void reportNotApplied(std::uint32_t sequence, std::string reason) override {
     publisher_.reportNotApplied(sequence, std::move(reason));
   }

@@ -42,6 +42,9 @@ struct StatusSample {
   std::uint32_t last_accepted_sequence = 0;
   std::uint32_t last_rejected_sequence = 0;
   std::string last_rejection_reason;
+  /// The vehicle failed (its run ended with an error) after accepting the commands up to this one; 0: none.
+  std::uint32_t last_failed_sequence = 0;
+  std::string last_failure_reason;  ///< one line: the run's error
 };
 
 /// One rt/<ns>/telemetry sample as a ground tool reads it.

@@ -58,6 +58,7 @@
 #include <vector>
 
 #include "funnelfc/hal/types.hpp"
+#include "funnelfc/sim/scenario.hpp"
 
 namespace funnelfc::sim {
 
@@ -66,7 +67,7 @@ inline constexpr std::array<char, 8> kFlightLogTrailerTag = {'F', 'F', 'C', 'E',
 inline constexpr std::uint32_t kFlightLogVersion = 1;
 inline constexpr std::size_t kRecordBytes = 112;  ///< one record, its CRC included
 inline constexpr std::size_t kTrailerBytes = 28;
-inline constexpr std::size_t kMaxTextBytes = 1024;  ///< longest scenario or switching name
+inline constexpr std::size_t kMaxTextBytes = kMaxNameBytes;  ///< longest scenario or switching name
 /// Logs larger than this are refused before they are read into memory (an 80 s run at 8 kHz is ~70 MB).
 inline constexpr std::uintmax_t kMaxFlightLogBytes = std::uintmax_t{1} << 31U;
 

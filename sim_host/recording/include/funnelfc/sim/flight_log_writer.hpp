@@ -36,6 +36,8 @@ class FlightLogWriter {
   bool close();
 
   [[nodiscard]] bool isOpen() const { return file_ != nullptr; }
+  /// The errno of the first failed open or write (0: none).
+  [[nodiscard]] int errorNumber() const { return errno_; }
   [[nodiscard]] std::uint64_t records() const { return count_; }
   /// hashRecords() of what was appended so far.
   [[nodiscard]] std::uint64_t recordsHash() const { return hash_; }
@@ -54,6 +56,7 @@ class FlightLogWriter {
   std::uint32_t header_crc_ = 0;
   std::uint32_t records_crc_state_ = 0;
   bool failed_ = false;
+  int errno_ = 0;
 };
 
 }  // namespace funnelfc::sim

@@ -81,6 +81,8 @@ class RunRecorder {
   void waitForRoom();
   /// Drains the queue, closes the file and gives it its final name; false on an I/O error.
   bool close();
+  /// Why close() failed: the file and the system's reason (e.g. "telemetry.csv: No space left on device").
+  [[nodiscard]] std::string failure() const;
   [[nodiscard]] std::uint64_t drops() const { return drops_; }
   [[nodiscard]] std::uint64_t rows() const { return rows_.load(); }
 
@@ -113,6 +115,7 @@ class RunRecorder {
   // thread's heap, away from the task's data.
   alignas(kLine) FlightLogWriter log_;
   std::atomic<bool> io_error_{false};
+  std::atomic<int> csv_errno_{0};  ///< the first failed CSV write's errno
   std::atomic<std::uint64_t> rows_{0};
 
   // Written once, at the end.

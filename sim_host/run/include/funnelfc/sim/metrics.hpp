@@ -62,12 +62,22 @@ struct PilReport {
   std::string capture_from_firmware;  ///< raw UART bytes, image → host (funnel-pil-decode reads it)
 };
 
+/// How a run ended.
+enum class RunEnd : std::uint8_t {
+  Complete,     ///< every period of the scenario's duration was flown
+  Disarmed,     ///< a DISARM command ended it early
+  Interrupted,  ///< a signal ended it early (RunOptions::stop)
+};
+[[nodiscard]] const char* runEndName(RunEnd end);
+
 struct RunMetrics {
   static constexpr double kNone = std::numeric_limits<double>::quiet_NaN();  ///< "not defined" (JSON null)
 
   std::string scenario;
   std::string switching;
-  double duration_s = 0.0;
+  double duration_s = 0.0;            ///< flown [s]: the periods stepped (less than scheduled when ended early)
+  double scheduled_duration_s = 0.0;  ///< the scenario's duration (or --duration) [s]
+  RunEnd ended = RunEnd::Complete;
   std::uint32_t control_rate_hz = 0;
   std::uint64_t steps = 0;
   double fault_onset_s = kNone;
@@ -80,6 +90,9 @@ struct RunMetrics {
   std::uint64_t saturated_steps = 0;
   std::uint64_t tilt_limited_steps = 0;
   std::uint64_t failsafe_steps = 0;
+  /// The first failsafe step's time [s] (kNone: none). From then on the vehicle is not flown: the tracking
+  /// metrics (errors, funnel ratios, RMS windows, recovery, chattering) cover only [0, failsafe_onset_s).
+  double failsafe_onset_s = kNone;
   std::uint32_t funnel_events = 0;
   std::uint64_t non_finite_steps = 0;  ///< steps with a NaN or inf anywhere in the telemetry
   double motor_command_min = 0.0;
@@ -131,12 +144,15 @@ class MetricsAccumulator {
   std::uint64_t saturated_ = 0;
   std::uint64_t tilt_limited_ = 0;
   std::uint64_t failsafe_ = 0;
+  double failsafe_onset_s_ = -1.0;
+  std::uint64_t tracked_ = 0;  ///< steps before the first failsafe, which the tracking metrics cover
   std::uint64_t non_finite_ = 0;
   std::uint32_t funnel_events_ = 0;
   std::uint64_t drops_ = 0;
   double cmd_min_ = 1e300;
   double cmd_max_ = -1e300;
   double last_time_ = 0.0;
+  double last_tracked_time_ = 0.0;
 };
 
 }  // namespace funnelfc::sim

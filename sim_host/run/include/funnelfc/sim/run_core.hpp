@@ -100,7 +100,12 @@ class RunCore {
   void stepPlant(const hal::MotorCommand& command, double t_s);
   /// Progress callback about once a second of wall time.
   void report(std::uint64_t k);
-  /// The run's metrics so far (control_output_hash included; loop statistics, identity and timing not).
+  /// RunOptions::stop is set: the loop ends before its next period.
+  [[nodiscard]] bool stopRequested() const {
+    return opt_.stop != nullptr && opt_.stop->load(std::memory_order_relaxed);
+  }
+  /// The run's metrics so far (control_output_hash and the duration flown included; loop statistics, identity
+  /// and timing not).
   [[nodiscard]] RunMetrics finish() const;
 
  private:
@@ -114,6 +119,7 @@ class RunCore {
   std::uint32_t period_us_;
   double period_s_;
   std::uint64_t steps_ = 0;
+  std::uint64_t periods_ = 0;  ///< plant periods stepped so far (a run ended early flew fewer than steps_)
   std::optional<MetricsAccumulator> metrics_;
   std::uint64_t output_hash_ = 14695981039346656037ULL;  // FNV-1a offset basis
   std::chrono::steady_clock::time_point next_report_ = std::chrono::steady_clock::now() + std::chrono::seconds(1);

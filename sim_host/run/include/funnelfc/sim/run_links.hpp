@@ -44,6 +44,8 @@ class CommandSource {
   virtual bool poll(ground::Command& out) = 0;
   /// A command taken from poll() that the vehicle could not carry out, with one line saying why.
   virtual void reportNotApplied(std::uint32_t sequence, std::string reason) = 0;
+  /// The run failed (or was interrupted) with @p reason, one line: the commands taken will not be carried out.
+  virtual void reportFailure(std::string reason) = 0;
 };
 
 /// A control task that runs outside this process, in lockstep with the run's plant (a firmware image under

@@ -2,6 +2,7 @@
 /// @file
 /// The SITL runner: plant → host HAL → control task → host HAL → plant, in lockstep time.
 
+#include <atomic>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -31,9 +32,12 @@ struct RunOptions {
   bool faults = true;                                     ///< apply the scenario's rotor faults
   bool disturbances = true;                               ///< apply the scenario's disturbances
   std::optional<control::Switching> switching;            ///< override the configured switching function
-  std::filesystem::path out_dir;                          ///< run folder: metrics.json, flight_log.bin, telemetry.csv
-  bool write_csv = true;                                  ///< record telemetry.csv (needs out_dir)
-  bool write_flight_log = true;                           ///< record flight_log.bin for funnel-replay (needs out_dir)
+  /// Run folder: metrics.json, flight_log.bin, telemetry.csv. Written as `<out_dir>.partial` under the lock
+  /// `<out_dir>.lock` and renamed into place when the run is complete (funnelfc/output/staged_output.hpp).
+  std::filesystem::path out_dir;
+  bool replace_output = false;   ///< out_dir may hold a finished run, which the new one replaces (--force)
+  bool write_csv = true;         ///< record telemetry.csv (needs out_dir)
+  bool write_flight_log = true;  ///< record flight_log.bin for funnel-replay (needs out_dir)
   /// Also publishes every period's telemetry and the vehicle's status (sim_host/dds plugs in here); not owned.
   RunObserver* observer = nullptr;
   /// Ground commands carried out before each control step (sim_host/dds); not owned.
@@ -45,6 +49,16 @@ struct RunOptions {
   RemoteTask* remote_task = nullptr;
   double await_timeout_s = 0.0;  ///< give up waiting for ARM after this [s]; 0: wait for ever
   std::function<void(double sim_s, double total_s)> progress;  ///< called about once a second of wall time
+  /// Set (by a signal handler) to end the run early: the loop stops at the next period and runScenario()
+  /// throws RunInterrupted, leaving the run folder's old contents as they were and the new run in
+  /// `<out_dir>.partial`; not owned.
+  const std::atomic<bool>* stop = nullptr;
+};
+
+/// The run was ended by RunOptions::stop; what() is one line for the user.
+class RunInterrupted : public RunError {
+ public:
+  using RunError::RunError;
 };
 
 struct RunResult {

@@ -2,6 +2,8 @@
 /// @file
 /// Text for one-line messages, shared by the host libraries (configuration, run, flight log, replay, DDS commands).
 
+#include <algorithm>
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <string>
@@ -36,6 +38,24 @@ inline std::string hex(std::uint64_t v, int digits) {
   char buf[24];
   std::snprintf(buf, sizeof buf, "0x%0*llx", digits, static_cast<unsigned long long>(v));
   return buf;
+}
+
+/// The longest one-line message the tools print [characters]: a path, a field, a value and the rule fit.
+inline constexpr std::size_t kMaxLineChars = 480;
+
+/// @p text as printable() makes it, cut to @p max_chars with the count of what was left out, so that a message
+/// quoting a huge value or path stays readable.
+inline std::string oneLine(std::string_view text, std::size_t max_chars = kMaxLineChars) {
+  constexpr std::size_t kScanLimit = std::size_t{1} << 16U;  // escaping past this is wasted: it is cut anyway
+  std::string out = printable(text.substr(0, std::min(text.size(), kScanLimit)));
+  if (out.size() <= max_chars && text.size() <= kScanLimit) {
+    return out;
+  }
+  const std::size_t keep = max_chars * 3 / 4;
+  const std::size_t tail = max_chars / 8;
+  const std::size_t left = text.size() > keep + tail ? text.size() - keep - tail : 0;
+  std::string tail_text = printable(text.substr(text.size() - std::min(text.size(), tail)));
+  return out.substr(0, keep) + "… (" + std::to_string(left) + " characters left out) …" + tail_text;
 }
 
 }  // namespace funnelfc::text

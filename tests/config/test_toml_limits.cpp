@@ -1,0 +1,131 @@
+// The TOML limits: a crafted file cannot take the loader down (the TOML library recurses per nesting level and
+// per dotted key segment), a huge one is refused before it is parsed, and the real files keep within them.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "funnelfc/sim/config_reader.hpp"
+#include "funnelfc/sim/scenario.hpp"
+#include "funnelfc/sim/toml_limits.hpp"
+
+namespace funnelfc::sim {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using ::testing::Not;
+using ::testing::StartsWith;
+
+const fs::path kSourceDir = FUNNELFC_SOURCE_DIR;
+
+std::string readText(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string repeated(const std::string& piece, std::size_t n) {
+  std::string out;
+  out.reserve(piece.size() * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    out += piece;
+  }
+  return out;
+}
+
+/// What loadScenario() says about a scenario file holding @p text ("" when it loads).
+std::string loadError(const std::string& text) {
+  char pattern[] = "/tmp/funnelfc_toml_test_XXXXXX";
+  const fs::path dir = ::mkdtemp(pattern);
+  const fs::path file = dir / "scenario.toml";
+  std::ofstream(file, std::ios::binary) << text;
+  std::string what;
+  try {
+    (void)loadScenario(file);
+  } catch (const ConfigError& e) {
+    what = e.what();
+  }
+  fs::remove_all(dir);
+  return what;
+}
+
+TEST(TomlLimits, TheRealFilesKeepWithinThem) {
+  for (const char* file : {"sim_host/scenarios/paper.toml", "board_configs/paper_quad/vehicle.toml"}) {
+    EXPECT_EQ(tomlLimitViolation(readText(kSourceDir / file)), std::nullopt) << file;
+  }
+}
+
+TEST(TomlLimits, TensOfThousandsOfDottedHeaderLevelsAreRefusedNotParsed) {
+  // This header overflowed the stack inside the TOML library (SIGSEGV) before the scan.
+  const std::string text = "[a" + repeated(".a", 30000) + "]\n";
+  EXPECT_THAT(tomlLimitViolation(text).value_or(""), AllOf(StartsWith("line 1: a key longer than 256"),
+                                                           HasSubstr("expected at most 256")));
+  EXPECT_THAT(loadError(text), AllOf(HasSubstr("scenario.toml: not allowed: line 1: a key longer than"),
+                                     Not(HasSubstr("\n"))));
+}
+
+TEST(TomlLimits, DottedKeysInKeyValueLinesAndInlineTablesAreMeasuredToo) {
+  EXPECT_NE(tomlLimitViolation("a" + repeated(".a", 200) + " = 1\n"), std::nullopt);
+  EXPECT_NE(tomlLimitViolation("x = { a" + repeated(".a", 200) + " = 1 }\n"), std::nullopt);
+  EXPECT_NE(tomlLimitViolation("[[a" + repeated(".a", 200) + "]]\n"), std::nullopt);
+  EXPECT_EQ(tomlLimitViolation("a.b.c = 1\n[d.e]\nf = { g.h = 2 }\n"), std::nullopt);
+}
+
+TEST(TomlLimits, DeeplyNestedArraysAndInlineTablesAreRefused) {
+  EXPECT_THAT(tomlLimitViolation("x = " + repeated("[", 20000) + repeated("]", 20000) + "\n").value_or(""),
+              HasSubstr("nested 17 deep (expected at most 16)"));
+  EXPECT_THAT(tomlLimitViolation("x = " + repeated("{a = ", 5000) + "1" + repeated("}", 5000) + "\n").value_or(""),
+              HasSubstr("nested 17 deep"));
+  EXPECT_EQ(tomlLimitViolation("x = " + repeated("[", 16) + repeated("]", 16) + "\n"), std::nullopt);
+  EXPECT_NE(loadError("x = " + repeated("[", 100000) + "\n"), "");  // unclosed as well: still no crash
+}
+
+TEST(TomlLimits, LongStringsAndArraysAreRefused) {
+  EXPECT_THAT(tomlLimitViolation("name = \"" + std::string(5000, 'n') + "\"\n").value_or(""),
+              HasSubstr("a string of 5002 characters (expected at most 4096)"));
+  EXPECT_THAT(tomlLimitViolation("name = '''" + std::string(5000, 'n') + "'''\n").value_or(""),
+              HasSubstr("a string of"));
+  EXPECT_THAT(tomlLimitViolation("x = [" + repeated("1, ", 2000) + "1]\n").value_or(""),
+              HasSubstr("an array or inline table of more than 1024 items"));
+}
+
+TEST(TomlLimits, BracketsInsideStringsAndCommentsAreNotNesting) {
+  const std::string text = "a = \"" + repeated("[", 100) + "\" # " + repeated("[{", 100) + "\n" +
+                           "b = '" + repeated("{", 100) + "'\n" + "c = \"\\\"[[[[\"\n" + "d = \"\"\"\n" +
+                           repeated("[", 100) + "\n\"\"\"\n";
+  EXPECT_EQ(tomlLimitViolation(text), std::nullopt);
+}
+
+TEST(TomlLimits, ErrorsNameTheLine) {
+  const std::string text = "a = 1\nb = 2\n\nc = " + repeated("[", 40) + "\n";
+  EXPECT_THAT(tomlLimitViolation(text).value_or(""), StartsWith("line 4: "));
+}
+
+TEST(TomlLimits, AFileLargerThanOneMebibyteIsRefusedBeforeItIsParsed) {
+  // A 2 MB wrong-length array: refused by size, with a short line, instead of a long parse and a huge message.
+  const std::string text = "[scenario]\nx = [" + repeated("1,", 1'000'000) + "1]\n";
+  const std::string what = loadError(text);
+  EXPECT_THAT(what, AllOf(HasSubstr("the file holds more than 1048576 bytes"), HasSubstr("expected at most")));
+  EXPECT_LT(what.size(), 300U);
+}
+
+TEST(TomlLimits, ScanningArbitraryBytesNeverRunsOffTheText) {
+  // Unterminated strings, lone quotes, a backslash at the very end, NUL bytes: the scan ends without a verdict
+  // (all are small), and the parser gives the error of its own.
+  for (const std::string& text : {std::string("a = \"abc"), std::string("a = '''abc"), std::string("a = \"\\"),
+                                 std::string("[a"), std::string("a = [1, {b = "), std::string("x\0y = 1", 7),
+                                 std::string("= = = ["), std::string("\"\"\"")}) {
+    EXPECT_EQ(tomlLimitViolation(text), std::nullopt) << text;
+    EXPECT_NE(loadError(text), "") << text;
+  }
+}
+
+}  // namespace
+}  // namespace funnelfc::sim

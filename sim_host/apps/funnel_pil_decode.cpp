@@ -169,7 +169,7 @@ std::string timeCell(const char* row, std::size_t size) {
   return std::string(text.substr(0, text.find_first_of(",\n")));
 }
 
-void printSummary(std::uint64_t rows, std::uint64_t no_step, std::uint64_t motor_frames,
+void printSummary(std::uint64_t rows, std::uint64_t no_step, std::uint64_t motor_frames, std::uint64_t unknown,
                   const protocol::DecoderCounters& c, const std::string& truth_path, std::uint64_t truth_rows) {
   std::printf(
       "%s: %llu telemetry rows (%llu answers without a step skipped), %llu motor frames; frames ok %u, rejected %u "
@@ -180,6 +180,10 @@ void printSummary(std::uint64_t rows, std::uint64_t no_step, std::uint64_t motor
       static_cast<unsigned long long>(motor_frames), c.frames_ok, c.rejected(), c.crc_errors, c.version_errors,
       c.type_errors, c.length_errors, c.truncated, c.out_of_order, c.duplicates, c.reordered, c.gaps,
       c.missing_sequences, c.bytes_discarded);
+  if (unknown > 0) {
+    std::printf("%s: %llu frames skipped: a mode, failsafe reason or answer kind outside its enumeration\n", kTool,
+                static_cast<unsigned long long>(unknown));
+  }
   if (!truth_path.empty()) {
     std::printf("%s: plant truth of %llu of %llu rows from %s (the others nan)\n", kTool,
                 static_cast<unsigned long long>(truth_rows), static_cast<unsigned long long>(rows),
@@ -279,6 +283,7 @@ int main(int argc, char** argv) {
   std::uint64_t motor_frames = 0;
   std::uint64_t no_step = 0;     // TELEMETRY frames that answer no step
   std::uint64_t truth_rows = 0;  // rows that found their truth in --truth
+  std::uint64_t unknown = 0;     // frames with a value outside its enumeration
   std::uintmax_t read_bytes = 0;
   while (true) {
     const std::size_t got = std::fread(chunk.data(), 1, chunk.size(), in);
@@ -289,6 +294,10 @@ int main(int argc, char** argv) {
     std::span<const std::uint8_t> rest(chunk.data(), got);
     while (decoder.push(rest)) {
       if (const std::optional<protocol::TelemetryFrame> t = decoder.telemetryFrame()) {
+        if (protocol::unknownEnumerator(*t) != nullptr) {  // the framing is sound, the meaning is not
+          ++unknown;
+          continue;
+        }
         if (t->answer != protocol::AnswerKind::Step) {  // the boot hello, an ARM: no step, no row (as in SITL)
           ++no_step;
           continue;
@@ -321,7 +330,7 @@ int main(int argc, char** argv) {
   if (std::fclose(out) != 0 || !written) {
     return refuse("--out", out_path, "write error: " + lastError(), "expected a writable path with room");
   }
-  printSummary(rows, no_step, motor_frames, decoder.counters(), truth_path, truth_rows);
+  printSummary(rows, no_step, motor_frames, unknown, decoder.counters(), truth_path, truth_rows);
   if (rows == 0) {
     std::cerr << kTool << ": no valid TELEMETRY frame in " << funnelfc::output::shown(in_path) << "; "
               << funnelfc::output::shown(out_path) << " not written\n";

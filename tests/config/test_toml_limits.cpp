@@ -65,10 +65,10 @@ TEST(TomlLimits, TheRealFilesKeepWithinThem) {
 TEST(TomlLimits, TensOfThousandsOfDottedHeaderLevelsAreRefusedNotParsed) {
   // This header overflowed the stack inside the TOML library (SIGSEGV) before the scan.
   const std::string text = "[a" + repeated(".a", 30000) + "]\n";
-  EXPECT_THAT(tomlLimitViolation(text).value_or(""), AllOf(StartsWith("line 1: a key longer than 256"),
-                                                           HasSubstr("expected at most 256")));
-  EXPECT_THAT(loadError(text), AllOf(HasSubstr("scenario.toml: not allowed: line 1: a key longer than"),
-                                     Not(HasSubstr("\n"))));
+  EXPECT_THAT(tomlLimitViolation(text).value_or(""),
+              AllOf(StartsWith("line 1: a key longer than 256"), HasSubstr("expected at most 256")));
+  EXPECT_THAT(loadError(text),
+              AllOf(HasSubstr("scenario.toml: not allowed: line 1: a key longer than"), Not(HasSubstr("\n"))));
 }
 
 TEST(TomlLimits, DottedKeysInKeyValueLinesAndInlineTablesAreMeasuredToo) {
@@ -97,9 +97,9 @@ TEST(TomlLimits, LongStringsAndArraysAreRefused) {
 }
 
 TEST(TomlLimits, BracketsInsideStringsAndCommentsAreNotNesting) {
-  const std::string text = "a = \"" + repeated("[", 100) + "\" # " + repeated("[{", 100) + "\n" +
-                           "b = '" + repeated("{", 100) + "'\n" + "c = \"\\\"[[[[\"\n" + "d = \"\"\"\n" +
-                           repeated("[", 100) + "\n\"\"\"\n";
+  const std::string text = "a = \"" + repeated("[", 100) + "\" # " + repeated("[{", 100) + "\n" + "b = '" +
+                           repeated("{", 100) + "'\n" + "c = \"\\\"[[[[\"\n" + "d = \"\"\"\n" + repeated("[", 100) +
+                           "\n\"\"\"\n";
   EXPECT_EQ(tomlLimitViolation(text), std::nullopt);
 }
 
@@ -119,9 +119,9 @@ TEST(TomlLimits, AFileLargerThanOneMebibyteIsRefusedBeforeItIsParsed) {
 TEST(TomlLimits, ScanningArbitraryBytesNeverRunsOffTheText) {
   // Unterminated strings, lone quotes, a backslash at the very end, NUL bytes: the scan ends without a verdict
   // (all are small), and the parser gives the error of its own.
-  for (const std::string& text : {std::string("a = \"abc"), std::string("a = '''abc"), std::string("a = \"\\"),
-                                 std::string("[a"), std::string("a = [1, {b = "), std::string("x\0y = 1", 7),
-                                 std::string("= = = ["), std::string("\"\"\"")}) {
+  for (const std::string& text :
+       {std::string("a = \"abc"), std::string("a = '''abc"), std::string("a = \"\\"), std::string("[a"),
+        std::string("a = [1, {b = "), std::string("x\0y = 1", 7), std::string("= = = ["), std::string("\"\"\"")}) {
     EXPECT_EQ(tomlLimitViolation(text), std::nullopt) << text;
     EXPECT_NE(loadError(text), "") << text;
   }

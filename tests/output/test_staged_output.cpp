@@ -72,8 +72,8 @@ TEST_F(StagedOutputTest, ANewFolderAppearsOnlyWhenCommitted) {
 TEST_F(StagedOutputTest, AFinishedRunIsNotReplacedWithoutAllowAndIsLeftAlone) {
   earlierRun();
   const std::string why = refusal(run(), OutputKind::Folder, Replace::Refuse);
-  EXPECT_THAT(why, AllOf(HasSubstr("--out: '"), HasSubstr("holds a finished run"), HasSubstr("--force"),
-                         Not(HasSubstr("\n"))));
+  EXPECT_THAT(
+      why, AllOf(HasSubstr("--out: '"), HasSubstr("holds a finished run"), HasSubstr("--force"), Not(HasSubstr("\n"))));
   EXPECT_EQ(readText(run() / "metrics.json"), "old metrics");
   EXPECT_FALSE(fs::exists(dir_ / "run.partial"));
   EXPECT_FALSE(fs::exists(dir_ / "run.lock"));

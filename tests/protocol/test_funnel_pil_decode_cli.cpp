@@ -287,6 +287,20 @@ TEST_F(FunnelPilDecodeCli, TheBootHelloAndTheArmAnswerGiveNoRowsAsInSitl) {
                                 "frames;"));
 }
 
+TEST_F(FunnelPilDecodeCli, AFrameWhoseModeIsOutsideItsEnumerationIsSkippedAndCounted) {
+  // GIVEN two well-framed TELEMETRY frames, the first with mode 7 (there are three modes) and the second sound
+  Bytes capture;
+  protocol::TelemetryFrame bad = protocol::toTelemetryFrame(snapshotOf(2), 0);
+  bad.snapshot.mode = static_cast<hal::TaskMode>(7);
+  append(capture, encoded(bad, 2));
+  append(capture, encoded(protocol::toTelemetryFrame(snapshotOf(3), 0), 3));
+  // WHEN decoded THEN only the sound one is a row, and the other is reported
+  const CliResult r = decode(capture);
+  ASSERT_EQ(r.status, kDecodedStatus) << r.err;
+  EXPECT_EQ(readText(csvPath()), sim::csvHeader() + csvRow(3));
+  EXPECT_THAT(r.out, HasSubstr("1 frames skipped: a mode, failsafe reason or answer kind outside its enumeration"));
+}
+
 TEST_F(FunnelPilDecodeCli, EmptyCaptureExitsOne) {
   const CliResult r = decode({});
   EXPECT_EQ(r.status, kNoTelemetryStatus) << r.err;

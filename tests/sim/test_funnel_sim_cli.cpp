@@ -345,6 +345,22 @@ TEST_F(RunFolders, NumbersAreDecimalAndEmptyValuesAreRefused) {
   EXPECT_THAT(switching.err, HasSubstr("--switching: value \"\" is not allowed"));
 }
 
+TEST_F(RunFolders, AFullDiskNamesTheCauseAndLeavesNothingHalfWritten) {
+  // GIVEN an earlier run, and a file size limit that the new run's telemetry.csv exceeds (as a full disk would)
+  const auto before = earlierRun();
+  const std::string command = "trap '' XFSZ; ulimit -f 64; exec " + quoted(FUNNEL_SIM_EXE) + " --scenario " +
+                              quoted(writeFiles().string()) + " --out " + quoted(runFolder().string()) +
+                              " --force --quiet 2>" + quoted((dir / "err.txt").string());
+  const int raw = std::system(("/bin/sh -c " + quoted(command)).c_str());
+  // THEN one line with the file and the system's reason, exit 2, the earlier run intact and nothing beside it
+  EXPECT_EQ(WEXITSTATUS(raw), kBadInputStatus);
+  const std::string err = readText(dir / "err.txt");
+  EXPECT_EQ(lineCount(err), 1U) << err;
+  EXPECT_THAT(err, AllOf(HasSubstr(": File too large"), HasSubstr("writing telemetry.csv or flight_log.bin failed")));
+  EXPECT_EQ(folderBytes(runFolder()), before);
+  EXPECT_TRUE(nothingBeside());
+}
+
 // --- Honest metrics ------------------------------------------------------------------------------------------------
 
 TEST_F(FunnelSimCli, AFailsafePeriodIsNotReportedAsTracking) {

@@ -77,8 +77,7 @@ StagedOutput::StagedOutput(fs::path target, OutputKind kind, Replace replace, st
     }
     const bool holds_something = is_folder ? !fs::is_empty(target_, ec) : true;
     if (holds_something && replace == Replace::Refuse) {
-      throw OutputError(option_ + ": " + shown(target_) +
-                        (is_folder ? " holds a finished run" : " exists") +
+      throw OutputError(option_ + ": " + shown(target_) + (is_folder ? " holds a finished run" : " exists") +
                         " (pass --force to replace it; it is kept until the new one is complete)");
     }
   }
@@ -93,8 +92,7 @@ StagedOutput::StagedOutput(fs::path target, OutputKind kind, Replace replace, st
     throw OutputError(option_ + ": " + shown(target_) + " cannot be made (" + shown(where) + " is not a folder)");
   }
   if (::access(where.c_str(), W_OK | X_OK) != 0) {
-    throw OutputError(option_ + ": " + shown(target_) + " cannot be made (" + shown(where) + ": " + why(errno) +
-                      ")");
+    throw OutputError(option_ + ": " + shown(target_) + " cannot be made (" + shown(where) + ": " + why(errno) + ")");
   }
 
   for (auto it = missing.rbegin(); it != missing.rend(); ++it) {

@@ -458,6 +458,15 @@ bool PilLink::awaitPair(bool any_sequence, std::uint32_t sequence, TimePoint dea
       out.telemetry = *decoder_.telemetryFrame();
       telemetry = true;
     }
+    // The decoder checks the framing, the receiver the meaning: a value outside its enumeration is no answer.
+    const char* unknown = info.type == protocol::FrameType::Motor       ? protocol::unknownEnumerator(out.motor)
+                          : info.type == protocol::FrameType::Telemetry ? protocol::unknownEnumerator(out.telemetry)
+                                                                        : nullptr;
+    if (unknown != nullptr) {
+      fail(label + ": the firmware's " + (info.type == protocol::FrameType::Motor ? "MOTOR" : "TELEMETRY") +
+           " frame holds a " + unknown + " outside its enumeration");
+      return false;
+    }
     if (motor && telemetry) {
       return true;
     }

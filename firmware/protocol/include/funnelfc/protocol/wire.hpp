@@ -162,6 +162,27 @@ struct TelemetryFrame {
   hal::TelemetrySnapshot snapshot{};     ///< the kWire fields; the others are zero
 };
 
+/// The receiver's check of meaning: the first field of @p m or @p t whose value is outside its enumeration
+/// ("mode", "failsafe_reason", "answer"), or nullptr when every one is known.
+[[nodiscard]] constexpr const char* unknownEnumerator(hal::TaskMode mode, hal::FailsafeReason reason) {
+  if (static_cast<std::uint8_t>(mode) > static_cast<std::uint8_t>(hal::TaskMode::Failsafe)) {
+    return "mode";
+  }
+  if (static_cast<std::uint8_t>(reason) > static_cast<std::uint8_t>(hal::FailsafeReason::OutputNonFinite)) {
+    return "failsafe_reason";
+  }
+  return nullptr;
+}
+[[nodiscard]] constexpr const char* unknownEnumerator(const MotorFrame& m) {
+  return unknownEnumerator(m.mode, m.failsafe_reason);
+}
+[[nodiscard]] constexpr const char* unknownEnumerator(const TelemetryFrame& t) {
+  if (static_cast<std::uint8_t>(t.answer) > static_cast<std::uint8_t>(AnswerKind::NotRun)) {
+    return "answer";
+  }
+  return unknownEnumerator(t.snapshot.mode, t.snapshot.failsafe_reason);
+}
+
 /// HELLO (firmware → host, once at boot): what the image flies, as task::ConfigFingerprint (the protocol does not
 /// depend on the task: the fields are plain values).
 struct HelloFrame {

@@ -13,10 +13,10 @@ namespace funnelfc::sim {
 
 struct TomlLimits {
   std::size_t max_bytes = std::size_t{1} << 20U;  ///< the whole file (a vehicle or scenario file is a few kB)
-  std::size_t max_depth = 16;           ///< arrays and inline tables nested in one value
-  std::size_t max_key_chars = 256;      ///< one key or table header, dotted segments and quotes included
-  std::size_t max_string_chars = 4096;  ///< one string value (quotes and escapes included)
-  std::size_t max_array_items = 1024;   ///< one array's elements
+  std::size_t max_depth = 16;                     ///< arrays and inline tables nested in one value
+  std::size_t max_key_chars = 256;                ///< one key or table header, dotted segments and quotes included
+  std::size_t max_string_chars = 4096;            ///< one string value (quotes and escapes included)
+  std::size_t max_array_items = 1024;             ///< one array's elements
 };
 
 inline constexpr TomlLimits kTomlLimits{};

@@ -17,6 +17,26 @@ if(FUNNELFC_BUILD_HOST)
   add_compile_options(-fno-trapping-math -fno-plt)
 endif()
 
+# Sanitizer builds (presets asan, tsan): every target of the tree, our libraries as well as the tests, is built
+# and linked with -fsanitize=<list>, and stops at the first report.
+set(FUNNELFC_SANITIZE "" CACHE STRING "Sanitizers for the whole tree, as for -fsanitize= (e.g. address,undefined)")
+if(FUNNELFC_SANITIZE)
+  add_compile_options(-fsanitize=${FUNNELFC_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${FUNNELFC_SANITIZE})
+endif()
+
+# libFuzzer harnesses (tests/fuzz, clang only): the whole tree gets libFuzzer's coverage instrumentation, so that
+# the parsers the harnesses drive, which live in our libraries, guide the fuzzer.
+option(FUNNELFC_BUILD_FUZZERS "Build the libFuzzer harnesses of tests/fuzz (clang only)" OFF)
+if(FUNNELFC_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(STATUS "FUNNELFC_BUILD_FUZZERS: ${CMAKE_CXX_COMPILER_ID} is not clang; no fuzz harnesses")
+    set(FUNNELFC_BUILD_FUZZERS OFF)
+  else()
+    add_compile_options(-fsanitize=fuzzer-no-link)
+  endif()
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 # Flags of firmware code, also in its host build (STYLE habits 5 and 6).

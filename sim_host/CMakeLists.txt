@@ -16,6 +16,18 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
+# The TOML parser: Debian's shared toml++, or in sanitizer builds the same version compiled from its headers into
+# our objects (header-only mode), so that the sanitizers check the parser's memory too and the fuzz harnesses'
+# coverage reaches into it.
+add_library(funnelfc_toml INTERFACE)
+if(FUNNELFC_SANITIZE)
+  get_target_property(_toml_includes tomlplusplus::tomlplusplus INTERFACE_INCLUDE_DIRECTORIES)
+  target_include_directories(funnelfc_toml SYSTEM INTERFACE ${_toml_includes})
+  target_compile_definitions(funnelfc_toml INTERFACE TOML_HEADER_ONLY=1)
+else()
+  target_link_libraries(funnelfc_toml INTERFACE tomlplusplus::tomlplusplus)
+endif()
+
 # One-line message text, shared by the host libraries (header only).
 add_library(funnelfc_text INTERFACE)
 target_include_directories(funnelfc_text INTERFACE text/include)
@@ -28,7 +40,7 @@ target_link_libraries(funnelfc_plant PUBLIC Eigen3::Eigen funnelfc_hal PRIVATE f
 add_library(funnelfc_config STATIC config/src/config_reader.cpp config/src/scenario.cpp
                                    config/src/config_fingerprint.cpp)
 target_include_directories(funnelfc_config PUBLIC config/include)
-target_link_libraries(funnelfc_config PUBLIC funnelfc_plant funnelfc_task funnelfc_text tomlplusplus::tomlplusplus
+target_link_libraries(funnelfc_config PUBLIC funnelfc_plant funnelfc_task funnelfc_text funnelfc_toml
                       PRIVATE funnelfc_host_flags)
 
 add_library(funnelfc_recording STATIC recording/src/recorder.cpp recording/src/flight_log_format.cpp

@@ -9,19 +9,24 @@ set(FUNNELFC_FW_BUILD_DIR "${CMAKE_BINARY_DIR}/fw-netduinoplus2" CACHE PATH
 set(FUNNELFC_FW_FLIGHT_ELF ${FUNNELFC_FW_BUILD_DIR}/funnelfc-netduinoplus2.elf)
 set(FUNNELFC_FW_BENCH_ELF ${FUNNELFC_FW_BUILD_DIR}/funnelfc-netduinoplus2-bench.elf)
 set(FUNNELFC_FW_PIL_ELF ${FUNNELFC_FW_BUILD_DIR}/funnelfc-netduinoplus2-pil.elf)
+# The tests that cross-build and boot those images (firmware.build/qemu/cost, pil). The sanitizer presets turn them
+# off: they test the images, not host code, and the cross-build needs none of the sanitizer tree.
+option(FUNNELFC_FIRMWARE_IMAGE_TESTS "Register the tests that cross-build and boot the firmware images" ON)
 
-# funnelfc_add_gtest(<name> SOURCES <files...> LIBS <targets...> LABELS <labels...> [SLOW <regex>] [SERIAL]
-#                    [PROPERTIES <prop> <value> ...])
+# funnelfc_add_gtest(<name> SOURCES <files...> LIBS <targets...> LABELS <labels...> [SLOW <regex>]
+#                    [THREADS <regex>] [SERIAL] [PROPERTIES <prop> <value> ...])
 # LABELS: the ctest labels of every test of the binary, by kind: unit (pure and fast: control math, protocol,
 # plant, configuration), closed_loop (SITL runs), dds, firmware, pil; slow marks what takes over ~20 s.
 # SLOW: the tests whose names match this regex get the label slow too (ctest --preset fast leaves them out).
+# THREADS: the tests whose names match this regex get the label threads too: they run our code on more than one
+# thread (recorder ring, real-time runner, DDS publisher and ground link); ctest --preset tsan runs them.
 # SERIAL: ctest runs these tests alone (timing-sensitive tests across processes, e.g. DDS loss over loopback).
 # PROPERTIES: test properties set on every discovered test (e.g. FIXTURES_REQUIRED fw_netduinoplus2, so that
 # tests that boot a firmware image wait for the fixture that cross-builds it).
 # ctest names the tests "<prefix>.<Suite>.<Test>", with the binary's name less "test_" as prefix
 # (e.g. alloc.ControlTask...), so that `ctest -R alloc` selects one binary's tests.
 function(funnelfc_add_gtest name)
-  cmake_parse_arguments(ARG "SERIAL" "SLOW" "SOURCES;LIBS;PROPERTIES;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "SLOW;THREADS" "SOURCES;LIBS;PROPERTIES;LABELS" ${ARGN})
   if(NOT ARG_LABELS)
     message(FATAL_ERROR "funnelfc_add_gtest(${name}): LABELS missing (unit, closed_loop, dds, firmware, pil, slow)")
   endif()
@@ -43,10 +48,15 @@ function(funnelfc_add_gtest name)
   # after the discovered tests' own, labels the tests that discovery listed in ${name}_TESTS.
   set(labels_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
   set(content "if(${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${ARG_LABELS}\")\n")
-  if(ARG_SLOW)
-    string(APPEND content "  foreach(t IN LISTS ${name}_TESTS)\n    if(t MATCHES \"${ARG_SLOW}\")\n"
-                          "      set_tests_properties(\${t} PROPERTIES LABELS \"${ARG_LABELS};slow\")\n    endif()\n"
-                          "  endforeach()\n")
+  if(ARG_SLOW OR ARG_THREADS)
+    string(APPEND content "  foreach(t IN LISTS ${name}_TESTS)\n    set(labels \"${ARG_LABELS}\")\n")
+    if(ARG_SLOW)
+      string(APPEND content "    if(t MATCHES \"${ARG_SLOW}\")\n      list(APPEND labels slow)\n    endif()\n")
+    endif()
+    if(ARG_THREADS)
+      string(APPEND content "    if(t MATCHES \"${ARG_THREADS}\")\n      list(APPEND labels threads)\n    endif()\n")
+    endif()
+    string(APPEND content "    set_tests_properties(\${t} PROPERTIES LABELS \"\${labels}\")\n  endforeach()\n")
   endif()
   string(APPEND content "endif()\n")
   file(WRITE ${labels_file} "${content}")
@@ -65,7 +75,12 @@ add_subdirectory(dds)
 add_subdirectory(benchmarks)
 add_subdirectory(firmware)
 add_subdirectory(protocol)
-add_subdirectory(pil)
+if(FUNNELFC_FIRMWARE_IMAGE_TESTS)
+  add_subdirectory(pil)
+endif()
+if(FUNNELFC_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
 
 # The plotting tool, with Debian's python3 (matplotlib, numpy).
 add_test(NAME tools.plot_run COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_plot_run.py)

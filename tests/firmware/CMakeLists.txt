@@ -14,6 +14,8 @@ set(_fw ${CMAKE_CURRENT_SOURCE_DIR})
 set(_root ${PROJECT_SOURCE_DIR})
 set(_netduino_elf ${FUNNELFC_FW_FLIGHT_ELF})
 
+# FUNNELFC_FIRMWARE_IMAGE_TESTS off (sanitizer trees): no image is built or booted; the host-compiled checks stay.
+if(FUNNELFC_FIRMWARE_IMAGE_TESTS)
 add_test(NAME firmware.build.netduinoplus2
          COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${_root} -DPRESET=fw-netduinoplus2 -DBUILD_DIR=${FUNNELFC_FW_BUILD_DIR}
                  -P ${_fw}/build_image.cmake)
@@ -35,6 +37,7 @@ add_test(NAME firmware.cost.netduinoplus2_chain_within_target
                  --output ${CMAKE_CURRENT_BINARY_DIR}/fw_cost.json)
 set_tests_properties(firmware.cost.netduinoplus2_chain_within_target PROPERTIES FIXTURES_REQUIRED fw_netduinoplus2
                      TIMEOUT 60 LABELS firmware)
+endif()
 
 # Board manifests, checked with the host compiler (they are constexpr data; no cross toolchain needed).
 set(_hal_includes ${_root}/hal/include ${_root}/hal/stm32/common/include ${_root}/hal/stm32/f4/include

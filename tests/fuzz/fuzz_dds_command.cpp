@@ -1,6 +1,6 @@
 // libFuzzer harness: ground commands as they arrive from the network. Each sample's CDR bytes (encapsulation
-// header included) are deserialized by the generated type support of rt/<ns>/command
-// (CommandPubSubType, Fast DDS's own deserializer), turned into a
+// header included) are deserialized by the type support the vehicle registers for rt/<ns>/command
+// (dds::detail::CommandType: the generated CommandPubSubType, Fast DDS's own deserializer), turned into a
 // ground::CommandRequest as the publisher does (dds::detail::fromMessage), and judged by ground::CommandValidator.
 //
 // Input: a sequence of samples, each `u16 length (little-endian) | length bytes of CDR | u8 vehicle state`;
@@ -62,7 +62,7 @@ void checkVerdict(const ground::CommandValidator& validator, const ground::Comma
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   fuzz::ByteReader in(std::span(data, size));
-  msg::CommandPubSubType type;
+  detail::CommandType type;  // as the vehicle registers it
   ground::CommandValidator validator;
   std::uint32_t judged = 0;
   while (in.left() > 0) {

@@ -212,9 +212,9 @@ Participant createParticipant(std::uint32_t domain_id, const std::string& ns, co
     throw std::runtime_error("cannot create a DDS participant on domain " + std::to_string(domain_id));
   }
   try {
-    fdds::TypeSupport telemetry(new msg::TelemetryPubSubType());
-    fdds::TypeSupport status(new msg::StatusPubSubType());
-    fdds::TypeSupport command(new msg::CommandPubSubType());
+    fdds::TypeSupport telemetry(new TelemetryType());
+    fdds::TypeSupport status(new StatusType());
+    fdds::TypeSupport command(new CommandType());
     if (telemetry.register_type(p.participant) != ReturnCode_t::RETCODE_OK ||
         status.register_type(p.participant) != ReturnCode_t::RETCODE_OK ||
         command.register_type(p.participant) != ReturnCode_t::RETCODE_OK) {

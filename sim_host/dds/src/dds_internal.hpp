@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <string>
 
+#include <fastcdr/exceptions/Exception.h>
 #include <funnelfc_msgs/funnelfcPubSubTypes.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
@@ -22,6 +23,25 @@ namespace funnelfc::dds::detail {
 
 namespace fdds = eprosima::fastdds::dds;
 namespace msg = funnelfc_msgs::msg;
+
+/// Generated type support whose deserialize() refuses (returns false for) every sample Fast CDR cannot read. The
+/// generated one catches only NotEnoughMemoryException; a sample from the network with a bad encapsulation header
+/// makes Fast CDR throw BadParamException, which would escape through take_next_sample() into a listener on Fast
+/// DDS's thread and end the process (found by tests/fuzz/fuzz_dds_command). Every type is registered as this.
+template <typename Generated>
+class CheckedType final : public Generated {
+ public:
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    try {
+      return Generated::deserialize(payload, data);
+    } catch (const eprosima::fastcdr::exception::Exception&) {
+      return false;
+    }
+  }
+};
+using TelemetryType = CheckedType<msg::TelemetryPubSubType>;
+using StatusType = CheckedType<msg::StatusPubSubType>;
+using CommandType = CheckedType<msg::CommandPubSubType>;
 
 /// What the control thread hands to the publisher thread: fixed size, trivially copyable.
 struct TelemetryItem {

@@ -37,6 +37,12 @@ if(FUNNELFC_BUILD_FUZZERS)
   endif()
 endif()
 
+# Sized deallocation, as GCC has it by default from C++14 on (clang 14 does not): the same operator delete calls
+# from either compiler, and the sized forms declared (tests/alloc counts them).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  add_compile_options(-fsized-deallocation)
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 # Flags of firmware code, also in its host build (STYLE habits 5 and 6).

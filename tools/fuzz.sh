@@ -77,6 +77,8 @@ fuzz_one() {
     mkdir -p "$corpus" "$artifacts" "$(dirname "$log")"
     : >"$log"
   fi
+  local seeds=("$root/tests/fuzz/corpus/$h")
+  [[ -n $scratch ]] && seeds=()  # the copy in $corpus is all there is to read
   local start now left findings=0 execs=0 cov=- ft=- status=0 run_log
   start=$(date +%s)
   while :; do
@@ -84,9 +86,9 @@ fuzz_one() {
     ((left > 0)) || break
     run_log=$(mktemp)
     set +e
-    # The first folder is the corpus libFuzzer writes; the seeds are read from the second (never written).
+    # The first folder is the corpus libFuzzer writes to; the seeds folder after it is only read.
     "$exe" -max_total_time="$left" -timeout=10 -rss_limit_mb=2048 -max_len="$(max_len "$h")" $(dict "$h") \
-      -print_final_stats=1 -artifact_prefix="$artifacts/" "$corpus" "$root/tests/fuzz/corpus/$h" >"$run_log" 2>&1
+      -print_final_stats=1 -artifact_prefix="$artifacts/" "$corpus" "${seeds[@]}" >"$run_log" 2>&1
     status=$?
     set -e
     cat "$run_log" >>"$log"

@@ -6,6 +6,7 @@ funnelfc_add_gtest(test_dds
   LIBS funnelfc_dds_run funnelfc_sim funnelfc_replay
   LABELS dds
   SLOW "^dds\.SimToTelemetry"  # two processes over 10 s
+  THREADS "."  # the publisher's and the ground link's threads beside Fast DDS's
   SERIAL)  # loss and latency over loopback: not in parallel with other tests
 target_compile_definitions(test_dds PRIVATE FUNNEL_TELEMETRY_EXE="$<TARGET_FILE:funnel-telemetry>"
                                             FAKE_VEHICLE_EXE="$<TARGET_FILE:dds_fake_vehicle>")
@@ -16,7 +17,7 @@ add_executable(dds_fake_vehicle fake_vehicle.cpp)
 target_link_libraries(dds_fake_vehicle PRIVATE funnelfc_dds funnelfc_sim CLI11::CLI11 funnelfc_host_flags)
 
 # Replaces the global operator new: a binary of its own.
-funnelfc_add_gtest(test_dds_alloc SOURCES test_publish_alloc.cpp LIBS funnelfc_dds LABELS dds)
+funnelfc_add_gtest(test_dds_alloc SOURCES test_publish_alloc.cpp LIBS funnelfc_dds LABELS dds THREADS ".")
 
 find_package(benchmark REQUIRED)
 add_executable(bench_dds bench_dds.cpp)

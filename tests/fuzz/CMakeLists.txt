@@ -9,13 +9,17 @@
 # Long runs with a corpus that grows outside the repository: tools/fuzz.sh (docs/testing.md).
 set(FUNNELFC_FUZZ_SECONDS 30 CACHE STRING "How long each fuzz.<harness>.run test fuzzes [s]")
 
-# Regression inputs of findings whose fix lies outside this tree's reach yet: "<harness>/<file>  <why>" per line.
-# Their tests are expected to fail (WILL_FAIL) until the fix lands; then ctest reports them, and the line goes.
+# Regression inputs of findings whose fix is not in this tree yet: regressions/open.txt, "<harness>/<file>  <why>"
+# per line. Their tests are expected to fail (WILL_FAIL) and their harness's run test is disabled until the fix
+# lands; then ctest reports the regression test as failing, and the line goes.
 file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/open.txt _open_findings REGEX "^[^#]")
 set(_open_inputs "")
+set(_open_harnesses "")
 foreach(line IN LISTS _open_findings)
-  string(REGEX MATCH "^[^ ]+" input "${line}")
+  string(REGEX MATCH "^[^ /]+/[^ ]+" input "${line}")
+  string(REGEX MATCH "^[^ /]+" harness "${line}")
   list(APPEND _open_inputs ${input})
+  list(APPEND _open_harnesses ${harness})
 endforeach()
 
 # Writes the seed inputs that come from our own encoders (PIL frames, DDS commands, flight logs) into a folder:
@@ -42,6 +46,9 @@ function(funnelfc_add_fuzzer name)
                    ${CMAKE_BINARY_DIR} --no-build --scratch ${CMAKE_CURRENT_BINARY_DIR}/run/${name} ${name})
   math(EXPR timeout "${FUNNELFC_FUZZ_SECONDS} + 120")
   set_tests_properties(fuzz.${name}.run PROPERTIES LABELS fuzz TIMEOUT ${timeout})
+  if(name IN_LIST _open_harnesses)
+    set_tests_properties(fuzz.${name}.run PROPERTIES DISABLED TRUE)  # regressions/open.txt
+  endif()
 
   file(GLOB inputs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name}/*)
   foreach(input IN LISTS inputs)

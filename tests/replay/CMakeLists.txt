@@ -3,6 +3,7 @@
 funnelfc_add_gtest(test_replay
   SOURCES test_flight_log.cpp test_replay.cpp test_funnel_replay_cli.cpp
   LIBS funnelfc_sim funnelfc_replay
-  LABELS closed_loop)
+  LABELS closed_loop
+  THREADS "FunnelSimReplay")  # funnel-sim runs (recorder thread, --realtime) replayed
 target_compile_definitions(test_replay PRIVATE FUNNEL_REPLAY_EXE="$<TARGET_FILE:funnel-replay>")
 add_dependencies(test_replay funnel-sim funnel-replay)

@@ -2,7 +2,8 @@
 funnelfc_add_gtest(test_scenario
   SOURCES test_scenario_load.cpp test_runner_start.cpp test_funnel_sim_cli.cpp test_recorder_format.cpp test_resident.cpp
   LIBS funnelfc_sim
-  LABELS unit)
+  LABELS unit
+  THREADS "RunRecorderMemory")  # the recorder's ring between the task's thread and its writer
 add_dependencies(test_scenario funnel-sim)
 
 # The run core does not depend on its edges: libfunnelfc_sim.a needs no Fast DDS, DDS-edge or PIL symbol. The

@@ -37,7 +37,22 @@ long threadMinorFaults() {
   return usage.ru_minflt;
 }
 
+/// A sanitizer maps its shadow memory lazily: the first access to a page of a fresh mapping faults in the
+/// page's shadow, whatever the mapping itself does. The fault counts below then measure the sanitizer.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+constexpr bool kShadowMemory = true;
+#else
+constexpr bool kShadowMemory = false;
+#endif
+#else
+constexpr bool kShadowMemory = false;
+#endif
+#define SKIP_UNDER_SHADOW_MEMORY() \
+  if (kShadowMemory) GTEST_SKIP() << "page faults of the sanitizer's shadow memory, not of the mapping"
+
 TEST(ResidentRegion, EveryPageIsInMemoryBeforeItIsTouchedAndReadsZero) {
+  SKIP_UNDER_SHADOW_MEMORY();
   constexpr std::size_t kBytes = std::size_t{3} << 20;
   const hal::host::ResidentRegion region(kBytes);
   ASSERT_NE(region.data(), nullptr);
@@ -89,6 +104,7 @@ TEST(Resident, ConstructsItsObjectWithTheArgumentsInResidentMemoryAndDestroysIt)
 }
 
 TEST(RunRecorderMemory, TheTasksThreadPublishesARingOfRowsWithoutPageFaults) {
+  SKIP_UNDER_SHADOW_MEMORY();
   // GIVEN a recorder writing into a fresh folder (the ring is 0.75 MB: 185 pages faulted in on first use
   // before it was resident)
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / "funnelfc_resident_test";

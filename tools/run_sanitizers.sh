@@ -9,7 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # What the tests of each job run: their test binaries and the tools they start.
-asan_targets=(test_control test_plant test_config test_mission test_protocol test_fast_powf test_scenario
+asan_targets=(test_control test_plant test_config test_mission test_protocol test_fast_powf test_scenario test_output
               test_closed_loop test_replay bench_sitl funnel-sim funnel-replay funnel-pil-decode
               funnelfc_dds_run funnelfc_pil_run
               fuzz_scenario fuzz_vehicle fuzz_flight_log fuzz_pil_frames fuzz_dds_command)

@@ -103,6 +103,25 @@ TEST(TomlLimits, BracketsInsideStringsAndCommentsAreNotNesting) {
   EXPECT_EQ(tomlLimitViolation(text), std::nullopt);
 }
 
+TEST(TomlLimits, AKeyCharacterTheLibraryWouldAssumeAwayIsRefused) {
+  // "[;a]": the TOML library asserts a key character after the bracket (undefined behaviour in a release build).
+  EXPECT_THAT(tomlLimitViolation("[;a]\n").value_or(""),
+              HasSubstr("line 1: character ';' (0x3B) is not allowed in a key"));
+  EXPECT_THAT(tomlLimitViolation("x = { ;a = 1 }\n").value_or(""), HasSubstr("is not allowed in a key"));
+  EXPECT_THAT(loadError("[;a]\n"), HasSubstr("not allowed: line 1: character ';'"));
+  EXPECT_EQ(tomlLimitViolation("[ \"a;b\" . c ]\n'k;' = 1\n"), std::nullopt);  // quoted: any character
+}
+
+TEST(TomlLimits, NonAsciiOutsideStringsAndCommentsIsRefused) {
+  // "a = 1 é": the TOML library reaches an unreachable branch on such whitespace candidates.
+  EXPECT_THAT(tomlLimitViolation("a = 1 \xC3\xA9\n").value_or(""),
+              HasSubstr("character 0xC3 is not allowed outside a string or comment"));
+  EXPECT_THAT(tomlLimitViolation("a = [1, \xC3\xA9]\n").value_or(""), HasSubstr("outside a string or comment"));
+  EXPECT_THAT(tomlLimitViolation("[a] \xC3\xA9\n").value_or(""), HasSubstr("after a value or table header"));
+  EXPECT_THAT(loadError("a = 1 \xC3\xA9\n"), HasSubstr("not allowed: line 1: character 0xC3"));
+  EXPECT_EQ(tomlLimitViolation("a = \"\xC3\xA9\" # \xC3\xA9\n"), std::nullopt);  // in a string and a comment
+}
+
 TEST(TomlLimits, ErrorsNameTheLine) {
   const std::string text = "a = 1\nb = 2\n\nc = " + repeated("[", 40) + "\n";
   EXPECT_THAT(tomlLimitViolation(text).value_or(""), StartsWith("line 4: "));
@@ -117,14 +136,15 @@ TEST(TomlLimits, AFileLargerThanOneMebibyteIsRefusedBeforeItIsParsed) {
 }
 
 TEST(TomlLimits, ScanningArbitraryBytesNeverRunsOffTheText) {
-  // Unterminated strings, lone quotes, a backslash at the very end, NUL bytes: the scan ends without a verdict
-  // (all are small), and the parser gives the error of its own.
+  // Unterminated strings, lone quotes, a backslash at the very end, a NUL byte in a string: the scan ends without
+  // a verdict (all are small), and the parser gives the error of its own. A NUL in a key is the scan's to refuse.
   for (const std::string& text :
        {std::string("a = \"abc"), std::string("a = '''abc"), std::string("a = \"\\"), std::string("[a"),
-        std::string("a = [1, {b = "), std::string("x\0y = 1", 7), std::string("= = = ["), std::string("\"\"\"")}) {
+        std::string("a = [1, {b = "), std::string("a = \"x\0y\"", 9), std::string("= = = ["), std::string("\"\"\"")}) {
     EXPECT_EQ(tomlLimitViolation(text), std::nullopt) << text;
     EXPECT_NE(loadError(text), "") << text;
   }
+  EXPECT_THAT(tomlLimitViolation(std::string("x\0y = 1", 7)).value_or(""), HasSubstr("character 0x00"));
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "funnelfc/sim/toml_limits.hpp"
 
 #include <cstdint>
+#include <cstdio>
 #include <vector>
 
 namespace funnelfc::sim {
@@ -57,6 +58,36 @@ class Scanner {
     }
   }
 
+  static bool bareKeyChar(char c) {
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+  }
+
+  void failCharacter(const char* where, char c) {
+    char code[8];
+    std::snprintf(code, sizeof code, "0x%02X", static_cast<unsigned>(static_cast<unsigned char>(c)));
+    const std::string shown = c >= 0x20 && c < 0x7F ? "'" + std::string(1, c) + "' (" + code + ")" : std::string(code);
+    if (!error_) {
+      error_ = "line " + std::to_string(line_) + ": character " + shown + " is not allowed " + where;
+    }
+  }
+
+  /// Past a table header's or a value's end: blanks, the header's second ']', a comment. A non-ASCII byte there
+  /// would reach a code path of the TOML library that is undefined behaviour (an unreachable branch).
+  void restOfLine() {
+    while (!done() && at(i_) != '\n') {
+      const char c = at(i_);
+      if (c == '#') {
+        skipComment();
+        return;
+      }
+      if (static_cast<unsigned char>(c) >= 0x80U) {
+        failCharacter("after a value or table header (expected blanks or a comment)", c);
+        return;
+      }
+      ++i_;
+    }
+  }
+
   /// A string starting at i_ ('"' or '\''), single- or multi-line; returns its length in characters.
   std::size_t string() {
     const std::size_t from = i_;
@@ -93,11 +124,16 @@ class Scanner {
   void key(char end) {
     std::size_t length = 0;
     while (!done() && at(i_) != end && at(i_) != '\n') {
-      if (at(i_) == '"' || at(i_) == '\'') {
+      const char c = at(i_);
+      if (c == '"' || c == '\'') {
         length += string();
-      } else {
+      } else if (bareKeyChar(c) || c == '.' || c == ' ' || c == '\t' || c == '\r') {
         ++length;
         ++i_;
+      } else {
+        // The TOML library assumes a key character here (an assumption that is undefined behaviour when false).
+        failCharacter("in a key (expected A-Z a-z 0-9 _ - . blanks or a quoted key)", c);
+        return;
       }
       if (length > limits_.max_key_chars) {
         fail("a key longer than " + std::to_string(limits_.max_key_chars) + " characters", limits_.max_key_chars);
@@ -123,7 +159,7 @@ class Scanner {
         ++i_;
       }
       key(']');
-      skipComment();  // the rest of the line: "]", "]]", a comment
+      restOfLine();  // "]", "]]", blanks, a comment
       return;
     }
     key('=');
@@ -168,10 +204,14 @@ class Scanner {
         open.pop_back();
         ++i_;
         if (open.empty()) {
-          skipComment();  // the value ends here; what follows on its line is the parser's
+          restOfLine();  // the value ends here
           return;
         }
         continue;
+      }
+      if (static_cast<unsigned char>(c) >= 0x80U) {
+        failCharacter("outside a string or comment (expected ASCII; non-ASCII text goes in quotes)", c);
+        return;
       }
       if (c == ',' && !open.empty()) {
         if (++open.back().items >= limits_.max_array_items) {

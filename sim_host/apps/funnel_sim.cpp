@@ -23,6 +23,7 @@ namespace {
 using funnelfc::sim::RunMetrics;
 
 /// Set by SIGINT and SIGTERM: the run ends at its next period and keeps the old run folder (RunOptions::stop).
+// NOLINTNEXTLINE(cppcoreguidelines-avoid-non-const-global-variables): set by the SIGINT/SIGTERM handler
 std::atomic<bool> g_stop{false};
 
 extern "C" void requestStop(int /*signal*/) { g_stop.store(true); }

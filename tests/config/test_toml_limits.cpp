@@ -106,8 +106,11 @@ TEST(TomlLimits, BracketsInsideStringsAndCommentsAreNotNesting) {
 TEST(TomlLimits, AKeyCharacterTheLibraryWouldAssumeAwayIsRefused) {
   // "[;a]": the TOML library asserts a key character after the bracket (undefined behaviour in a release build).
   EXPECT_THAT(tomlLimitViolation("[;a]\n").value_or(""),
-              HasSubstr("line 1: character ';' (0x3B) is not allowed in a key"));
-  EXPECT_THAT(tomlLimitViolation("x = { ;a = 1 }\n").value_or(""), HasSubstr("is not allowed in a key"));
+              HasSubstr("line 1: character ';' (0x3B) is not allowed where a key is due"));
+  EXPECT_THAT(tomlLimitViolation("x = { ;a = 1 }\n").value_or(""), HasSubstr("is not allowed where a key is due"));
+  EXPECT_THAT(tomlLimitViolation("[\n").value_or(""), HasSubstr("where a key is due"));
+  EXPECT_THAT(tomlLimitViolation("[\r\r\rscenario]\n").value_or(""), HasSubstr("character 0x0D"));
+  EXPECT_THAT(tomlLimitViolation("[a.]\n").value_or(""), HasSubstr("where a key is due"));
   EXPECT_THAT(loadError("[;a]\n"), HasSubstr("not allowed: line 1: character ';'"));
   EXPECT_EQ(tomlLimitViolation("[ \"a;b\" . c ]\n'k;' = 1\n"), std::nullopt);  // quoted: any character
 }
@@ -115,11 +118,30 @@ TEST(TomlLimits, AKeyCharacterTheLibraryWouldAssumeAwayIsRefused) {
 TEST(TomlLimits, NonAsciiOutsideStringsAndCommentsIsRefused) {
   // "a = 1 é": the TOML library reaches an unreachable branch on such whitespace candidates.
   EXPECT_THAT(tomlLimitViolation("a = 1 \xC3\xA9\n").value_or(""),
-              HasSubstr("character 0xC3 is not allowed outside a string or comment"));
-  EXPECT_THAT(tomlLimitViolation("a = [1, \xC3\xA9]\n").value_or(""), HasSubstr("outside a string or comment"));
-  EXPECT_THAT(tomlLimitViolation("[a] \xC3\xA9\n").value_or(""), HasSubstr("after a value or table header"));
+              HasSubstr("character 0xC3 is not allowed after a value"));
+  EXPECT_THAT(tomlLimitViolation("a = [1, \xC3\xA9]\n").value_or(""),
+              HasSubstr("value '(not printable)' is not allowed"));
+  EXPECT_THAT(tomlLimitViolation("[a] \xC3\xA9\n").value_or(""), HasSubstr("after a table header"));
   EXPECT_THAT(loadError("a = 1 \xC3\xA9\n"), HasSubstr("not allowed: line 1: character 0xC3"));
   EXPECT_EQ(tomlLimitViolation("a = \"\xC3\xA9\" # \xC3\xA9\n"), std::nullopt);  // in a string and a comment
+}
+
+TEST(TomlLimits, ValuesAreStringsNumbersBooleansArraysOrInlineTables) {
+  for (const char* good : {"a = 1\n", "a = -1.5e-3\n", "a = +inf\n", "a = nan\n", "a = 0x1F\n", "a = 1_000\n",
+                           "a = true\n", "a = [1, 2, ]\n", "a = [\n  1, # one\n  2,\n]\n", "a = []\n", "a = {}\n",
+                           "a = { b = 1, c = [2] }\n", "a = 'lit'\n", "a = \"\"\"\nmulti\n\"\"\"\n", "a = 1\r\n"}) {
+    EXPECT_EQ(tomlLimitViolation(good), std::nullopt) << good;
+  }
+  // Dates and times are not used; the library assumes a digit where a time starts ("1979-05-27T:").
+  EXPECT_THAT(tomlLimitViolation("a = 1979-05-27T07:32:00Z\n").value_or(""),
+              HasSubstr("value '1979-05-27T07:32:00Z' is not allowed (expected a string, a number"));
+  EXPECT_THAT(tomlLimitViolation("a = 1979-05-27T:\n").value_or(""), HasSubstr("dates and times are not used"));
+  // A value is due: the library assumes one is there.
+  EXPECT_THAT(tomlLimitViolation("a =\n").value_or(""), HasSubstr("where a value is due"));
+  EXPECT_THAT(tomlLimitViolation("a = [1,,2]\n").value_or(""), HasSubstr("where a value is due"));
+  EXPECT_THAT(tomlLimitViolation("a = [1 2]\n").value_or(""), HasSubstr("in an array (expected ',' or ']')"));
+  EXPECT_THAT(tomlLimitViolation("a = 1 2\n").value_or(""), HasSubstr("after a value"));
+  EXPECT_THAT(tomlLimitViolation("a = tru\n").value_or(""), HasSubstr("value 'tru' is not allowed"));
 }
 
 TEST(TomlLimits, ErrorsNameTheLine) {
@@ -136,15 +158,19 @@ TEST(TomlLimits, AFileLargerThanOneMebibyteIsRefusedBeforeItIsParsed) {
 }
 
 TEST(TomlLimits, ScanningArbitraryBytesNeverRunsOffTheText) {
-  // Unterminated strings, lone quotes, a backslash at the very end, a NUL byte in a string: the scan ends without
-  // a verdict (all are small), and the parser gives the error of its own. A NUL in a key is the scan's to refuse.
+  // Unterminated strings, lone quotes, a backslash at the very end, cut-off headers and arrays, a NUL byte: each
+  // ends the scan with a verdict on one line, and the loader refuses the file.
   for (const std::string& text :
        {std::string("a = \"abc"), std::string("a = '''abc"), std::string("a = \"\\"), std::string("[a"),
-        std::string("a = [1, {b = "), std::string("a = \"x\0y\"", 9), std::string("= = = ["), std::string("\"\"\"")}) {
-    EXPECT_EQ(tomlLimitViolation(text), std::nullopt) << text;
+        std::string("a = [1, {b = "), std::string("= = = ["), std::string("\"\"\""), std::string("x\0y = 1", 7)}) {
+    const std::optional<std::string> verdict = tomlLimitViolation(text);
+    ASSERT_NE(verdict, std::nullopt) << text;
+    EXPECT_THAT(*verdict, AllOf(StartsWith("line 1: "), Not(HasSubstr("\n"))));
     EXPECT_NE(loadError(text), "") << text;
   }
-  EXPECT_THAT(tomlLimitViolation(std::string("x\0y = 1", 7)).value_or(""), HasSubstr("character 0x00"));
+  // A NUL inside a string is the parser's to refuse, after the scan.
+  EXPECT_EQ(tomlLimitViolation(std::string("a = \"x\0y\"", 9)), std::nullopt);
+  EXPECT_NE(loadError(std::string("a = \"x\0y\"", 9)), "");
 }
 
 }  // namespace

@@ -7,7 +7,15 @@
 namespace funnelfc::sim {
 namespace {
 
-/// One pass over the text. Positions past the end read as '\0', so no step can run off the text.
+/// One pass over the text, without recursion. Positions past the end read as '\0', so no step can run off it.
+///
+/// The scan accepts the TOML that funnelfc's files are written in: comments, table headers ([a.b], [[a.b]]),
+/// `key = value` lines, values that are strings (all four kinds), numbers (decimal, with sign, fraction,
+/// exponent and underscores; 0x/0o/0b integers; inf and nan), booleans, arrays and inline tables. Dates and
+/// times are not part of it. Within that grammar it checks the limits; outside it, it refuses with one line
+/// instead of handing the text to the TOML library, whose parser assumes (as undefined behaviour in a release
+/// build) several things about its input that a crafted file breaks: a key character after '[', a digit where a
+/// time starts, a value where one is due.
 class Scanner {
  public:
   Scanner(std::string_view text, const TomlLimits& limits) : text_(text), limits_(limits) {}
@@ -17,8 +25,8 @@ class Scanner {
       return "the file holds " + std::to_string(text_.size()) + " bytes (expected at most " +
              std::to_string(limits_.max_bytes) + ")";
     }
-    while (!failed() && i_ < text_.size()) {
-      lineStart();
+    while (!done()) {
+      line();
     }
     return error_;
   }
@@ -28,15 +36,31 @@ class Scanner {
     char kind;  ///< '[' array, '{' inline table
     std::size_t items;
   };
+  enum class Want : std::uint8_t { Value, After, Key };
 
   [[nodiscard]] char at(std::size_t k) const { return k < text_.size() ? text_[k] : '\0'; }
   [[nodiscard]] bool failed() const { return error_.has_value(); }
   [[nodiscard]] bool done() const { return failed() || i_ >= text_.size(); }
 
-  void fail(const std::string& what, std::size_t limit) {
+  static bool bareKeyChar(char c) {
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+  }
+  static bool blank(char c) { return c == ' ' || c == '\t'; }
+
+  void fail(const std::string& what) {
     if (!error_) {
-      error_ = "line " + std::to_string(line_) + ": " + what + " (expected at most " + std::to_string(limit) + ")";
+      error_ = "line " + std::to_string(line_) + ": " + what;
     }
+  }
+  void failLimit(const std::string& what, std::size_t limit) {
+    fail(what + " (expected at most " + std::to_string(limit) + ")");
+  }
+  /// "character ';' (0x3B) is not allowed <where>".
+  void failCharacter(char c, const char* where) {
+    char code[8];
+    std::snprintf(code, sizeof code, "0x%02X", static_cast<unsigned>(static_cast<unsigned char>(c)));
+    const std::string shown = c > 0x20 && c < 0x7F ? "'" + std::string(1, c) + "' (" + code + ")" : std::string(code);
+    fail("character " + shown + " is not allowed " + where);
   }
 
   void advance() {
@@ -45,46 +69,43 @@ class Scanner {
     }
     ++i_;
   }
-
   void skipBlanks() {
-    while (at(i_) == ' ' || at(i_) == '\t') {
+    while (blank(at(i_))) {
       ++i_;
     }
   }
-
+  /// Blanks, line ends and comments (inside an array).
+  void skipSpace() {
+    for (;;) {
+      skipBlanks();
+      const char c = at(i_);
+      if (c == '#') {
+        skipComment();
+      } else if (c == '\n' || (c == '\r' && at(i_ + 1) == '\n')) {
+        advance();
+      } else {
+        return;
+      }
+    }
+  }
   void skipComment() {
     while (!done() && at(i_) != '\n') {
       ++i_;
     }
   }
-
-  static bool bareKeyChar(char c) {
-    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
-  }
-
-  void failCharacter(const char* where, char c) {
-    char code[8];
-    std::snprintf(code, sizeof code, "0x%02X", static_cast<unsigned>(static_cast<unsigned char>(c)));
-    const std::string shown = c >= 0x20 && c < 0x7F ? "'" + std::string(1, c) + "' (" + code + ")" : std::string(code);
-    if (!error_) {
-      error_ = "line " + std::to_string(line_) + ": character " + shown + " is not allowed " + where;
+  /// The end of a line: blanks, a comment, then the line break (or the end of the text).
+  void endOfLine(const char* after) {
+    skipBlanks();
+    if (at(i_) == '#') {
+      skipComment();
     }
-  }
-
-  /// Past a table header's or a value's end: blanks, the header's second ']', a comment. A non-ASCII byte there
-  /// would reach a code path of the TOML library that is undefined behaviour (an unreachable branch).
-  void restOfLine() {
-    while (!done() && at(i_) != '\n') {
-      const char c = at(i_);
-      if (c == '#') {
-        skipComment();
-        return;
-      }
-      if (static_cast<unsigned char>(c) >= 0x80U) {
-        failCharacter("after a value or table header (expected blanks or a comment)", c);
-        return;
-      }
+    if (at(i_) == '\r' && at(i_ + 1) == '\n') {
       ++i_;
+    }
+    if (at(i_) == '\n') {
+      advance();
+    } else if (i_ < text_.size()) {
+      failCharacter(at(i_), after);
     }
   }
 
@@ -94,6 +115,7 @@ class Scanner {
     const char quote = at(i_);
     const bool multi = at(i_ + 1) == quote && at(i_ + 2) == quote;
     i_ += multi ? 3 : 1;
+    bool closed = false;
     while (!done()) {
       const char c = at(i_);
       if (c == '\\' && quote == '"') {
@@ -102,144 +124,242 @@ class Scanner {
         continue;
       }
       if (c == '\n' && !multi) {
-        break;  // unterminated: the parser says so
+        fail("a string is not closed on its line");
+        break;
       }
       if (c == quote && (!multi || (at(i_ + 1) == quote && at(i_ + 2) == quote))) {
         i_ += multi ? 3 : 1;
         while (multi && at(i_) == quote) {  // up to two quotes may end a multi-line string's content
           ++i_;
         }
+        closed = true;
         break;
       }
       advance();
     }
+    if (!closed) {
+      fail("a string is not closed");
+    }
     const std::size_t length = i_ - from;
     if (length > limits_.max_string_chars) {
-      fail("a string of " + std::to_string(length) + " characters", limits_.max_string_chars);
+      failLimit("a string of " + std::to_string(length) + " characters", limits_.max_string_chars);
     }
     return length;
   }
 
-  /// A key (bare, quoted, dotted) up to @p end ('=' or ']'); measures it.
-  void key(char end) {
-    std::size_t length = 0;
-    while (!done() && at(i_) != end && at(i_) != '\n') {
+  /// A key: dotted segments, each bare (A-Z a-z 0-9 _ -) or a single-line quoted string, blanks around the
+  /// dots. Stops at the first character after it.
+  void key() {
+    const std::size_t from = i_;
+    for (;;) {
+      skipBlanks();
       const char c = at(i_);
-      if (c == '"' || c == '\'') {
-        length += string();
-      } else if (bareKeyChar(c) || c == '.' || c == ' ' || c == '\t' || c == '\r') {
-        ++length;
-        ++i_;
+      if ((c == '"' || c == '\'') && !(at(i_ + 1) == c && at(i_ + 2) == c)) {
+        string();
+      } else if (bareKeyChar(c)) {
+        while (bareKeyChar(at(i_))) {
+          ++i_;
+        }
       } else {
-        // The TOML library assumes a key character here (an assumption that is undefined behaviour when false).
-        failCharacter("in a key (expected A-Z a-z 0-9 _ - . blanks or a quoted key)", c);
+        failCharacter(c, "where a key is due (expected A-Z a-z 0-9 _ - or a quoted key)");
         return;
       }
-      if (length > limits_.max_key_chars) {
-        fail("a key longer than " + std::to_string(limits_.max_key_chars) + " characters", limits_.max_key_chars);
+      if (failed()) {
         return;
       }
+      if (i_ - from > limits_.max_key_chars) {
+        failLimit("a key longer than " + std::to_string(limits_.max_key_chars) + " characters", limits_.max_key_chars);
+        return;
+      }
+      skipBlanks();
+      if (at(i_) != '.') {
+        return;
+      }
+      ++i_;
     }
   }
 
-  void lineStart() {
+  void line() {
     skipBlanks();
     const char c = at(i_);
-    if (c == '\n' || c == '\r') {
-      advance();
-      return;
-    }
-    if (c == '#') {
-      skipComment();
+    if (c == '\n' || c == '\r' || c == '#') {
+      endOfLine("at the end of a line");
       return;
     }
     if (c == '[') {  // a table header, [a.b] or [[a.b]]
-      ++i_;
-      if (at(i_) == '[') {
-        ++i_;
+      const bool array = at(i_ + 1) == '[';
+      i_ += array ? 2 : 1;
+      key();
+      if (failed()) {
+        return;
       }
-      key(']');
-      restOfLine();  // "]", "]]", blanks, a comment
+      if (at(i_) != ']' || (array && at(i_ + 1) != ']')) {
+        failCharacter(at(i_), array ? "after a table name (expected ']]')" : "after a table name (expected ']')");
+        return;
+      }
+      i_ += array ? 2 : 1;
+      endOfLine("after a table header (expected blanks or a comment)");
       return;
     }
-    key('=');
+    key();
+    if (failed()) {
+      return;
+    }
     if (at(i_) != '=') {
-      skipComment();  // not a key/value line: the parser says so
+      failCharacter(at(i_), "after a key (expected '=')");
       return;
     }
     ++i_;
     value();
   }
 
-  /// A value after '=', to the end of its line or, for arrays and inline tables, to their close.
-  void value() {
-    std::vector<Open> open;
-    while (!done()) {
-      const char c = at(i_);
-      if (c == '"' || c == '\'') {
-        string();
-        continue;
+  /// A bare value: a number, a boolean, inf or nan (no date or time). Checked to the character.
+  void token() {
+    const std::size_t from = i_;
+    auto terminator = [](char c) {
+      return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == ',' || c == ']' || c == '}' || c == '#' ||
+             c == '\0';
+    };
+    while (!terminator(at(i_))) {
+      ++i_;
+    }
+    const std::string_view t = text_.substr(from, i_ - from);
+    if (t.empty()) {
+      failCharacter(at(i_), "where a value is due");
+      return;
+    }
+    if (!isNumberOrBoolean(t)) {
+      const std::string shown(t.substr(0, 40));
+      bool printable = true;
+      for (const char c : shown) {
+        printable = printable && c >= 0x20 && c < 0x7F;
       }
-      if (c == '#') {
-        skipComment();
-        continue;
-      }
-      if (c == '\n' && open.empty()) {
-        advance();
-        return;
-      }
-      if (c == '[' || c == '{') {
-        open.push_back({c, 0});
-        if (open.size() > limits_.max_depth) {
-          fail("arrays or inline tables nested " + std::to_string(open.size()) + " deep", limits_.max_depth);
-          return;
-        }
-        ++i_;
-        if (c == '{') {
-          inlineKey();
-        }
-        continue;
-      }
-      if ((c == ']' || c == '}') && !open.empty()) {
-        open.pop_back();
-        ++i_;
-        if (open.empty()) {
-          restOfLine();  // the value ends here
-          return;
-        }
-        continue;
-      }
-      if (static_cast<unsigned char>(c) >= 0x80U) {
-        failCharacter("outside a string or comment (expected ASCII; non-ASCII text goes in quotes)", c);
-        return;
-      }
-      if (c == ',' && !open.empty()) {
-        if (++open.back().items >= limits_.max_array_items) {
-          fail("an array or inline table of more than " + std::to_string(limits_.max_array_items) + " items",
-               limits_.max_array_items);
-          return;
-        }
-        ++i_;
-        if (open.back().kind == '{') {
-          inlineKey();
-        }
-        continue;
-      }
-      advance();
+      fail("value '" + (printable ? shown : std::string("(not printable)")) +
+           "' is not allowed (expected a string, a number, true or false, an array or an inline table; dates and "
+           "times are not used)");
     }
   }
 
-  /// A key inside an inline table, after '{' or ','.
-  void inlineKey() {
-    while (at(i_) == ' ' || at(i_) == '\t') {
-      ++i_;
+  static bool isNumberOrBoolean(std::string_view t) {
+    if (t == "true" || t == "false") {
+      return true;
     }
-    if (at(i_) == '}') {
-      return;
+    std::size_t k = 0;
+    if (t.size() > 2 && t[0] == '0' && (t[1] == 'x' || t[1] == 'o' || t[1] == 'b')) {
+      for (k = 2; k < t.size(); ++k) {
+        const char c = t[k];
+        const bool hex = (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f') || (c >= 'A' && c <= 'F');
+        if (!hex && c != '_') {
+          return false;
+        }
+      }
+      return true;
     }
-    key('=');
-    if (at(i_) == '=') {
-      ++i_;
+    if (t[0] == '+' || t[0] == '-') {
+      k = 1;
+    }
+    const std::string_view rest = t.substr(k);
+    if (rest == "inf" || rest == "nan") {
+      return true;
+    }
+    auto digits = [&] {
+      const std::size_t start = k;
+      while (k < t.size() && ((t[k] >= '0' && t[k] <= '9') || (t[k] == '_' && k > start))) {
+        ++k;
+      }
+      return k > start;
+    };
+    if (!digits()) {
+      return false;
+    }
+    if (k < t.size() && t[k] == '.') {
+      ++k;
+      if (!digits()) {
+        return false;
+      }
+    }
+    if (k < t.size() && (t[k] == 'e' || t[k] == 'E')) {
+      ++k;
+      if (k < t.size() && (t[k] == '+' || t[k] == '-')) {
+        ++k;
+      }
+      if (!digits()) {
+        return false;
+      }
+    }
+    return k == t.size();
+  }
+
+  /// A value after '=': to the end of its line or, for arrays and inline tables, to their close.
+  void value() {
+    std::vector<Open> open;
+    Want want = Want::Value;
+    while (!failed()) {
+      const bool in_array = !open.empty() && open.back().kind == '[';
+      if (in_array) {
+        skipSpace();
+      } else {
+        skipBlanks();
+      }
+      const char c = at(i_);
+      if (want == Want::After && open.empty()) {
+        endOfLine("after a value (expected blanks or a comment)");
+        return;
+      }
+      if (want == Want::Value) {
+        if (in_array && c == ']') {  // an empty array, or a trailing comma
+          open.pop_back();
+          ++i_;
+          want = Want::After;
+        } else if (c == '"' || c == '\'') {
+          string();
+          want = Want::After;
+        } else if (c == '[' || c == '{') {
+          open.push_back({c, 0});
+          if (open.size() > limits_.max_depth) {
+            failLimit("arrays or inline tables nested " + std::to_string(open.size()) + " deep", limits_.max_depth);
+            return;
+          }
+          ++i_;
+          want = c == '{' ? Want::Key : Want::Value;
+        } else {
+          token();
+          want = Want::After;
+        }
+        continue;
+      }
+      if (want == Want::Key) {
+        if (c == '}' && open.back().items == 0) {  // {}
+          open.pop_back();
+          ++i_;
+          want = Want::After;
+          continue;
+        }
+        key();
+        if (!failed() && at(i_) != '=') {
+          failCharacter(at(i_), "after a key (expected '=')");
+        }
+        ++i_;
+        want = Want::Value;
+        continue;
+      }
+      // After a value inside an array or an inline table.
+      const char close = open.back().kind == '[' ? ']' : '}';
+      if (c == ',') {
+        if (++open.back().items >= limits_.max_array_items) {
+          failLimit("an array or inline table of more than " + std::to_string(limits_.max_array_items) + " items",
+                    limits_.max_array_items);
+          return;
+        }
+        ++i_;
+        want = open.back().kind == '{' ? Want::Key : Want::Value;
+      } else if (c == close) {
+        open.pop_back();
+        ++i_;
+      } else {
+        failCharacter(c,
+                      close == ']' ? "in an array (expected ',' or ']')" : "in an inline table (expected ',' or '}')");
+      }
     }
   }
 

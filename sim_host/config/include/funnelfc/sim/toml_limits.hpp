@@ -21,9 +21,11 @@ struct TomlLimits {
 
 inline constexpr TomlLimits kTomlLimits{};
 
-/// The first limit @p text exceeds, as "line L: <what> (expected at most N)"; nullopt when it keeps them all.
-/// The scan follows TOML's lexical rules (strings, comments, headers, keys, arrays, inline tables) far enough to
-/// measure; malformed TOML within the limits is left to the parser's own error.
+/// The first limit @p text exceeds ("line L: <what> (expected at most N)"), or the first construct outside the
+/// TOML that funnelfc's files are written in ("line L: character ';' (0x3B) is not allowed where a key is due");
+/// nullopt when the text keeps within both. That TOML: comments, table headers, `key = value` lines; strings,
+/// numbers, booleans, arrays, inline tables; no dates or times. What the scan passes may still be refused by the
+/// parser (a duplicate key, a bad escape), with its own error.
 [[nodiscard]] std::optional<std::string> tomlLimitViolation(std::string_view text,
                                                             const TomlLimits& limits = kTomlLimits);
 

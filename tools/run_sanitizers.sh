@@ -13,7 +13,7 @@ asan_targets=(test_control test_plant test_config test_mission test_protocol tes
               test_closed_loop test_replay bench_sitl funnel-sim funnel-replay funnel-pil-decode
               funnelfc_dds_run funnelfc_pil_run
               fuzz_scenario fuzz_vehicle fuzz_flight_log fuzz_pil_frames fuzz_dds_command)
-tsan_targets=(test_scenario test_closed_loop test_replay test_dds test_dds_alloc funnel-sim funnel-replay
+tsan_targets=(test_scenario test_closed_loop test_replay test_dds funnel-sim funnel-replay
               funnel-telemetry dds_fake_vehicle)
 
 jobs=("$@")

@@ -17,7 +17,10 @@ add_executable(dds_fake_vehicle fake_vehicle.cpp)
 target_link_libraries(dds_fake_vehicle PRIVATE funnelfc_dds funnelfc_sim CLI11::CLI11 funnelfc_host_flags)
 
 # Replaces the global operator new: a binary of its own.
-funnelfc_add_gtest(test_dds_alloc SOURCES test_publish_alloc.cpp LIBS funnelfc_dds LABELS dds THREADS ".")
+# Not in the sanitizer trees: their runtimes own operator new (TSan defines it), which this binary replaces.
+if(NOT FUNNELFC_SANITIZE)
+  funnelfc_add_gtest(test_dds_alloc SOURCES test_publish_alloc.cpp LIBS funnelfc_dds LABELS dds)
+endif()
 
 find_package(benchmark REQUIRED)
 add_executable(bench_dds bench_dds.cpp)

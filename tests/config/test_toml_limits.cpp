@@ -68,7 +68,7 @@ TEST(TomlLimits, TensOfThousandsOfDottedHeaderLevelsAreRefusedNotParsed) {
   EXPECT_THAT(tomlLimitViolation(text).value_or(""),
               AllOf(StartsWith("line 1: a key longer than 256"), HasSubstr("expected at most 256")));
   EXPECT_THAT(loadError(text),
-              AllOf(HasSubstr("scenario.toml: not allowed: line 1: a key longer than"), Not(HasSubstr("\n"))));
+              AllOf(HasSubstr("scenario.toml:1:259: not allowed: a key longer than"), Not(HasSubstr("\n"))));
 }
 
 TEST(TomlLimits, DottedKeysInKeyValueLinesAndInlineTablesAreMeasuredToo) {
@@ -111,7 +111,7 @@ TEST(TomlLimits, AKeyCharacterTheLibraryWouldAssumeAwayIsRefused) {
   EXPECT_THAT(tomlLimitViolation("[\n").value_or(""), HasSubstr("where a key is due"));
   EXPECT_THAT(tomlLimitViolation("[\r\r\rscenario]\n").value_or(""), HasSubstr("character 0x0D"));
   EXPECT_THAT(tomlLimitViolation("[a.]\n").value_or(""), HasSubstr("where a key is due"));
-  EXPECT_THAT(loadError("[;a]\n"), HasSubstr("not allowed: line 1: character ';'"));
+  EXPECT_THAT(loadError("[;a]\n"), HasSubstr("scenario.toml:1:2: not valid TOML (character ';'"));
   EXPECT_EQ(tomlLimitViolation("[ \"a;b\" . c ]\n'k;' = 1\n"), std::nullopt);  // quoted: any character
 }
 
@@ -122,7 +122,7 @@ TEST(TomlLimits, NonAsciiOutsideStringsAndCommentsIsRefused) {
   EXPECT_THAT(tomlLimitViolation("a = [1, \xC3\xA9]\n").value_or(""),
               HasSubstr("value '(not printable)' is not allowed"));
   EXPECT_THAT(tomlLimitViolation("[a] \xC3\xA9\n").value_or(""), HasSubstr("after a table header"));
-  EXPECT_THAT(loadError("a = 1 \xC3\xA9\n"), HasSubstr("not allowed: line 1: character 0xC3"));
+  EXPECT_THAT(loadError("a = 1 \xC3\xA9\n"), HasSubstr("scenario.toml:1:7: not valid TOML (character 0xC3"));
   EXPECT_EQ(tomlLimitViolation("a = \"\xC3\xA9\" # \xC3\xA9\n"), std::nullopt);  // in a string and a comment
 }
 

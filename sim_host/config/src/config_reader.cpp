@@ -396,8 +396,10 @@ toml::table parseTomlFile(const std::string& file) {
                       std::to_string(kTomlLimits.max_bytes) + " bytes (expected at most " +
                       std::to_string(kTomlLimits.max_bytes) + ")");
   }
-  if (const std::optional<std::string> violation = tomlLimitViolation(text)) {
-    throw ConfigError(printable(file) + ": not allowed: " + *violation);
+  if (const std::optional<TomlScanIssue> issue = scanToml(text)) {
+    const std::string where = printable(file) + ":" + std::to_string(issue->line) + ":" + std::to_string(issue->column);
+    throw ConfigError(issue->limit ? where + ": not allowed: " + issue->what
+                                   : where + ": not valid TOML (" + issue->what + ")");
   }
   try {
     return toml::parse(text, file);

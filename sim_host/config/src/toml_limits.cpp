@@ -20,10 +20,11 @@ class Scanner {
  public:
   Scanner(std::string_view text, const TomlLimits& limits) : text_(text), limits_(limits) {}
 
-  std::optional<std::string> run() {
+  std::optional<TomlScanIssue> run() {
     if (text_.size() > limits_.max_bytes) {
-      return "the file holds " + std::to_string(text_.size()) + " bytes (expected at most " +
-             std::to_string(limits_.max_bytes) + ")";
+      return TomlScanIssue{1, 1, true,
+                           "the file holds " + std::to_string(text_.size()) + " bytes (expected at most " +
+                               std::to_string(limits_.max_bytes) + ")"};
     }
     while (!done()) {
       line();
@@ -47,13 +48,13 @@ class Scanner {
   }
   static bool blank(char c) { return c == ' ' || c == '\t'; }
 
-  void fail(const std::string& what) {
+  void fail(const std::string& what, bool limit = false) {
     if (!error_) {
-      error_ = "line " + std::to_string(line_) + ": " + what;
+      error_ = TomlScanIssue{line_, i_ - line_start_ + 1, limit, what};
     }
   }
   void failLimit(const std::string& what, std::size_t limit) {
-    fail(what + " (expected at most " + std::to_string(limit) + ")");
+    fail(what + " (expected at most " + std::to_string(limit) + ")", true);
   }
   /// "character ';' (0x3B) is not allowed <where>".
   void failCharacter(char c, const char* where) {
@@ -66,6 +67,7 @@ class Scanner {
   void advance() {
     if (at(i_) == '\n') {
       ++line_;
+      line_start_ = i_ + 1;
     }
     ++i_;
   }
@@ -367,13 +369,22 @@ class Scanner {
   const TomlLimits& limits_;
   std::size_t i_ = 0;
   std::uint64_t line_ = 1;
-  std::optional<std::string> error_;
+  std::size_t line_start_ = 0;
+  std::optional<TomlScanIssue> error_;
 };
 
 }  // namespace
 
-std::optional<std::string> tomlLimitViolation(std::string_view text, const TomlLimits& limits) {
+std::optional<TomlScanIssue> scanToml(std::string_view text, const TomlLimits& limits) {
   return Scanner(text, limits).run();
+}
+
+std::optional<std::string> tomlLimitViolation(std::string_view text, const TomlLimits& limits) {
+  const std::optional<TomlScanIssue> issue = scanToml(text, limits);
+  if (!issue) {
+    return std::nullopt;
+  }
+  return "line " + std::to_string(issue->line) + ": " + issue->what;
 }
 
 }  // namespace funnelfc::sim

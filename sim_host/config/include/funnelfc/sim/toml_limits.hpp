@@ -5,6 +5,7 @@
 /// overflow the stack, and a huge one costs seconds and a huge error line.
 
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -20,6 +21,17 @@ struct TomlLimits {
 };
 
 inline constexpr TomlLimits kTomlLimits{};
+
+/// What the scan found first: where, whether a limit was exceeded (else the text is outside the grammar), what.
+struct TomlScanIssue {
+  std::uint64_t line = 0;
+  std::uint64_t column = 0;
+  bool limit = false;
+  std::string what;  ///< one line: "a key longer than 256 characters (expected at most 256)"
+};
+
+/// The scan behind tomlLimitViolation(): the issue with its position (nullopt: none).
+[[nodiscard]] std::optional<TomlScanIssue> scanToml(std::string_view text, const TomlLimits& limits = kTomlLimits);
 
 /// The first limit @p text exceeds ("line L: <what> (expected at most N)"), or the first construct outside the
 /// TOML that funnelfc's files are written in ("line L: character ';' (0x3B) is not allowed where a key is due");

@@ -194,6 +194,7 @@ int main(int argc, char** argv) {
     return *done;
   }
 
+  bool progress_shown = false;  // the interruption's line then starts on a line of its own
   try {
     const funnelfc::sim::Scenario scenario = funnelfc::sim::loadScenario(scenario_path);
     funnelfc::sim::RunOptions options;
@@ -255,7 +256,8 @@ int main(int argc, char** argv) {
     }
     options.write_csv = !no_csv;
     options.write_flight_log = !no_flight_log;
-    if (!quiet && isatty(STDERR_FILENO) != 0) {
+    progress_shown = !quiet && isatty(STDERR_FILENO) != 0;
+    if (progress_shown) {
       options.progress = [](double t, double total) {
         std::fprintf(stderr, "\r  %.1f / %.1f s (%.0f%%)", t, total, 100.0 * t / total);
         std::fflush(stderr);
@@ -292,7 +294,7 @@ int main(int argc, char** argv) {
     }
     return check && !result.metrics.spec4Failures().empty() ? 1 : 0;
   } catch (const funnelfc::sim::RunInterrupted& e) {  // a signal: the old run folder is as it was
-    std::cerr << "\nfunnel-sim: " << funnelfc::text::oneLine(e.what()) << '\n';
+    std::cerr << (progress_shown ? "\n" : "") << "funnel-sim: " << funnelfc::text::oneLine(e.what()) << '\n';
     return kExitInterrupted;
   } catch (const std::exception& e) {  // ConfigError, RunError and anything else: one line, exit 2
     std::cerr << "funnel-sim: " << funnelfc::text::oneLine(e.what()) << '\n';

@@ -311,7 +311,8 @@ TEST_F(RunFolders, ASecondWriterIsRefusedAndASignalKeepsTheEarlierRun) {
   first.signal(SIGINT);
   const CliResult r = first.wait();
   EXPECT_EQ(r.status, 130) << r.err;
-  EXPECT_THAT(r.err, AllOf(HasSubstr("interrupted at t = "), HasSubstr("run.partial")));
+  EXPECT_EQ(lineCount(r.err), 1U) << r.err;
+  EXPECT_THAT(r.err, AllOf(StartsWith("funnel-sim: interrupted at t = "), HasSubstr("run.partial")));
   EXPECT_EQ(folderBytes(runFolder()), before);
   const nlohmann::json partial = nlohmann::json::parse(readText(dir / "run.partial" / "metrics.json"));
   EXPECT_EQ(partial.value("ended", ""), "interrupted");

@@ -128,6 +128,17 @@ TEST_F(FunnelTelemetryCli, RecordingWithoutAVehicleWritesNothingAndFails) {
   EXPECT_FALSE(std::filesystem::exists(dir / "telemetry.csv.partial"));
 }
 
+TEST_F(FunnelTelemetryCli, ASubnormalOrZeroAfterRoundingIsStillANumber) {
+  // 1e-45 rounds to a subnormal float and 1e-50 to 0: numbers for the vehicle to judge, not "not a number"; with no
+  // vehicle on the domain the command then waits for one (exit 1), it is not refused as bad input (exit 2).
+  for (const char* tiny : {"1e-45", "1e-50"}) {
+    const CliResult r =
+        run({"command", "setpoint", tiny, "0", "1", "0", "--timeout", "0.2", "--domain", domain, "--namespace", ns});
+    EXPECT_EQ(r.status, 1) << tiny << ": " << r.err;
+    EXPECT_THAT(r.err, HasSubstr("no vehicle status")) << tiny;
+  }
+}
+
 TEST_F(FunnelTelemetryCli, TheGroundHearsWhyAScenarioWasNotAppliedAndWhyArmingFailed) {
   // GIVEN funnel-sim awaiting ARM with a scenario whose initial error is outside the x funnel, and a scenario
   // file that exists but does not load

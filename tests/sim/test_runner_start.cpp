@@ -56,6 +56,15 @@ TEST_F(RunnerStart, InitialErrorOutsideTheFunnelIsRefusedNamingDelta0AndTheError
                     HasSubstr("value 2 "), HasSubstr("|e(0)| = 4"), HasSubstr("widen_initial_funnel")));
 }
 
+TEST_F(RunnerStart, AnInitialStateBeyondTheFailsafeLimitsNamesTheFieldAndTheLimits) {
+  // GIVEN an initial speed above the failsafe limit: the task refuses to arm (InputOutOfRange)
+  scenario.set("[initial]", "velocity_m_s", "[0.5, 0.0, 0.0]");
+  scenario.set("[failsafe]", "max_speed_m_s", "0.1");
+  const Scenario sc = loadScenario(writeFiles());
+  EXPECT_THAT(runErrorOf(sc, {}), AllOf(Not(HasSubstr("\n")), StartsWith(scenarioPath().string() + ": field 'initial'"),
+                                        HasSubstr("beyond the failsafe limits"), HasSubstr("|velocity| <= 0.1 m/s")));
+}
+
 TEST_F(RunnerStart, InitialErrorExactlyAtTheFunnelEdgeIsRefused) {
   scenario.set("[initial]", "position_m", "[3.0, 0.0, 0.0]");  // |e(0)| = 2 m = δ0
   const Scenario sc = loadScenario(writeFiles());

@@ -12,8 +12,9 @@ packages=(
   libfastrtps-dev libfastcdr-dev libasio-dev libtinyxml2-dev fastddsgen default-jre-headless
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
   clang-format clang-tidy
-  # Campaign engines: GNU parallel (funnel-campaign --engine parallel).
-  parallel
+  # Campaign engines: GNU parallel (funnel-campaign --engine parallel) and Slurm with its authentication (--engine
+  # slurm; tools/slurm_single_node.sh runs a single-node cluster of them for the tests, without systemd).
+  parallel slurm-wlm munge
   # The sanitizer and fuzz builds (presets asan, tsan): clang 14, its runtime libraries (libclang_rt.asan, .tsan,
   # .ubsan and .fuzzer, the libFuzzer engine) and llvm-symbolizer for the reports' stacks (package llvm puts it
   # in PATH under the name the sanitizers look for).

@@ -15,3 +15,14 @@ funnelfc_add_gtest(test_campaign_flights
   LABELS closed_loop)
 target_compile_definitions(test_campaign_flights PRIVATE FUNNEL_CAMPAIGN_EXE="$<TARGET_FILE:funnel-campaign>")
 add_dependencies(test_campaign_flights funnel-campaign funnel-sim)
+
+# The Slurm engine on a single-node cluster that tools/slurm_single_node.sh starts and stops around the test (Debian
+# munge and slurm-wlm, installed by tools/setup.sh; no systemd; root, as CI runs). Label slurm: about 30 s, in the
+# whole suite and .ci/run, not in the fast preset; skipped (status 77 of the script) when not root.
+funnelfc_add_gtest(test_campaign_slurm
+  SOURCES test_campaign_slurm.cpp
+  LIBS funnelfc_sim
+  LABELS slurm
+  PROPERTIES RESOURCE_LOCK slurm_cluster)
+target_compile_definitions(test_campaign_slurm PRIVATE FUNNEL_CAMPAIGN_EXE="$<TARGET_FILE:funnel-campaign>")
+add_dependencies(test_campaign_slurm funnel-campaign)

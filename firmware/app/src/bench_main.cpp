@@ -1,23 +1,35 @@
 /// @file
 /// The benchmark image: the cost of one control step, counted on the target. It runs the flight image's closed
-/// loop (the control task from the control timer's interrupt against the on-board model, flying on its estimator)
-/// and, in the same interrupt and on the same inputs, measures with the board's cycle counter (a free-running
-/// 32-bit timer):
-///  - task_step: task::ControlTask::step (HAL reads and writes, checks, the estimator, the chain, telemetry
-///    snapshot);
-///  - estimator: estimation::Eskf::predict plus, on a step whose fix is new, Eskf::fuse, on a second filter fed
-///    the task's IMU sample and fix (aligned on the task's arming records; its output must equal the task's
-///    estimator's bit for bit, checked every step); estimator_predict and estimator_fuse are its two sections
-///    (fuse: the steps with a fix only), estimator their sum per step;
-///  - chain: control::ControlChain::update on a second chain fed the task's inputs (the task's estimate; its
-///    output must equal the task's, checked every step);
-///  - the chain's parts through the public API of firmware/control, in ControlChain::update's order:
-///    position_loop (3 × ChannelLaw on the position channels, with the trajectory), attitude_reference
-///    (thrustAttitude, the roll/pitch command filters, the yaw reference), attitude_loop (3 × ChannelLaw on the
-///    attitude channels), mixer (Mixer::mix). Their mixer output must equal the chain's bit for bit, checked
-///    every step, so the parts measure what the chain does.
-/// Each measured section runs with interrupts masked; the counter's read overhead is calibrated and subtracted,
-/// and a block of 1000 NOPs checks the tick-to-instruction conversion.
+/// loop (the control task from the control timer's interrupt against the on-board model, flying on its estimator
+/// with the vehicle's controller, ppc_nftsmc) three times, one pass per controller kind, and in the same interrupt
+/// and on the same inputs measures with the board's cycle counter (a free-running 32-bit timer):
+///  - pass 1, ppc_nftsmc (the task's own kind):
+///    - task_step: task::ControlTask::step (HAL reads and writes, checks, the estimator, the chain, telemetry
+///      snapshot);
+///    - estimator: estimation::Eskf::predict plus, on a step whose fix is new, Eskf::fuse, on a second filter fed
+///      the task's IMU sample and fix (aligned on the task's arming records; its output must equal the task's
+///      estimator's bit for bit, checked every step); estimator_predict and estimator_fuse are its two sections
+///      (fuse: the steps with a fix only), estimator their sum per step;
+///    - chain: control::ControlChain::update on a second chain fed the task's inputs (the task's estimate; its
+///      output must equal the task's, checked every step);
+///    - the chain's parts through the public API of firmware/control, in ControlChain::update's order:
+///      position_loop (3 × ChannelLaw on the position channels, with the trajectory), attitude_reference
+///      (thrustAttitude, the roll/pitch command filters, the yaw reference), attitude_loop (3 × ChannelLaw on the
+///      attitude channels), mixer (Mixer::mix);
+///  - pass 2, nftsmc: chain_nftsmc, the second chain configured as the vehicle's controller with only its kind
+///    changed, fed the task's inputs, and its parts position_loop_nftsmc, attitude_reference_nftsmc,
+///    attitude_loop_nftsmc, mixer_nftsmc (the same parts on the error itself, LawInput::Raw);
+///  - pass 3, pid_cascade: chain_pid_cascade, likewise (its gains the vehicle file's [pid_cascade]), and its parts
+///    cascade_pid_cascade (PidCascade::update), funnel_monitor_pid_cascade (6 × ChannelLaw::monitor on the
+///    cascade's errors), mixer_pid_cascade (Mixer::mix of the cascade's wrench).
+/// In every pass the parts' mixer output and funnel statuses must equal the chain's bit for bit, checked every
+/// step, so the parts measure what the chain does. The other kinds do not fly the vehicle: like the default chain,
+/// they are fed what the task's ppc_nftsmc chain flies on. Every pass restarts the closed loop from rest at the
+/// same phase of the clock, so the task flies the same run in each; a fingerprint of the chain's inputs (time,
+/// period, state) over each pass must equal the first pass's. Each measured section runs with interrupts masked;
+/// the counter's read overhead is calibrated and subtracted, and a block of 1000 NOPs checks the
+/// tick-to-instruction conversion. One chain and one set of parts serve all three passes (configured and started
+/// again for each kind): with two filters, static RAM has no room for three chains.
 ///
 /// Under QEMU (`-icount shift=0`) the netduinoplus2 timers count at 1 GHz of virtual time and virtual time moves
 /// 1 ns per instruction, so one tick is one instruction. Output, one line per part, then the result:
@@ -80,19 +92,26 @@ std::uint32_t measure(Work&& work) {
 
 float clampAbs(float value, float limit) { return value > limit ? limit : (value < -limit ? -limit : value); }
 
-/// The chain's parts, driven through the public API of firmware/control exactly as ControlChain::update does.
+/// The chain's parts, driven through the public API of firmware/control exactly as ControlChain::update does for
+/// the configuration's kind: the position loop, attitude reference, attitude loop and mixer of the sliding-mode
+/// kinds (ppc_nftsmc, nftsmc), or the cascade, the funnels monitoring it and the mixer (pid_cascade).
 class ChainParts {
  public:
   void configure(const control::ControllerConfig& c) {
+    kind_ = c.kind;
     vehicle_ = c.vehicle;
     limits_ = c.limits;
+    const control::LawInput input =
+        c.kind == control::ControllerKind::Nftsmc ? control::LawInput::Raw : control::LawInput::Transformed;
     for (std::size_t ch = 0; ch < laws_.size(); ++ch) {
-      laws_[ch].configure(c.gains[ch], c.settings);
+      laws_[ch].configure(c.gains[ch], c.settings, input);
     }
     for (control::CommandFilter& f : filters_) {
       f.configure(c.filter_natural_frequency, c.filter_damping);
     }
     mixer_.configure(c.mixer);
+    pid_.configure(c.pid, c.vehicle, c.limits);
+    mixer_saturated_ = false;
     tan_tilt_max_ = std::tan(c.limits.tilt_max_rad);
     const control::VehicleModel& v = c.vehicle;
     const Eigen::Vector3f in = control::toEigen(v.inertia);
@@ -108,13 +127,27 @@ class ChainParts {
         return false;
       }
     }
-    positionLoop(t, s, traj);
-    const float yaw_ref = traj.evaluate(control::kAxisYaw, t).value;
-    const control::ThrustAttitude ta = thrustAttitude(yaw_ref);
-    filters_[0].reset(ta.roll_rad);
-    filters_[1].reset(ta.pitch_rad);
-    const std::array<float, 3> e0 = {s.attitude.x() - ta.roll_rad, s.attitude.y() - ta.pitch_rad,
-                                     control::wrapAngle(s.attitude.z() - yaw_ref)};
+    std::array<float, 3> attitude_ref{};
+    if (kind_ == control::ControllerKind::PidCascade) {
+      // As ControlChain::start: one period of no length gives the cascade's first setpoint, and the reset after it
+      // leaves the cascade as it starts.
+      pid_.reset(t, s, traj);
+      control::PidOutput first{};
+      pid_.update(t, 0.0F, s, traj, false, first);
+      pid_.reset(t, s, traj);
+      mixer_saturated_ = false;
+      attitude_ref = {first.reference[control::kRoll], first.reference[control::kPitch],
+                      first.reference[control::kYaw]};
+    } else {
+      positionLoop(t, s, traj);
+      const float yaw_ref = traj.evaluate(control::kAxisYaw, t).value;
+      const control::ThrustAttitude ta = thrustAttitude(yaw_ref);
+      filters_[0].reset(ta.roll_rad);
+      filters_[1].reset(ta.pitch_rad);
+      attitude_ref = {ta.roll_rad, ta.pitch_rad, yaw_ref};
+    }
+    const std::array<float, 3> e0 = {s.attitude.x() - attitude_ref[0], s.attitude.y() - attitude_ref[1],
+                                     control::wrapAngle(s.attitude.z() - attitude_ref[2])};
     for (unsigned axis = 0; axis < 3; ++axis) {
       if (laws_[3 + axis].start(t, e0[axis]) != control::StartResult::Ok) {
         return false;
@@ -170,7 +203,42 @@ class ChainParts {
   /// Part 4: the mixer.
   void mix() { mixer_out_ = mixer_.mix(Eigen::Vector4f(ta_.thrust_n, torque_.x(), torque_.y(), torque_.z())); }
 
+  /// Kind pid_cascade, part 1: the cascade (position P, velocity PID, attitude P, body-rate PID), its rate
+  /// integrators frozen when the last mix saturated.
+  void cascade(float t, float dt, const control::VehicleState& s, const control::Trajectory& traj) {
+    pid_out_ = control::PidOutput{};
+    pid_.update(t, dt, s, traj, mixer_saturated_, pid_out_);
+  }
+
+  /// Kind pid_cascade, part 2: the six funnels watching the cascade's errors (positions against the reference,
+  /// attitudes against the cascade's setpoint).
+  void monitor(float t, const control::VehicleState& s, const control::Trajectory& traj) {
+    for (int axis = 0; axis < 3; ++axis) {
+      const auto u = static_cast<unsigned>(axis);
+      const control::AxisReference ref = traj.evaluate(axis, t);
+      laws_[u].monitor(t, s.position(axis) - ref.value, s.velocity(axis) - ref.rate, status_[u]);
+      status_[u].command = pid_out_.accel_cmd(axis);
+      const unsigned ch = 3 + u;
+      float e = s.attitude(axis) - pid_out_.reference[ch];
+      float e_dot = s.attitude_rate(axis);
+      if (axis == 2) {
+        e = control::wrapAngle(e);
+        e_dot -= traj.evaluate(control::kAxisYaw, t).rate;
+      }
+      laws_[ch].monitor(t, e, e_dot, status_[ch]);
+      status_[ch].command = pid_out_.torque_nm(axis);
+    }
+  }
+
+  /// Kind pid_cascade, part 3: the mixer on the cascade's wrench.
+  void mixCascade() {
+    mixer_out_ = mixer_.mix(
+        Eigen::Vector4f(pid_out_.thrust_n, pid_out_.torque_nm.x(), pid_out_.torque_nm.y(), pid_out_.torque_nm.z()));
+    mixer_saturated_ = mixer_out_.saturated;
+  }
+
   [[nodiscard]] const control::MixerOutput& mixerOutput() const { return mixer_out_; }
+  [[nodiscard]] const std::array<control::ChannelStatus, 6>& channels() const { return status_; }
 
  private:
   control::ThrustAttitude thrustAttitude(float yaw_ref) const {
@@ -178,12 +246,16 @@ class ChainParts {
                                    limits_.min_vertical_accel);
   }
 
+  control::ControllerKind kind_ = control::ControllerKind::PpcNftsmc;
   control::VehicleModel vehicle_{};  // what the parts need of the configuration after configure() (RAM)
   control::ControlLimits limits_{};
   std::array<control::ChannelLaw, 6> laws_{};
   std::array<control::ChannelStatus, 6> status_{};
   std::array<control::CommandFilter, 2> filters_{};
   control::Mixer mixer_{};
+  control::PidCascade pid_{};
+  control::PidOutput pid_out_{};
+  bool mixer_saturated_ = false;  // the last mix was limited: the cascade's rate integrators freeze
   float tan_tilt_max_ = 0.5F;
   Eigen::Vector3f drag_per_mass_{0.0F, 0.0F, 0.0F};
   Eigen::Vector3f gyro_{0.0F, 0.0F, 0.0F};
@@ -207,26 +279,111 @@ enum Part : std::uint8_t {
   kEstimator,
   kEstimatorPredict,
   kEstimatorFuse,
+  kChainNftsmc,
+  kPositionLoopNftsmc,
+  kAttitudeReferenceNftsmc,
+  kAttitudeLoopNftsmc,
+  kMixerNftsmc,
+  kChainPidCascade,
+  kCascadePidCascade,
+  kFunnelMonitorPidCascade,
+  kMixerPidCascade,
   kPartCount
 };
-constexpr std::array<const char*, kPartCount> kPartNames = {
-    "task_step", "chain",     "position_loop",     "attitude_reference", "attitude_loop",
-    "mixer",     "estimator", "estimator_predict", "estimator_fuse"};
+constexpr std::array<const char*, kPartCount> kPartNames = {"task_step",
+                                                            "chain",
+                                                            "position_loop",
+                                                            "attitude_reference",
+                                                            "attitude_loop",
+                                                            "mixer",
+                                                            "estimator",
+                                                            "estimator_predict",
+                                                            "estimator_fuse",
+                                                            "chain_nftsmc",
+                                                            "position_loop_nftsmc",
+                                                            "attitude_reference_nftsmc",
+                                                            "attitude_loop_nftsmc",
+                                                            "mixer_nftsmc",
+                                                            "chain_pid_cascade",
+                                                            "cascade_pid_cascade",
+                                                            "funnel_monitor_pid_cascade",
+                                                            "mixer_pid_cascade"};
+
+/// The vehicle's controller (the image's, generated from its file) with only its kind changed.
+consteval control::ControllerConfig controllerOfKind(control::ControllerKind kind) {
+  control::ControllerConfig c = kFlightConfig.controller;
+  c.kind = kind;
+  return c;
+}
+
+/// The image's whole configuration with only the controller's kind changed passes the firmware's rules.
+consteval bool acceptedWithKind(control::ControllerKind kind) {
+  task::TaskConfig c = kFlightConfig;
+  c.controller.kind = kind;
+  return task::validateConfig(c).ok();
+}
+
+/// One pass of the closed loop: the kind the second chain and the parts run, and where their counts go (the
+/// sliding-mode kinds: chain, position loop, attitude reference, attitude loop, mixer; pid_cascade: chain,
+/// cascade, funnel monitor, mixer, and kPartCount for the part it does not have).
+struct Pass {
+  control::ControllerConfig controller;
+  Part chain;
+  std::array<Part, 4> parts;
+};
+constexpr std::array<Pass, 3> kPasses = {{
+    {controllerOfKind(control::ControllerKind::PpcNftsmc),
+     kChain,
+     {kPositionLoop, kAttitudeReference, kAttitudeLoop, kMixer}},
+    {controllerOfKind(control::ControllerKind::Nftsmc),
+     kChainNftsmc,
+     {kPositionLoopNftsmc, kAttitudeReferenceNftsmc, kAttitudeLoopNftsmc, kMixerNftsmc}},
+    {controllerOfKind(control::ControllerKind::PidCascade),
+     kChainPidCascade,
+     {kCascadePidCascade, kFunnelMonitorPidCascade, kMixerPidCascade, kPartCount}},
+}};
+constexpr std::uint32_t kPassCount = kPasses.size();
+
+static_assert(
+    kFlightConfig.controller.kind == control::ControllerKind::PpcNftsmc,
+    "the benchmark's first pass is the task's own kind, ppc_nftsmc, whose chain it checks against the task's");
+static_assert(acceptedWithKind(control::ControllerKind::Nftsmc) &&
+                  acceptedWithKind(control::ControllerKind::PidCascade),
+              "the vehicle's configuration with kind nftsmc or pid_cascade breaks a rule of task::validateConfig");
+// The cascade's gains come from the vehicle file's [pid_cascade] table (tools/vehicle_gen.py): none is zero.
+constexpr bool pidGainsSet(const control::PidCascadeGains& g) {
+  bool set = g.xy_p > 0.0F && g.z_p > 0.0F && g.xy_vel_p > 0.0F && g.xy_vel_i > 0.0F && g.z_vel_p > 0.0F &&
+             g.z_vel_i > 0.0F && g.roll_p > 0.0F && g.pitch_p > 0.0F && g.yaw_p > 0.0F;
+  for (unsigned i = 0; i < 3; ++i) {
+    set = set && g.rate_p[i] > 0.0F && g.rate_i[i] > 0.0F && g.torque_scale_nm[i] > 0.0F;
+  }
+  return set;
+}
+static_assert(pidGainsSet(kPasses[2].controller.pid), "the pid_cascade pass has a zero gain");
+
+/// The model's rotor efficiencies before the fault (OnboardModel's own at start).
+constexpr std::array<float, 4> kHealthyEfficiency = {1.0F, 1.0F, 1.0F, 1.0F};
+constexpr std::uint32_t kFnvOffset = 2166136261U;
+constexpr std::uint32_t kFnvPrime = 16777619U;
 
 task::ControlTask<McuBoard> g_task{mcuBoard()};
 estimation::Eskf g_estimator;
 std::uint32_t g_estimator_fix_sequence = 0;
+// One chain and one set of parts for every pass, configured for the pass's kind: a chain is about 1.8 KB, and
+// with two filters (about 11 KB each) the image's static RAM is near the board's 32 KiB budget.
 control::ControlChain g_chain;
 ChainParts g_parts;
-// The configuration stays in flash, and the parts keep only what they need of it: with two filters (about
-// 11 KB each) the image's static RAM is near the board's 32 KiB budget.
+// The configuration stays in flash, and the parts keep only what they need of it.
 const task::TaskConfig& g_config = kFlightConfig;
 std::array<CostStats, kPartCount> g_cost{};
-std::uint32_t g_steps = 0;
+volatile std::uint32_t g_pass = 0;
+volatile std::uint32_t g_steps = 0;  // of this pass
+volatile bool g_pass_done = false;
+std::array<std::uint32_t, kPassCount> g_input_fingerprint{};
+std::array<bool, kPassCount> g_pass_armed{};
 std::uint32_t g_chain_mismatch = 0;
 std::uint32_t g_parts_mismatch = 0;
 std::uint32_t g_estimator_mismatch = 0;
-volatile bool g_done = false;
 
 bool sameRotors(const control::MixerOutput& a, const control::MixerOutput& b) {
   return std::memcmp(a.rotor_speed_rad_s.data(), b.rotor_speed_rad_s.data(), sizeof(a.rotor_speed_rad_s)) == 0 &&
@@ -241,6 +398,42 @@ bool sameOutput(const estimation::EstimatorOutput& a, const estimation::Estimato
   return std::memcmp(a.attitude_q.coeffs().data(), b.attitude_q.coeffs().data(), 4 * sizeof(float)) == 0 &&
          sameBits(a.position, b.position) && sameBits(a.velocity, b.velocity) && sameBits(a.attitude, b.attitude) &&
          sameBits(a.attitude_rate, b.attitude_rate) && sameBits(a.body_rate, b.body_rate);
+}
+
+/// The funnels' part of the channels' statuses, bit for bit: error, δ, e/δ, ξ, ξ̇, command and event count.
+bool sameFunnels(const std::array<control::ChannelStatus, 6>& a, const std::array<control::ChannelStatus, 6>& b) {
+  for (std::size_t ch = 0; ch < a.size(); ++ch) {
+    const std::array<float, 6> fa = {a[ch].error, a[ch].delta, a[ch].ratio, a[ch].xi, a[ch].xi_dot, a[ch].command};
+    const std::array<float, 6> fb = {b[ch].error, b[ch].delta, b[ch].ratio, b[ch].xi, b[ch].xi_dot, b[ch].command};
+    if (std::memcmp(fa.data(), fb.data(), sizeof(fa)) != 0 || a[ch].funnel_events != b[ch].funnel_events) {
+      return false;
+    }
+  }
+  return true;
+}
+
+/// FNV-1a over the bits of one step's chain inputs (time, period, state), chained over a pass.
+std::uint32_t fingerprint(std::uint32_t hash, float t, float dt, const control::VehicleState& s) {
+  const std::array<float, 14> values = {t,
+                                        dt,
+                                        s.position.x(),
+                                        s.position.y(),
+                                        s.position.z(),
+                                        s.velocity.x(),
+                                        s.velocity.y(),
+                                        s.velocity.z(),
+                                        s.attitude.x(),
+                                        s.attitude.y(),
+                                        s.attitude.z(),
+                                        s.attitude_rate.x(),
+                                        s.attitude_rate.y(),
+                                        s.attitude_rate.z()};
+  std::array<unsigned char, sizeof(values)> bytes{};
+  std::memcpy(bytes.data(), values.data(), sizeof(values));
+  for (const unsigned char byte : bytes) {
+    hash = (hash ^ byte) * kFnvPrime;
+  }
+  return hash;
 }
 
 /// The estimator's step on the task's records of this period, as the task runs it: predict on the IMU sample,
@@ -260,6 +453,26 @@ void measureEstimator(const hal::ImuSample& imu, bool have_fix, const hal::PoseF
   }
 }
 
+/// The parts of @p pass's kind on this step's inputs; their mixer output and funnels against the chain's @p out
+/// and @p status.
+void measureParts(const Pass& pass, float t, float dt, const control::VehicleState& state,
+                  const control::Trajectory& traj, const control::ChainOutput& out,
+                  const control::ChainStatus& status) {
+  if (pass.controller.kind == control::ControllerKind::PidCascade) {
+    g_cost[pass.parts[0]].add(measure([&] { g_parts.cascade(t, dt, state, traj); }));
+    g_cost[pass.parts[1]].add(measure([&] { g_parts.monitor(t, state, traj); }));
+    g_cost[pass.parts[2]].add(measure([] { g_parts.mixCascade(); }));
+  } else {
+    g_cost[pass.parts[0]].add(measure([&] { g_parts.positionLoop(t, state, traj); }));
+    g_cost[pass.parts[1]].add(measure([&] { g_parts.attitudeReference(t, dt, traj); }));
+    g_cost[pass.parts[2]].add(measure([&] { g_parts.attitudeLoop(t, state); }));
+    g_cost[pass.parts[3]].add(measure([] { g_parts.mix(); }));
+  }
+  if (!sameRotors(g_parts.mixerOutput(), out.mixer) || !sameFunnels(g_parts.channels(), status.channels)) {
+    ++g_parts_mismatch;
+  }
+}
+
 void controlInterrupt() {
   ControlTimer::acknowledge();
   McuBoard& b = mcuBoard();
@@ -267,14 +480,21 @@ void controlInterrupt() {
     b.sensors().model().setEfficiency(kFaultEfficiency);
   }
   b.sensors().advance(b.motors().latest().rotor_speed_rad_s, kPeriodS, b.clock().nowNs() / 1000U);
-  g_cost[kTaskStep].add(measure([] { g_task.step(); }));
+  const std::uint32_t task_ticks = measure([] { g_task.step(); });
+  // From here on the work depends on the pass; none of it feeds the task (the loop's next period starts from the
+  // timer, the model and the task alone).
+  const std::uint32_t p = g_pass;
+  const Pass& pass = kPasses[p];
 
   // The same records the task's estimator had: this period's IMU sample and the latest fix.
   hal::ImuSample imu{};
   hal::PoseFix fix{};
   (void)b.sensors().readImu(imu);
   const bool have_fix = b.sensors().readPoseFix(fix);
-  measureEstimator(imu, have_fix, fix);
+  if (p == 0) {
+    g_cost[kTaskStep].add(task_ticks);
+    measureEstimator(imu, have_fix, fix);
+  }
 
   // The same inputs the task's chain had: its estimate, its time and period.
   const control::VehicleState state =
@@ -282,22 +502,19 @@ void controlInterrupt() {
   const float t = g_task.snapshot().time_s;
   const float dt = static_cast<float>(g_task.periodUs()) * 1e-6F;
   const control::Trajectory& traj = g_config.trajectory;
+  g_input_fingerprint[p] = fingerprint(g_input_fingerprint[p], t, dt, state);
   control::ChainOutput out{};
   control::ChainStatus status{};
-  g_cost[kChain].add(measure([&] { g_chain.update(t, dt, state, traj, out, status); }));
-  if (!sameRotors(out.mixer, g_task.chainOutput().mixer)) {
-    ++g_chain_mismatch;
+  g_cost[pass.chain].add(measure([&] { g_chain.update(t, dt, state, traj, out, status); }));
+  if (p == 0 && !sameRotors(out.mixer, g_task.chainOutput().mixer)) {
+    ++g_chain_mismatch;  // the task's own kind: the second chain must do what the task's did
   }
-  g_cost[kPositionLoop].add(measure([&] { g_parts.positionLoop(t, state, traj); }));
-  g_cost[kAttitudeReference].add(measure([&] { g_parts.attitudeReference(t, dt, traj); }));
-  g_cost[kAttitudeLoop].add(measure([&] { g_parts.attitudeLoop(t, state); }));
-  g_cost[kMixer].add(measure([] { g_parts.mix(); }));
-  if (!sameRotors(g_parts.mixerOutput(), out.mixer)) {
-    ++g_parts_mismatch;
-  }
-  if (++g_steps >= kSteps) {
+  measureParts(pass, t, dt, state, traj, out, status);
+  g_steps = g_steps + 1U;
+  if (g_steps >= kSteps) {
+    g_pass_armed[p] = g_task.mode() == hal::TaskMode::Armed;
     ControlTimer::stop();
-    g_done = true;
+    g_pass_done = true;
   }
 }
 
@@ -319,6 +536,73 @@ std::uint32_t measureNops() {
 }
 static_assert(kNopBlock == 1000, "the asm block above has 1000 NOPs");
 
+/// Sleeps until the SysTick clock wraps and returns right after the wake-up: the control timer is stopped between
+/// passes, so the wrap's interrupt is the only one, and every pass leaves here at the same phase of the clock.
+void waitForClockWrap() {
+  const std::uint64_t wrap = clock().nowNs() / Clock::kNsPerWrap;
+  do {
+    hal::stm32::cortex_m::waitForInterrupt();
+  } while (clock().nowNs() / Clock::kNsPerWrap == wrap);
+}
+
+/// The bench's own objects for pass @p p, from the records the task armed on: the second filter, and the chain and
+/// parts of the pass's kind, started at controller time 0 from the estimate the task armed on.
+void startBench(std::uint32_t p) {
+  const Pass& pass = kPasses[p];
+  const hal::ImuSample& imu = g_task.armingImu();
+  const hal::PoseFix& fix = g_task.armingFix();
+  g_estimator.configure(g_config.estimator, static_cast<float>(g_task.periodUs()) * 1e-6F,
+                        g_config.controller.vehicle.gravity);
+  if (g_estimator.initialize(imu, fix) != estimation::AlignResult::Ok) {
+    failEarly("bench", "align", p);
+  }
+  g_estimator_fix_sequence = fix.sequence;
+  const control::VehicleState state =
+      task::toVehicleState(task::sampleOf(g_task.estimator().output(), imu.timestamp_us));
+  g_chain.configure(pass.controller);
+  g_parts.configure(pass.controller);
+  if (g_chain.start(0.0F, state, g_config.trajectory).result != control::StartResult::Ok ||
+      !g_parts.start(0.0F, state, g_config.trajectory)) {
+    failEarly("bench", "start", p);
+  }
+}
+
+/// One pass: the closed loop from rest, armed at the same phase of the clock as every other pass (what runs from
+/// the wrap to the timer's start is the same code in every pass), so that the task flies the same run and the
+/// chain of the pass's kind sees the same inputs; kSteps periods.
+void runPass(std::uint32_t p) {
+  McuBoard& b = mcuBoard();
+  g_pass = p;
+  g_steps = 0;
+  g_pass_done = false;
+  g_input_fingerprint[p] = kFnvOffset;
+  waitForClockWrap();
+  b.motors().write(task::safeMotorCommand());
+  b.sensors().model().setEfficiency(kHealthyEfficiency);
+  b.sensors().reset(ModelState{});
+  b.sensors().advance(b.motors().latest().rotor_speed_rad_s, 0.0F, b.clock().nowNs() / 1000U);
+  if (const task::TaskError e = g_task.configure(g_config); e != task::TaskError::None) {
+    failEarly("bench", "configure", static_cast<unsigned>(e));
+  }
+  if (const task::TaskError e = g_task.arm(); e != task::TaskError::None) {
+    failEarly("bench", "arm", static_cast<unsigned>(e));
+  }
+  hal::stm32::cortex_m::dataSyncBarrier();
+  ControlTimer::start();
+  // Within the first period: the bench's objects are ready before the first interrupt uses them.
+  startBench(p);
+  if (g_steps != 0U) {
+    failEarly("bench", "setup", p);
+  }
+  while (!g_pass_done) {
+    hal::TelemetrySnapshot dropped{};
+    while (b.telemetry().pop(dropped)) {
+    }
+    uart().drain();
+    hal::stm32::cortex_m::waitForInterrupt();
+  }
+}
+
 }  // namespace
 
 [[gnu::section(".isr_vector"), gnu::used]] constinit const auto kVectorTable = imageVectorTable(
@@ -334,43 +618,9 @@ extern "C" [[noreturn]] void funnelfcAppMain() {
   g_overhead = calibrateOverhead();
   const std::uint32_t nops = measureNops();
 
-  McuBoard& b = mcuBoard();
-  b.sensors().model().configure(g_config.controller);
-  b.sensors().reset(ModelState{});
-  b.sensors().advance(b.motors().latest().rotor_speed_rad_s, 0.0F, b.clock().nowNs() / 1000U);
-  if (const task::TaskError e = g_task.configure(g_config); e != task::TaskError::None) {
-    failEarly("bench", "configure", static_cast<unsigned>(e));
-  }
-  if (const task::TaskError e = g_task.arm(); e != task::TaskError::None) {
-    failEarly("bench", "arm", static_cast<unsigned>(e));
-  }
-  // The second filter aligns on the records the task armed on; the second chain and the parts start from the
-  // estimate the task armed on, at controller time 0.
-  hal::ImuSample imu{};
-  hal::PoseFix fix{};
-  if (!b.sensors().readImu(imu) || !b.sensors().readPoseFix(fix)) {
-    failEarly("bench", "sensors", 0);
-  }
-  g_estimator.configure(g_config.estimator, static_cast<float>(g_task.periodUs()) * 1e-6F,
-                        g_config.controller.vehicle.gravity);
-  if (g_estimator.initialize(imu, fix) != estimation::AlignResult::Ok) {
-    failEarly("bench", "align", 0);
-  }
-  g_estimator_fix_sequence = fix.sequence;
-  const hal::SensorSnapshot sample = task::sampleOf(g_task.estimator().output(), imu.timestamp_us);
-  g_chain.configure(g_config.controller);
-  g_parts.configure(g_config.controller);
-  if (g_chain.start(0.0F, task::toVehicleState(sample), g_config.trajectory).result != control::StartResult::Ok ||
-      !g_parts.start(0.0F, task::toVehicleState(sample), g_config.trajectory)) {
-    failEarly("bench", "start", 0);
-  }
-  ControlTimer::start();
-  while (!g_done) {
-    hal::TelemetrySnapshot dropped{};
-    while (b.telemetry().pop(dropped)) {
-    }
-    uart().drain();
-    hal::stm32::cortex_m::waitForInterrupt();
+  mcuBoard().sensors().model().configure(g_config.controller);
+  for (std::uint32_t p = 0; p < kPassCount; ++p) {
+    runPass(p);
   }
 
   for (std::size_t p = 0; p < kPartCount; ++p) {
@@ -389,11 +639,17 @@ extern "C" [[noreturn]] void funnelfcAppMain() {
         .text(" unit=ticks");
     print(line.view());
   }
+  std::uint32_t input_mismatch = 0;
+  bool armed = true;
+  for (std::uint32_t p = 0; p < kPassCount; ++p) {
+    input_mismatch += g_input_fingerprint[p] != g_input_fingerprint[0] ? 1U : 0U;
+    armed = armed && g_pass_armed[p];
+  }
   const bool calibrated = nops == kNopBlock;
   const bool within_target = g_cost[kChain].max <= kChainTargetInstructions;
   const bool estimator_within_target = g_cost[kEstimator].mean() <= kEstimatorTargetInstructions;
   const bool pass = g_steps == kSteps && g_chain_mismatch == 0 && g_parts_mismatch == 0 && g_estimator_mismatch == 0 &&
-                    calibrated && g_task.mode() == hal::TaskMode::Armed;
+                    input_mismatch == 0 && calibrated && armed;
   TextLine line;
   line.text("FUNNELFC RESULT ")
       .text(pass ? "PASS" : "FAIL")
@@ -401,6 +657,8 @@ extern "C" [[noreturn]] void funnelfcAppMain() {
       .text(bsp::kName)
       .text(" steps=")
       .u(g_steps)
+      .text(" passes=")
+      .u(kPassCount)
       .text(" cycle_timer_hz=")
       .u(bsp::kCycleTimerClockHz)
       .text(" read_overhead=")
@@ -413,8 +671,10 @@ extern "C" [[noreturn]] void funnelfcAppMain() {
       .u(g_parts_mismatch)
       .text(" estimator_mismatch=")
       .u(g_estimator_mismatch)
+      .text(" input_mismatch=")
+      .u(input_mismatch)
       .text(" mode=")
-      .text(g_task.mode() == hal::TaskMode::Armed ? "armed" : "not-armed")
+      .text(armed ? "armed" : "not-armed")
       .text(" chain_max=")
       .u(g_cost[kChain].max)
       .text(" chain_target=")

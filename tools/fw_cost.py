@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Cost of one control step on the target, in instructions: boots the benchmark image in QEMU with
 `-icount shift=0,sleep=off` and writes fw_cost.json (the chain, its parts, the estimator and its parts, the task's
-step; min, mean, max and samples of each).
+step, and the chain and its parts of each other controller kind, nftsmc and pid_cascade; min, mean, max and
+samples of each).
 
 How a count is obtained: the benchmark image reads the board's cycle counter (a free-running 32-bit timer, TIM5)
 before and after each measured section, with interrupts masked. QEMU's STM32 timer model counts at a fixed 1 GHz
@@ -9,6 +10,10 @@ of virtual time, and with -icount shift=0 virtual time advances exactly 1 ns per
 one instruction. The image checks this itself: a block of 1000 NOPs must read 1000 ticks (after the 1-tick read
 overhead is subtracted), or the run fails. These are instruction counts, not cycles: on a real Cortex-M4F, loads,
 branches and VDIV take more than one cycle each.
+
+The image runs the closed loop once per controller kind (ppc_nftsmc, the vehicle's, then nftsmc and pid_cascade),
+restarted from rest at the same phase of the clock, so every kind's chain is fed the same inputs (checked: a
+fingerprint of them per pass, input_mismatch=0); the parts named <part>_<kind> are the other kinds'.
 
 Usage: tools/fw_cost.py --elf build/fw-netduinoplus2/funnelfc-netduinoplus2-bench.elf --output fw_cost.json
        [--build-info KEY=VALUE ...] [--require-target]
@@ -28,8 +33,8 @@ import qemu_run  # noqa: E402
 COST = re.compile(r"^FUNNELFC COST part=(\S+) min=(\d+) mean=(\d+) max=(\d+) samples=(\d+) unit=ticks$")
 PARTS_DOC = {
     "task_step": "task::ControlTask::step: HAL reads/writes, input checks, the chain, telemetry snapshot, loop stats",
-    "chain": "control::ControlChain::update: the whole control chain (position loop, attitude reference, "
-             "attitude loop, mixer)",
+    "chain": "control::ControlChain::update: the whole control chain of the vehicle's kind, ppc_nftsmc (position "
+             "loop, attitude reference, attitude loop, mixer)",
     "position_loop": "3 x ChannelLaw::update on x, y, z with the trajectory and the acceleration limits",
     "attitude_reference": "thrustAttitude (eqs. 8-9), the roll/pitch command filters, the yaw reference",
     "attitude_loop": "3 x ChannelLaw::update on roll, pitch, yaw with the model drift and the torque limits",
@@ -40,9 +45,34 @@ PARTS_DOC = {
                          "history entry, output predictor",
     "estimator_fuse": "Eskf::fuse on the steps with a new fix (100 Hz): delayed position and yaw updates, gates, "
                       "injection",
+    "chain_nftsmc": "control::ControlChain::update of kind nftsmc (the vehicle's controller, only the kind changed): "
+                    "the same sliding-mode law on the error itself, no funnel transform, fed the task's inputs",
+    "position_loop_nftsmc": "kind nftsmc: 3 x ChannelLaw::update on x, y, z (LawInput::Raw) with the trajectory and "
+                            "the acceleration limits",
+    "attitude_reference_nftsmc": "kind nftsmc: thrustAttitude (eqs. 8-9), the roll/pitch command filters, the yaw "
+                                 "reference",
+    "attitude_loop_nftsmc": "kind nftsmc: 3 x ChannelLaw::update on roll, pitch, yaw (LawInput::Raw) with the model "
+                            "drift and the torque limits",
+    "mixer_nftsmc": "kind nftsmc: Mixer::mix",
+    "chain_pid_cascade": "control::ControlChain::update of kind pid_cascade (the vehicle's controller, only the kind "
+                         "changed; gains of [pid_cascade]): the PX4-style cascade, the funnels monitoring it, the "
+                         "mixer, fed the task's inputs",
+    "cascade_pid_cascade": "kind pid_cascade: PidCascade::update (position P, velocity PID, thrust and attitude "
+                           "setpoint, attitude P, body-rate PID)",
+    "funnel_monitor_pid_cascade": "kind pid_cascade: 6 x ChannelLaw::monitor, the funnels on the cascade's position "
+                                  "and attitude errors",
+    "mixer_pid_cascade": "kind pid_cascade: Mixer::mix of the cascade's wrench",
 }
-# The parts the benchmark must report (their targets are the image's: chain_target, estimator_target).
-REQUIRED_PARTS = ("chain", "estimator", "estimator_predict", "estimator_fuse")
+# The chain and its parts of each controller kind other than the vehicle's (ppc_nftsmc: chain and the parts above).
+KIND_PARTS = {
+    "nftsmc": ("chain_nftsmc", "position_loop_nftsmc", "attitude_reference_nftsmc", "attitude_loop_nftsmc",
+               "mixer_nftsmc"),
+    "pid_cascade": ("chain_pid_cascade", "cascade_pid_cascade", "funnel_monitor_pid_cascade", "mixer_pid_cascade"),
+}
+# The parts the benchmark must report (the targets are the image's, chain_target and estimator_target, on the
+# vehicle's kind; the other kinds' chains have none).
+REQUIRED_PARTS = ("chain", "estimator", "estimator_predict", "estimator_fuse") + tuple(
+    name for names in KIND_PARTS.values() for name in names)
 
 
 def main(argv):
@@ -75,8 +105,9 @@ def main(argv):
     for name in REQUIRED_PARTS:
         if name not in parts:
             problems.append(f"no cost line for {name}")
-    if "estimator_target" not in fields:
-        problems.append("the result line has no estimator_target")
+    for key in ("estimator_target", "input_mismatch"):
+        if key not in fields:
+            problems.append(f"the result line has no {key}")
     nops = int(fields.get("nop1000", "0"))
     if nops != 1000:
         problems.append(f"calibration: 1000 NOPs read {nops} ticks, so a tick is not an instruction")
@@ -101,14 +132,20 @@ def main(argv):
                    "instruction (checked: 1000 NOPs = 1000 ticks); read overhead subtracted; interrupts masked "
                    "during each section; inputs: the closed loop of the flight image, on the estimator (paper "
                    "reference from rest, rotor fault at half time; the on-board model's IMU at 1 kHz and pose fix at "
-                   "100 Hz, 10 ms late)"),
+                   "100 Hz, 10 ms late); one pass of that closed loop per controller kind, restarted from rest at "
+                   "the same phase of the clock, each kind's chain fed the task's inputs (the ppc_nftsmc chain's "
+                   "estimate)"),
         "qemu": qemu_version.splitlines()[0] if qemu_version else "unknown",
         "steps": int(fields.get("steps", "0")),
+        "passes": int(fields.get("passes", "0")),
+        "kinds": {"ppc_nftsmc": ["chain", "position_loop", "attitude_reference", "attitude_loop", "mixer"],
+                  **{kind: list(names) for kind, names in KIND_PARTS.items()}},
         "read_overhead_ticks": int(fields.get("read_overhead", "0")),
         "calibration_nop1000_ticks": nops,
         "checks": {"chain_equals_task_chain_every_step": fields.get("chain_mismatch") == "0",
                    "parts_equal_chain_every_step": fields.get("parts_mismatch") == "0",
-                   "estimator_equals_task_estimator_every_step": fields.get("estimator_mismatch") == "0"},
+                   "estimator_equals_task_estimator_every_step": fields.get("estimator_mismatch") == "0",
+                   "every_kind_fed_the_same_inputs": fields.get("input_mismatch") == "0"},
         "target": {"chain_max_instructions": target, "met": chain_met,
                    "estimator_mean_instructions": estimator_target, "estimator_met": estimator_met},
         "parts": parts,
@@ -119,9 +156,9 @@ def main(argv):
         json.dump(report, f, indent=2)
         f.write("\n")
     print(f"fw_cost: {a.output}")
-    print(f"{'part':<20} {'min':>7} {'mean':>7} {'max':>7}   [instructions per step, {report['steps']} steps]")
+    print(f"{'part':<28} {'min':>7} {'mean':>7} {'max':>7}   [instructions per step, {report['steps']} steps]")
     for name, c in parts.items():
-        print(f"{name:<20} {c['min']:>7} {c['mean']:>7} {c['max']:>7}")
+        print(f"{name:<28} {c['min']:>7} {c['mean']:>7} {c['max']:>7}")
     print(f"chain max {parts['chain']['max']} vs target {target}: {'met' if chain_met else 'NOT met'}")
     print(f"estimator mean {parts['estimator']['mean']} vs target {estimator_target}: "
           f"{'met' if estimator_met else 'NOT met'}")

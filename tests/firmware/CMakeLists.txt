@@ -6,7 +6,8 @@
 #    near the on-board model's truth) and that the run is deterministic (same motor checksum);
 #  - firmware.cost.netduinoplus2_chain_within_target: the benchmark image's count of the whole chain stays within
 #    4,000 instructions per step (max) and the estimator's within 4,000 (mean) (fw_cost.json in this test's build
-#    folder); firmware.cost.netduinoplus2_json then checks that file: the estimator's parts beside the chain's;
+#    folder); firmware.cost.netduinoplus2_json then checks that file: the estimator's parts beside the chain's, and
+#    the chain and its parts of every controller kind (nftsmc and pid_cascade beside the vehicle's ppc_nftsmc);
 #  - firmware.board.*: every board manifest compiles; a board with an impossible loop rate or a pin used twice
 #    is refused with a message naming the board and the problem;
 #  - firmware.vehicle_gen: the vehicle generator turns the paper quad into a header and refuses bad files with one line;

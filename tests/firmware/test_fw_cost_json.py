@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """fw_cost.json of the benchmark image (written by the firmware.cost test, tools/fw_cost.py): it reports the
 estimator beside the chain, as min, mean, max and samples per part; predict runs every step, fuse on the steps
-with a new fix (100 Hz), and the estimator part is their sum; every bit-for-bit check held and both targets are
+with a new fix (100 Hz), and the estimator part is their sum; every controller kind is costed (the chain and its
+parts of nftsmc and pid_cascade beside the vehicle's ppc_nftsmc, on as many steps, fed the same inputs), and the
+other kinds' chains count differently from the default one; every bit-for-bit check held and both targets are
 stated with their verdicts.
 
 Usage: test_fw_cost_json.py <fw_cost.json>"""
@@ -13,6 +15,13 @@ import unittest
 STATS = ("min", "mean", "max", "samples")
 CHAIN_PARTS = ("task_step", "chain", "position_loop", "attitude_reference", "attitude_loop", "mixer")
 ESTIMATOR_PARTS = ("estimator", "estimator_predict", "estimator_fuse")
+# Per controller kind other than the vehicle's: its whole chain first, then its parts.
+KIND_PARTS = {
+    "nftsmc": ("chain_nftsmc", "position_loop_nftsmc", "attitude_reference_nftsmc", "attitude_loop_nftsmc",
+               "mixer_nftsmc"),
+    "pid_cascade": ("chain_pid_cascade", "cascade_pid_cascade", "funnel_monitor_pid_cascade", "mixer_pid_cascade"),
+}
+KINDS_PARTS = tuple(name for names in KIND_PARTS.values() for name in names)
 FIX_EVERY_STEPS = 10  # the on-board model's fix: 100 Hz at the 1 kHz control rate
 
 PATH = None
@@ -27,7 +36,7 @@ class FwCostJson(unittest.TestCase):
         cls.steps = cls.report["steps"]
 
     def test_every_part_has_min_mean_max_and_samples_in_order(self):
-        for name in CHAIN_PARTS + ESTIMATOR_PARTS:
+        for name in CHAIN_PARTS + ESTIMATOR_PARTS + KINDS_PARTS:
             with self.subTest(part=name):
                 self.assertIn(name, self.parts)
                 part = self.parts[name]
@@ -54,11 +63,43 @@ class FwCostJson(unittest.TestCase):
         self.assertGreaterEqual(p["estimator"]["min"], p["estimator_predict"]["min"])
         self.assertLessEqual(p["estimator"]["max"], p["estimator_predict"]["max"] + p["estimator_fuse"]["max"])
 
+    def test_every_kind_is_costed_on_every_step_like_the_default_chain(self):
+        self.assertEqual(self.report["passes"], 1 + len(KIND_PARTS))
+        self.assertEqual(self.parts["chain"]["samples"], self.steps)
+        for name in KINDS_PARTS:
+            with self.subTest(part=name):
+                self.assertGreater(self.parts[name]["samples"], 0)
+                self.assertEqual(self.parts[name]["samples"], self.parts["chain"]["samples"])
+        for kind, names in KIND_PARTS.items():
+            with self.subTest(kind=kind):
+                self.assertEqual(self.report["kinds"][kind], list(names))
+
+    def test_the_other_kinds_run_other_code_than_the_default_chain(self):
+        default = tuple(self.parts["chain"][key] for key in ("min", "mean", "max"))
+        for kind, (chain, *_) in KIND_PARTS.items():
+            with self.subTest(kind=kind):
+                counts = tuple(self.parts[chain][key] for key in ("min", "mean", "max"))
+                self.assertNotEqual(counts, default)
+        nftsmc = tuple(self.parts["chain_nftsmc"][key] for key in ("min", "mean", "max"))
+        pid = tuple(self.parts["chain_pid_cascade"][key] for key in ("min", "mean", "max"))
+        self.assertNotEqual(nftsmc, pid)
+
+    def test_each_kind_s_parts_add_up_to_its_chain(self):
+        # The parts are the chain's work split into sections (their outputs equal the chain's every step): their
+        # means add up to the chain's within 20 %.
+        chains = {"chain": CHAIN_PARTS[2:], **{names[0]: names[1:] for names in KIND_PARTS.values()}}
+        for chain, names in chains.items():
+            with self.subTest(chain=chain):
+                parts_mean = sum(self.parts[name]["mean"] for name in names)
+                self.assertGreater(self.parts[chain]["mean"], 0.8 * parts_mean)
+                self.assertLess(self.parts[chain]["mean"], 1.2 * parts_mean)
+
     def test_the_second_filter_and_chain_matched_the_task_every_step(self):
         checks = self.report["checks"]
         self.assertTrue(checks["estimator_equals_task_estimator_every_step"])
         self.assertTrue(checks["chain_equals_task_chain_every_step"])
         self.assertTrue(checks["parts_equal_chain_every_step"])
+        self.assertTrue(checks["every_kind_fed_the_same_inputs"])
 
     def test_both_targets_are_stated_with_their_verdicts(self):
         target = self.report["target"]

@@ -6,10 +6,10 @@
 ///  - pass 1, ppc_nftsmc (the task's own kind):
 ///    - task_step: task::ControlTask::step (HAL reads and writes, checks, the estimator, the chain, telemetry
 ///      snapshot);
-///    - estimator: estimation::Eskf::predict plus, on a step whose fix is new, Eskf::fuse, on a second filter fed
-///      the task's IMU sample and fix (aligned on the task's arming records; its output must equal the task's
-///      estimator's bit for bit, checked every step); estimator_predict and estimator_fuse are its two sections
-///      (fuse: the steps with a fix only), estimator their sum per step;
+///    - estimator: estimation::Eskf::predict plus, on a step with a fix not fused yet, Eskf::fuse, on a second
+///      filter fed the task's IMU sample and fix (aligned on the task's arming records; its output must equal the
+///      task's estimator's bit for bit, checked every step); estimator_predict and estimator_fuse are its two
+///      sections (fuse: the steps with a fix only), estimator their sum per step;
 ///    - chain: control::ControlChain::update on a second chain fed the task's inputs (the task's estimate; its
 ///      output must equal the task's, checked every step);
 ///    - the chain's parts through the public API of firmware/control, in ControlChain::update's order:

@@ -4,9 +4,9 @@
 Honest by construction: every candidate flies the same tuning campaign, the default campaign's dispersions with a
 seed of its own (--seed, default 7; never the default campaign's 20261218) and --runs runs (default 60). A
 candidate is better when it contains more runs (no funnel event on x, y, z, yaw, no failsafe), ties broken by fewer
-lost runs (post-fault RMS above 0.5 m), then by a p50 post-fault RMS lower by 1 % at least. The search starts from the vehicle
-file's [pid_cascade] gains and, gain by gain, tries the gain times and divided by the step (1.5 first); a move is
-kept when it is better; after a pass with no kept move the step shrinks (1.5, 1.25, 1.1) and the search ends
+lost runs (post-fault RMS above 0.5 m), then by a p50 post-fault RMS lower by 1 % at least. The search starts
+from the hand-tuned set (HAND_TUNED below) and, gain by gain, tries the gain times and divided by the step (1.5
+first); a move is kept when it is better; after a pass with no kept move the step shrinks (1.5, 1.25, 1.1) and the search ends
 after the last. Every candidate is one line of OUT/tuning.log (the effort: how many candidates, which won) and the
 best gains are printed as a [pid_cascade] table for board_configs/paper_quad/vehicle.toml.
 
@@ -20,7 +20,9 @@ import re
 import shutil
 import subprocess
 import sys
-import tomllib
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import vehicle_gen  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 VEHICLE = os.path.join(ROOT, "board_configs/paper_quad/vehicle.toml")
@@ -53,17 +55,18 @@ SEARCH = {
 BOUNDS = {"yaw_weight": (0.05, 1.0)}
 STEPS = (1.5, 1.25, 1.1)
 MIN_GAIN = 0.01
-# PX4's defaults for the searched gains the vehicle file leaves out (tools/vehicle_gen.py PX4_DEFAULTS).
-PX4 = {"xy_vel_d": 0.2, "yaw_weight": 0.4, "rate_d": [0.003, 0.003, 0.0], "xy_p": 0.95, "z_p": 1.0,
-       "xy_vel_p": 1.8, "xy_vel_i": 0.4, "z_vel_p": 4.0, "z_vel_i": 2.0, "roll_p": 6.5, "pitch_p": 6.5,
-       "yaw_p": 2.8, "rate_p": [0.15, 0.15, 0.2], "rate_i": [0.2, 0.2, 0.1]}
+# Where the search starts: the hand-tuned set (chosen on the paper run alone; docs/design.md, "The tuned gains of
+# the paper vehicle"), every other gain PX4's default (the struct's, read as tools/vehicle_gen.py reads it).
+HAND_TUNED = {"torque_scale_nm": [9.6, 9.6, 4.0], "xy_p": 2.0, "xy_vel_p": 4.0, "xy_vel_i": 2.0, "z_p": 2.0,
+              "z_vel_p": 8.0, "z_vel_i": 6.0, "roll_p": 12.0, "pitch_p": 12.0, "yaw_p": 6.0,
+              "rate_p": [0.15, 0.15, 0.4], "rate_i": [0.2, 0.2, 0.8]}
 
 
 def start_gains():
-    with open(VEHICLE, "rb") as f:
-        table = tomllib.load(f).get("pid_cascade", {})
-    gains = {k: (list(v) if isinstance(v, list) else v) for k, v in PX4.items()}
-    gains.update({k: (list(v) if isinstance(v, list) else v) for k, v in table.items()})
+    _, px4 = vehicle_gen.read_pid_fields()
+    searched = {key for key, _ in SEARCH.values() if not isinstance(key, tuple)} | {"roll_p", "pitch_p"}
+    gains = {k: (list(v) if isinstance(v, list) else v) for k, v in px4.items() if k in searched}
+    gains.update({k: (list(v) if isinstance(v, list) else v) for k, v in HAND_TUNED.items()})
     return gains
 
 
@@ -162,7 +165,7 @@ def main(argv):
     score = fly(a, best, "c0")
     count = 1
     note(f"tuning campaign: seed {a.seed}, {a.runs} runs; candidate, move, contained, lost, p50 post-fault RMS (m)")
-    note(f"c0 start (vehicle file) {score[0]} {score[1]} {score[2]:.5g}")
+    note(f"c0 start (hand-tuned) {score[0]} {score[1]} {score[2]:.5g}")
     for step in STEPS:
         improved = True
         while improved:

@@ -494,10 +494,11 @@ TEST_F(ScenarioFile, TheCascadeStartsFromPx4sDefaultsForThisVehicleAndAFileOverr
 
 TEST_F(ScenarioFile, TheRepositorysVehicleFliesItsTunedCascadeGains) {
   const control::PidCascadeGains& g = loadScenario(writeFiles()).task.controller.pid;
-  EXPECT_FLOAT_EQ(g.torque_scale_nm[0], 9.6F);
-  EXPECT_FLOAT_EQ(g.xy_vel_p, 4.0F);
+  EXPECT_FLOAT_EQ(g.torque_scale_nm[0], 48.6F);
+  EXPECT_FLOAT_EQ(g.z_vel_p, 40.5F);
   EXPECT_FLOAT_EQ(g.rate_i[2], 0.8F);
-  EXPECT_FLOAT_EQ(g.xy_vel_d, 0.2F);  // not tuned: PX4's
+  EXPECT_FLOAT_EQ(g.xy_vel_d, 0.0592593F);
+  EXPECT_FLOAT_EQ(g.rate_max_deg_s[0], 220.0F);  // not tuned: PX4's
 }
 
 TEST_F(ScenarioFile, BadCascadeGainsAreRefusedWithOneLine) {

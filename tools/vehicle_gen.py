@@ -17,6 +17,7 @@ Usage: tools/vehicle_gen.py <vehicle.toml> --scenario <scenario.toml> -o <vehicl
 import argparse
 import math
 import os
+import re
 import struct
 import sys
 import tomllib
@@ -297,20 +298,36 @@ def read_estimator(t, c):
     t.finish()
 
 
-# [pid_cascade], in PidCascadeGains' declaration order (firmware/control/include/funnelfc/control/pid_cascade.hpp):
-# (key, count). px4_default_gains() is px4DefaultGains(): PX4's defaults, the torque scale the vehicle's torque
-# limits, the velocity integrator limit its gravity.
-PID_FIELDS = (("xy_p", 1), ("z_p", 1), ("xy_vel_max", 1), ("z_vel_max_up", 1), ("z_vel_max_dn", 1), ("xy_vel_p", 1),
-              ("xy_vel_i", 1), ("xy_vel_d", 1), ("z_vel_p", 1), ("z_vel_i", 1), ("z_vel_d", 1), ("vel_i_limit", 3),
-              ("vel_d_cutoff_hz", 1), ("roll_p", 1), ("pitch_p", 1), ("yaw_p", 1), ("yaw_weight", 1),
-              ("rate_max_deg_s", 3), ("rate_p", 3), ("rate_i", 3), ("rate_d", 3), ("rate_ff", 3), ("rate_i_limit", 3),
-              ("rate_d_cutoff_hz", 1), ("torque_scale_nm", 3))
-PX4_DEFAULTS = {"xy_p": 0.95, "z_p": 1.0, "xy_vel_max": 12.0, "z_vel_max_up": 3.0, "z_vel_max_dn": 1.5,
-                "xy_vel_p": 1.8, "xy_vel_i": 0.4, "xy_vel_d": 0.2, "z_vel_p": 4.0, "z_vel_i": 2.0, "z_vel_d": 0.0,
-                "vel_d_cutoff_hz": 5.0, "roll_p": 6.5, "pitch_p": 6.5, "yaw_p": 2.8, "yaw_weight": 0.4,
-                "rate_max_deg_s": [220.0, 220.0, 200.0], "rate_p": [0.15, 0.15, 0.2], "rate_i": [0.2, 0.2, 0.1],
-                "rate_d": [0.003, 0.003, 0.0], "rate_ff": [0.0, 0.0, 0.0], "rate_i_limit": [0.3, 0.3, 0.3],
-                "rate_d_cutoff_hz": 30.0}
+PID_HEADER = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                          "firmware/control/include/funnelfc/control/pid_cascade.hpp")
+PID_FIELD = re.compile(r"^\s*(float|Vec3)\s+(\w+)\s*(?:=\s*([^;{}]+?)F;|\{([^}]*)\};)", re.M)
+
+
+def read_pid_fields(header=PID_HEADER):
+    """[pid_cascade]: the fields of PidCascadeGains and their defaults (PX4's), read from its declaration so that
+    the struct is the one list: ((key, count), ...) in declaration order and {key: default}."""
+    with open(header, encoding="utf-8") as f:
+        text = f.read()
+    start = text.index("struct PidCascadeGains {")
+    body = text[start:text.index("\n};", start)]
+    fields, defaults = [], {}
+    for m in PID_FIELD.finditer(body):
+        kind, key, scalar, vector = m.groups()
+        if kind == "float":
+            fields.append((key, 1))
+            defaults[key] = float(scalar)
+        else:
+            values = [float(v.strip().rstrip("F")) for v in vector.split(",")]
+            if len(values) != 3:
+                raise SystemExit(f"vehicle_gen: {header}: PidCascadeGains::{key} has {len(values)} values, expected 3")
+            fields.append((key, 3))
+            defaults[key] = values
+    return tuple(fields), defaults
+
+
+# px4_default_gains() is px4DefaultGains(): PX4's defaults, the torque scale the vehicle's torque limits, the
+# velocity integrator limit its gravity. The generated image checks the count (PID_FIELDS' floats = the struct's).
+PID_FIELDS, PX4_DEFAULTS = read_pid_fields()
 
 
 def px4_default_gains(c):
@@ -500,6 +517,9 @@ def render(c, ref, source, scenario_source):
             w(f"        .{k} = {str(e[k]) + 'U' if k == 'covariance_divider' else f(e[k])},")
         w("    },")
     w("};")
+    w("/// Every gain of the cascade was written above: the fields tools/vehicle_gen.py read from the declaration.")
+    w(f"static_assert(sizeof(control::PidCascadeGains) == {sum(n for _, n in PID_FIELDS)} * sizeof(float),")
+    w('              "tools/vehicle_gen.py read every field of control::PidCascadeGains");')
     w("")
     w("/// The true rotor efficiencies of the scenario's first fault (the on-board model's, after the image's fault).")
     w(f"inline constexpr std::array<float, 4> kFaultEfficiency = {vec(ref['fault_efficiency'])};")

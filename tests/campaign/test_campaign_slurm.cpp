@@ -27,17 +27,17 @@ class CampaignSlurm : public ::testing::Test {
 };
 
 TEST_F(CampaignSlurm, AJobArrayOnASingleNodeClusterGivesTheLocalEnginesRunsAndSummary) {
-  const std::vector<std::string> slurm = {"--campaign", kSmallCampaign.string(), "--out", (dir / "slurm").string(),
-                                          "--engine",   "slurm",                 "--shards", "3",
-                                          "--quiet"};
+  const std::vector<std::string> slurm = {
+      "--campaign", kSmallCampaign.string(), "--out", (dir / "slurm").string(), "--engine", "slurm", "--shards", "3",
+      "--quiet"};
   const CliResult flown = onCluster(slurm, "cluster");
   if (flown.status == 77) {
     GTEST_SKIP() << flown.err;
   }
   ASSERT_EQ(flown.status, 0) << flown.err << flown.out;
-  const CliResult local = runTool(FUNNEL_CAMPAIGN_EXE,
-                                  {"--campaign", kSmallCampaign.string(), "--out", (dir / "local").string(), "--quiet"},
-                                  dir.path(), "300");
+  const CliResult local =
+      runTool(FUNNEL_CAMPAIGN_EXE,
+              {"--campaign", kSmallCampaign.string(), "--out", (dir / "local").string(), "--quiet"}, dir.path(), "300");
   ASSERT_EQ(local.status, 0) << local.err;
 
   EXPECT_EQ(readText(dir / "slurm" / "runs.csv"), readText(dir / "local" / "runs.csv"));

@@ -268,39 +268,17 @@ void readLimits(TableReader& t, ControllerConfig& c, Fill fill) {
 /// [pid_cascade]: the gains of kind "pid_cascade", optional everywhere: every key keeps the value it has (PX4's
 /// defaults converted to the vehicle, or the vehicle file's) unless the table sets it.
 void readPidGains(TableReader& t, control::PidCascadeGains& g) {
-  const Range positive = validatedBy(ConfigRule::Positive);
-  const Range non_negative = validatedBy(ConfigRule::NonNegative);
-  auto one = [&](const char* key, float& v, const Range& range) {
-    v = static_cast<float>(t.number(key, range, static_cast<double>(v)));
+  auto one = [&](const char* key, float& v, ConfigRule rule) {
+    v = static_cast<float>(t.number(key, validatedBy(rule), static_cast<double>(v)));
   };
-  auto three = [&](const char* key, std::array<float, 3>& v, const Range& range) {
-    v = toFloat(toVector(t.numbers<3>(key, range, toDouble(v))));
+  auto three = [&](const char* key, std::array<float, 3>& v, ConfigRule rule) {
+    v = toFloat(toVector(t.numbers<3>(key, validatedBy(rule), toDouble(v))));
   };
-  one("xy_p", g.xy_p, positive);
-  one("z_p", g.z_p, positive);
-  one("xy_vel_max", g.xy_vel_max, positive);
-  one("z_vel_max_up", g.z_vel_max_up, positive);
-  one("z_vel_max_dn", g.z_vel_max_dn, positive);
-  one("xy_vel_p", g.xy_vel_p, non_negative);
-  one("xy_vel_i", g.xy_vel_i, non_negative);
-  one("xy_vel_d", g.xy_vel_d, non_negative);
-  one("z_vel_p", g.z_vel_p, non_negative);
-  one("z_vel_i", g.z_vel_i, non_negative);
-  one("z_vel_d", g.z_vel_d, non_negative);
-  three("vel_i_limit", g.vel_i_limit, non_negative);
-  one("vel_d_cutoff_hz", g.vel_d_cutoff_hz, positive);
-  one("roll_p", g.roll_p, positive);
-  one("pitch_p", g.pitch_p, positive);
-  one("yaw_p", g.yaw_p, positive);
-  one("yaw_weight", g.yaw_weight, validatedBy(ConfigRule::HalfOpenUnit));
-  three("rate_max_deg_s", g.rate_max_deg_s, positive);
-  three("rate_p", g.rate_p, non_negative);
-  three("rate_i", g.rate_i, non_negative);
-  three("rate_d", g.rate_d, non_negative);
-  three("rate_ff", g.rate_ff, non_negative);
-  three("rate_i_limit", g.rate_i_limit, non_negative);
-  one("rate_d_cutoff_hz", g.rate_d_cutoff_hz, positive);
-  three("torque_scale_nm", g.torque_scale_nm, positive);
+#define FUNNELFC_PID_READ_S(field, rule) one(#field, g.field, ConfigRule::rule);
+#define FUNNELFC_PID_READ_V(field, rule) three(#field, g.field, ConfigRule::rule);
+  FUNNELFC_PID_CASCADE_GAINS(FUNNELFC_PID_READ_S, FUNNELFC_PID_READ_V)
+#undef FUNNELFC_PID_READ_S
+#undef FUNNELFC_PID_READ_V
   t.finish();
 }
 

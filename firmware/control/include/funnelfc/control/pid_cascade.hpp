@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <cstddef>
 
 #include "funnelfc/control/trajectory.hpp"
 #include "funnelfc/control/vehicle.hpp"
@@ -50,6 +51,50 @@ struct PidCascadeGains {
   float rate_d_cutoff_hz = 30.0F;          ///< IMU_DGYRO_CUTOFF: low-pass of the rate derivative [Hz]
   Vec3 torque_scale_nm{1.2F, 1.2F, 0.5F};  ///< torque of a normalized output of 1: τ_phys = u_norm·scale [N·m]
 };
+
+/// Every field of PidCascadeGains once, in declaration order, with the rule its value meets (a task::ConfigRule
+/// name): S(field, rule) for a float, V(field, rule) for a Vec3. The vehicle-file reader, the validator and the
+/// fingerprint expand it, so a field added to the struct and not here fails the size check below; the image
+/// generator (tools/vehicle_gen.py) reads the fields and their defaults from the struct itself.
+#define FUNNELFC_PID_CASCADE_GAINS(S, V) \
+  S(xy_p, Positive)                      \
+  S(z_p, Positive)                       \
+  S(xy_vel_max, Positive)                \
+  S(z_vel_max_up, Positive)              \
+  S(z_vel_max_dn, Positive)              \
+  S(xy_vel_p, NonNegative)               \
+  S(xy_vel_i, NonNegative)               \
+  S(xy_vel_d, NonNegative)               \
+  S(z_vel_p, NonNegative)                \
+  S(z_vel_i, NonNegative)                \
+  S(z_vel_d, NonNegative)                \
+  V(vel_i_limit, NonNegative)            \
+  S(vel_d_cutoff_hz, Positive)           \
+  S(roll_p, Positive)                    \
+  S(pitch_p, Positive)                   \
+  S(yaw_p, Positive)                     \
+  S(yaw_weight, HalfOpenUnit)            \
+  V(rate_max_deg_s, Positive)            \
+  V(rate_p, NonNegative)                 \
+  V(rate_i, NonNegative)                 \
+  V(rate_d, NonNegative)                 \
+  V(rate_ff, NonNegative)                \
+  V(rate_i_limit, NonNegative)           \
+  S(rate_d_cutoff_hz, Positive)          \
+  V(torque_scale_nm, Positive)
+
+namespace detail {
+/// The bytes of the fields FUNNELFC_PID_CASCADE_GAINS lists.
+constexpr std::size_t pidListedBytes() {
+  std::size_t n = 0;
+#define FUNNELFC_PID_SIZE(field, rule) n += sizeof(PidCascadeGains::field);
+  FUNNELFC_PID_CASCADE_GAINS(FUNNELFC_PID_SIZE, FUNNELFC_PID_SIZE)
+#undef FUNNELFC_PID_SIZE
+  return n;
+}
+}  // namespace detail
+static_assert(sizeof(PidCascadeGains) == detail::pidListedBytes(),
+              "FUNNELFC_PID_CASCADE_GAINS lists every field of PidCascadeGains");
 
 /// PX4's default gains for @p vehicle and @p limits: the PX4 values with the normalized torque scaled to the
 /// vehicle's torque limit (torque_scale_nm = limits.torque_max) and the velocity integrator bounded by the

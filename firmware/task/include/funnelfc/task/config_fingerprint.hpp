@@ -89,20 +89,15 @@ constexpr void hashControllerKind(Hasher& h, const control::ControllerConfig& cc
     return;
   }
   const control::PidCascadeGains& g = cc.pid;
-  for (const float v :
-       {g.xy_p, g.z_p, g.xy_vel_max, g.z_vel_max_up, g.z_vel_max_dn, g.xy_vel_p, g.xy_vel_i, g.xy_vel_d, g.z_vel_p,
-        g.z_vel_i, g.z_vel_d, g.vel_d_cutoff_hz, g.roll_p, g.pitch_p, g.yaw_p, g.yaw_weight, g.rate_d_cutoff_hz}) {
-    h.f32(v);
+#define FUNNELFC_PID_HASH_S(field, rule) h.f32(g.field);
+#define FUNNELFC_PID_HASH_V(field, rule) \
+  for (const float x : g.field) {        \
+    h.f32(x);                            \
   }
-  for (const control::Vec3* v : {&g.vel_i_limit, &g.rate_max_deg_s, &g.rate_p, &g.rate_i, &g.rate_d, &g.rate_ff,
-                                 &g.rate_i_limit, &g.torque_scale_nm}) {
-    for (const float x : *v) {
-      h.f32(x);
-    }
-  }
+  FUNNELFC_PID_CASCADE_GAINS(FUNNELFC_PID_HASH_S, FUNNELFC_PID_HASH_V)
+#undef FUNNELFC_PID_HASH_S
+#undef FUNNELFC_PID_HASH_V
 }
-static_assert(sizeof(control::PidCascadeGains) == 41 * sizeof(float),
-              "update hashControllerKind() for the added field");
 
 constexpr std::uint32_t ConfigFingerprint::whole() const {
   detail::Fnv32 h;

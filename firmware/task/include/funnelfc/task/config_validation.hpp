@@ -312,31 +312,11 @@ inline constexpr std::array<const char*, 4> kAxisKeys = {"x", "y", "z", "yaw"};
   auto pidNumbers = [&c](const char* name, const control::Vec3& value, ConfigRule rule) {
     c.numbers({"pid_cascade", nullptr, name}, value, rule);
   };
-  pidNumber("xy_p", pid.xy_p, R::Positive);
-  pidNumber("z_p", pid.z_p, R::Positive);
-  pidNumber("xy_vel_max", pid.xy_vel_max, R::Positive);
-  pidNumber("z_vel_max_up", pid.z_vel_max_up, R::Positive);
-  pidNumber("z_vel_max_dn", pid.z_vel_max_dn, R::Positive);
-  pidNumber("xy_vel_p", pid.xy_vel_p, R::NonNegative);
-  pidNumber("xy_vel_i", pid.xy_vel_i, R::NonNegative);
-  pidNumber("xy_vel_d", pid.xy_vel_d, R::NonNegative);
-  pidNumber("z_vel_p", pid.z_vel_p, R::NonNegative);
-  pidNumber("z_vel_i", pid.z_vel_i, R::NonNegative);
-  pidNumber("z_vel_d", pid.z_vel_d, R::NonNegative);
-  pidNumbers("vel_i_limit", pid.vel_i_limit, R::NonNegative);
-  pidNumber("vel_d_cutoff_hz", pid.vel_d_cutoff_hz, R::Positive);
-  pidNumber("roll_p", pid.roll_p, R::Positive);
-  pidNumber("pitch_p", pid.pitch_p, R::Positive);
-  pidNumber("yaw_p", pid.yaw_p, R::Positive);
-  pidNumber("yaw_weight", pid.yaw_weight, R::HalfOpenUnit);
-  pidNumbers("rate_max_deg_s", pid.rate_max_deg_s, R::Positive);
-  pidNumbers("rate_p", pid.rate_p, R::NonNegative);
-  pidNumbers("rate_i", pid.rate_i, R::NonNegative);
-  pidNumbers("rate_d", pid.rate_d, R::NonNegative);
-  pidNumbers("rate_ff", pid.rate_ff, R::NonNegative);
-  pidNumbers("rate_i_limit", pid.rate_i_limit, R::NonNegative);
-  pidNumber("rate_d_cutoff_hz", pid.rate_d_cutoff_hz, R::Positive);
-  pidNumbers("torque_scale_nm", pid.torque_scale_nm, R::Positive);
+#define FUNNELFC_PID_CHECK_S(field, rule) pidNumber(#field, pid.field, R::rule);
+#define FUNNELFC_PID_CHECK_V(field, rule) pidNumbers(#field, pid.field, R::rule);
+  FUNNELFC_PID_CASCADE_GAINS(FUNNELFC_PID_CHECK_S, FUNNELFC_PID_CHECK_V)
+#undef FUNNELFC_PID_CHECK_S
+#undef FUNNELFC_PID_CHECK_V
   const control::ChannelSettings& s = cc.settings;
   const auto switching = static_cast<std::uint32_t>(s.switching);
   c.integer({"controller", nullptr, "switching"}, switching, R::SwitchingKnown,

@@ -132,6 +132,32 @@ class BoardGen(unittest.TestCase):
         self.assertIn("not valid TOML", proc.stderr)
         self.assertIsNone(header)
 
+    def test_TheCascadesFieldsAndDefaultsComeFromTheStructsDeclaration(self):
+        sys.path.insert(0, os.path.join(ROOT, "tools"))
+        import vehicle_gen  # noqa: E402
+        fields, defaults = vehicle_gen.read_pid_fields()
+        # 41 floats in declaration order, PX4's defaults as the struct has them.
+        self.assertEqual(sum(n for _, n in fields), 41)
+        self.assertEqual(fields[0], ("xy_p", 1))
+        self.assertEqual(fields[-1], ("torque_scale_nm", 3))
+        self.assertEqual(defaults["xy_vel_d"], 0.2)
+        self.assertEqual(defaults["rate_max_deg_s"], [220.0, 220.0, 200.0])
+        # A struct whose vector field does not hold three values is refused, naming the field.
+        with tempfile.TemporaryDirectory() as tmp:
+            bad = os.path.join(tmp, "pid_cascade.hpp")
+            with open(bad, "w", encoding="utf-8") as f:
+                f.write("struct PidCascadeGains {\n  float xy_p = 0.95F;\n  Vec3 rate_p{0.15F, 0.2F};\n};\n")
+            with self.assertRaises(SystemExit) as e:
+                vehicle_gen.read_pid_fields(bad)
+            self.assertIn("PidCascadeGains::rate_p has 2 values", str(e.exception))
+
+    def test_TheGeneratedHeaderChecksItWroteEveryCascadeGain(self):
+        proc, header = generate(path=PAPER)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn("static_assert(sizeof(control::PidCascadeGains) == 41 * sizeof(float)", header)
+        self.assertIn(".torque_scale_nm = {static_cast<float>(48.6), static_cast<float>(48.6), static_cast<float>(9.0)}",
+                      header)
+
 
 if __name__ == "__main__":
     unittest.main(verbosity=2)

@@ -630,13 +630,17 @@ std::array<control::VehicleState, 12> hostileStates(const control::VehicleState&
   return states;
 }
 
-TEST(ControlChainAllocation, ControlChainNeverAllocatesOnHostileStates) {
-  // GIVEN the paper chain, configured (initialisation), and the states it will be fed
+/// Every controller kind the vehicle file can pick runs the same hostile script.
+class ControlChainAllocation : public ::testing::TestWithParam<control::ControllerKind> {};
+
+TEST_P(ControlChainAllocation, ControlChainNeverAllocatesOnHostileStates) {
+  // GIVEN the paper chain flying the kind under test, configured (initialisation), and the states it will be fed
   constexpr float kDt = 1e-3F;
   constexpr std::uint32_t kBlockSteps = 100;  // a clean start, then the block's state
   constexpr std::uint32_t kCleanSteps = 40;   // of each block: zero error before the hostile state
   constexpr std::uint32_t kChainSteps = 200'000;
-  const task::TaskConfig config = paperConfig();
+  task::TaskConfig config = paperConfig();
+  config.controller.kind = GetParam();
   control::ControlChain chain;
   chain.configure(config.controller);
   const control::VehicleState on_reference{
@@ -687,6 +691,13 @@ TEST(ControlChainAllocation, ControlChainNeverAllocatesOnHostileStates) {
   EXPECT_GT(saturated, 0U);
   EXPECT_GT(funnel_events, 0U);
 }
+
+INSTANTIATE_TEST_SUITE_P(EveryKind, ControlChainAllocation,
+                         ::testing::Values(control::ControllerKind::PpcNftsmc, control::ControllerKind::Nftsmc,
+                                           control::ControllerKind::PidCascade),
+                         [](const ::testing::TestParamInfo<control::ControllerKind>& kind) {
+                           return std::string(control::controllerKindName(kind.param));
+                         });
 
 // ---- the telemetry hand-off through the SPSC queue ----
 

@@ -87,6 +87,26 @@ TEST_F(Replay, EveryPositionDividerAndSwitchingReplaysExactly) {
   }
 }
 
+TEST_F(Replay, EveryControllerKindReplaysExactlyAndIsToldApartByTheHeader) {
+  const std::uint64_t paper_law = sim::hashRecords(record(config, {}, 500).records);
+  for (const control::ControllerKind kind : {control::ControllerKind::Nftsmc, control::ControllerKind::PidCascade}) {
+    task::TaskConfig cfg = config;
+    cfg.controller.kind = kind;
+    const sim::FlightLog log = record(cfg, {}, 500);
+    ASSERT_EQ(log.records.size(), 500U);
+    EXPECT_EQ(log.records.back().mode, hal::TaskMode::Armed) << control::controllerKindName(kind);
+    EXPECT_NE(sim::hashRecords(log.records), paper_law) << "another law commands other motors";
+    const sim::ReplayResult r = sim::replayFlightLog(cfg, log);
+    EXPECT_EQ(r.steps, 500U);
+    EXPECT_EQ(r.mismatches, 0U) << control::controllerKindName(kind) << ": "
+                                << (r.first ? r.first->field + ": " + r.first->recorded + " vs " + r.first->replayed
+                                            : std::string());
+    // The log of one kind does not replay against the paper law's configuration: the header says why.
+    EXPECT_TRUE(sim::headerMismatch(log.header, scenario.name, config).has_value())
+        << control::controllerKindName(kind);
+  }
+}
+
 TEST_F(Replay, TwoRecordingsOfTheSameRunHaveTheSameHash) {
   const std::uint64_t first = sim::hashRecords(record(config).records);
   const std::uint64_t second = sim::hashRecords(record(config).records);

@@ -238,6 +238,8 @@ def read_controller(t, c, override):
     c["funnel_guard"] = t.number("funnel_guard", keep("funnel_guard"))
     c["recovery_ratio"] = t.number("funnel_recovery_ratio", keep("recovery_ratio"))
     c["widen_initial_funnel"] = t.flag("widen_initial_funnel", keep("widen_initial_funnel"))
+    # Optional everywhere: the paper's tilt about the desired heading unless a file says otherwise.
+    c["measured_heading"] = t.flag("measured_heading", c.get("measured_heading", False))
     c["filter_natural_frequency"] = t.number("filter_natural_frequency_rad_s", keep("filter_natural_frequency"))
     c["filter_damping"] = t.number("filter_damping", keep("filter_damping"))
     c["rate_hz"] = t.integer("control_rate_hz", keep("rate_hz"))
@@ -488,6 +490,7 @@ def render(c, ref, source, scenario_source):
     w(f"            .filter_damping = {f(c['filter_damping'])},")
     pid = ", ".join(f"{'.' + k} = {f(c['pid'][k]) if n == 1 else vec(c['pid'][k])}" for k, n in PID_FIELDS)
     w(f"            .pid = {{{pid}}},")
+    w(f"            .measured_heading = {'true' if c.get('measured_heading', False) else 'false'},")
     w("        },")
     w("    .trajectory = {.axes = {{")
     for axis, a in zip(AXES, ref["axes"]):

@@ -288,6 +288,21 @@ TEST(ConfigFingerprint, EachSectionChangesWithItsOwnFieldsOnly) {
   EXPECT_NE(changed([](TaskConfig& c) { c.controller.limits.torque_max[2] = 0.6F; }).limits, base.limits);
   EXPECT_NE(changed([](TaskConfig& c) { c.position_divider = 2; }).settings, base.settings);
   EXPECT_NE(changed([](TaskConfig& c) { c.sensor_limits.stale_timeout_us = 5; }).failsafe, base.failsafe);
+  // The measured heading is a setting of the chain; on, it differs from off and from every kind alone.
+  const ConfigFingerprint heading = changed([](TaskConfig& c) { c.controller.measured_heading = true; });
+  EXPECT_NE(heading.settings, base.settings);
+  EXPECT_EQ(heading.gains, base.gains);
+  EXPECT_NE(heading.whole(), base.whole());
+  for (const control::ControllerKind kind : {control::ControllerKind::Nftsmc, control::ControllerKind::PidCascade}) {
+    const ConfigFingerprint k = changed([kind](TaskConfig& c) { c.controller.kind = kind; });
+    const ConfigFingerprint both = changed([kind](TaskConfig& c) {
+      c.controller.kind = kind;
+      c.controller.measured_heading = true;
+    });
+    EXPECT_NE(k.settings, heading.settings);
+    EXPECT_NE(both.settings, k.settings);
+    EXPECT_NE(both.settings, heading.settings);
+  }
 }
 
 TEST(ConfigFingerprint, TheEstimatorsSettingsCountOnlyWhenTheTaskFliesOnItsEstimate) {

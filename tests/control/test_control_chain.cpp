@@ -250,6 +250,62 @@ TEST(ControlChain, PositionErrorTiltsTheVehicleBackTowardsTheReference) {
   expectRotorsFiniteAndInRange(out.mixer, chain.config().mixer);
 }
 
+/// The heading of the thrust's horizontal part when the vehicle flies (φ, θ) at heading ψ (ZYX Euler, eqs. 1-3).
+float thrustHeading(float roll, float pitch, float yaw) {
+  const float x = std::cos(roll) * std::sin(pitch) * std::cos(yaw) + std::sin(roll) * std::sin(yaw);
+  const float y = std::cos(roll) * std::sin(pitch) * std::sin(yaw) - std::sin(roll) * std::cos(yaw);
+  return std::atan2(y, x);
+}
+
+TEST(ControlChain, AMeasuredHeadingTiltsTheThrustTowardTheCommandedAccelerationWhereTheDesiredOneDoesNot) {
+  // GIVEN the vehicle 0.5 m on +x of a hover reference (ψ_d = 0) but yawed 0.25 rad (inside the yaw funnel)
+  const Trajectory trajectory = hoverTrajectory();
+  VehicleState state = onHover();
+  state.position.x() += 0.5F;
+  state.attitude.z() = 0.25F;
+  for (const bool measured : {false, true}) {
+    ControllerConfig config = specConfig();
+    config.measured_heading = measured;
+    ControlChain chain;
+    chain.configure(config);
+    ASSERT_EQ(chain.start(0.0F, state, trajectory).result, StartResult::Ok);
+    ChainOutput out{};
+    ChainStatus status{};
+    chain.update(0.0F, kDt, state, trajectory, out, status);
+    // WHEN the roll/pitch reference is flown at the measured heading
+    const float commanded = std::atan2(out.accel_cmd.y(), out.accel_cmd.x());
+    const float flown = thrustHeading(status.reference[kRoll], status.reference[kPitch], state.attitude.z());
+    // THEN with the measured heading the thrust points where the position loop asks (−x); with the desired one
+    // (the paper's) it is off by ψ − ψ_d
+    ASSERT_LT(out.accel_cmd.x(), 0.0F);
+    EXPECT_NEAR(wrapAngle(flown - commanded), measured ? 0.0F : 0.25F, 2e-3F) << "measured heading " << measured;
+  }
+}
+
+TEST(ControlChain, TheMeasuredHeadingChangesNothingWhileTheVehicleHoldsItsDesiredHeading) {
+  const Trajectory trajectory = hoverTrajectory();
+  VehicleState state = onHover();
+  state.position.x() += 0.3F;
+  state.position.y() -= 0.2F;
+  std::array<MixerOutput, 2> outputs{};
+  for (const bool measured : {false, true}) {
+    ControllerConfig config = specConfig();
+    config.measured_heading = measured;
+    ControlChain chain;
+    chain.configure(config);
+    ASSERT_EQ(chain.start(0.0F, state, trajectory).result, StartResult::Ok);
+    ChainOutput out{};
+    ChainStatus status{};
+    for (int k = 0; k < 10; ++k) {
+      chain.update(static_cast<float>(k) * kDt, kDt, state, trajectory, out, status);
+    }
+    outputs[measured ? 1U : 0U] = out.mixer;
+  }
+  for (unsigned i = 0; i < kRotorCount; ++i) {
+    EXPECT_EQ(outputs[0].rotor_speed_rad_s[i], outputs[1].rotor_speed_rad_s[i]) << "rotor " << i + 1;
+  }
+}
+
 // ---- Controller kinds ----
 
 ControlChain chainOfKind(ControllerKind kind) {

@@ -159,5 +159,18 @@ class BoardGen(unittest.TestCase):
                       header)
 
 
+    def test_TheMeasuredHeadingIsOffUnlessTheVehicleFileTurnsItOn(self):
+        proc, header = generate(path=PAPER)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn(".measured_heading = false,", header)
+        proc, header = generate(paper_with("[controller]\n", "[controller]\nmeasured_heading = true\n"))
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn(".measured_heading = true,", header)
+        proc, header = generate(paper_with("[controller]\n", "[controller]\nmeasured_heading = 1\n"))
+        self.assertEqual(proc.returncode, 1)
+        self.assertIn("measured_heading", proc.stderr)
+        self.assertIsNone(header)
+
+
 if __name__ == "__main__":
     unittest.main(verbosity=2)

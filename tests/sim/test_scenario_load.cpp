@@ -162,6 +162,16 @@ TEST_F(ScenarioFile, BooleanWrittenAsStringIsRefusedAsWrongType) {
                     HasSubstr("wrong type")));
 }
 
+TEST_F(ScenarioFile, TheMeasuredHeadingIsOffUnlessAFileTurnsItOnAndMustBeABoolean) {
+  EXPECT_FALSE(loadScenario(writeFiles()).task.controller.measured_heading) << "the paper's tilt about ψ_d";
+  vehicle.set("[controller]", "measured_heading", "true");
+  EXPECT_TRUE(loadScenario(writeFiles()).task.controller.measured_heading);
+  scenario.set("[controller]", "measured_heading", "false");
+  EXPECT_FALSE(loadScenario(writeFiles()).task.controller.measured_heading) << "the scenario overrides the vehicle";
+  scenario.set("[controller]", "measured_heading", "1");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(scenarioPath(), "controller.measured_heading", "1", "true or false"));
+}
+
 // --- Non-finite numbers -----------------------------------------------------------------------------------------
 
 TEST_F(ScenarioFile, NanDurationIsRefused) {

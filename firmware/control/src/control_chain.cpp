@@ -76,7 +76,7 @@ ChainStartResult ControlChain::start(float t_s, const VehicleState& state, const
     held_position_ = positionLoop(t_s, state, trajectory, scratch);
     const PositionResult& position = held_position_;
     const float yaw_ref = trajectory.evaluate(kAxisYaw, t_s).value;
-    const ThrustAttitude ta = thrustAttitude(position.accel_cmd, yaw_ref, config_.vehicle.mass_kg,
+    const ThrustAttitude ta = thrustAttitude(position.accel_cmd, heading(state, yaw_ref), config_.vehicle.mass_kg,
                                              config_.vehicle.gravity, tan_tilt_max_, config_.limits.min_vertical_accel);
     filters_[0].reset(ta.roll_rad);
     filters_[1].reset(ta.pitch_rad);
@@ -161,7 +161,7 @@ void ControlChain::update(float t_s, float dt_s, const VehicleState& state, cons
     }
     const PositionResult& position = held_position_;
     const AxisReference yaw = trajectory.evaluate(kAxisYaw, t_s);
-    const ThrustAttitude ta = thrustAttitude(position.accel_cmd, yaw.value, config_.vehicle.mass_kg,
+    const ThrustAttitude ta = thrustAttitude(position.accel_cmd, heading(state, yaw.value), config_.vehicle.mass_kg,
                                              config_.vehicle.gravity, tan_tilt_max_, config_.limits.min_vertical_accel);
     const FilteredCommand roll = filters_[0].update(ta.roll_rad, dt_s);
     const FilteredCommand pitch = filters_[1].update(ta.pitch_rad, dt_s);

@@ -21,12 +21,12 @@ static_assert(sizeof(control::ChannelSettings) == 20, "update configFingerprint(
 static_assert(sizeof(control::VehicleModel) == 44, "update configFingerprint() for the new field");
 static_assert(sizeof(control::MixerConfig) == 36, "update configFingerprint() for the new field");
 static_assert(sizeof(control::ControlLimits) == 32, "update configFingerprint() for the new field");
-static_assert(sizeof(control::ControllerConfig) == 524, "update configFingerprint() for the new field");
+static_assert(sizeof(control::ControllerConfig) == 528, "update configFingerprint() for the new field");
 static_assert(sizeof(control::AxisTrajectory) == 20, "update configFingerprint() for the new field");
 static_assert(sizeof(control::Trajectory) == 80, "update configFingerprint() for the new field");
 static_assert(sizeof(task::SensorLimits) == 36, "update configFingerprint() for the new field");
 static_assert(sizeof(estimation::EstimatorConfig) == 64, "update configFingerprint() for the new field");
-static_assert(sizeof(task::TaskConfig) == 716, "update configFingerprint() for the new field");
+static_assert(sizeof(task::TaskConfig) == 720, "update configFingerprint() for the new field");
 
 /// FNV-1a over explicitly serialized fields (little-endian, floats by bit pattern).
 class Fingerprint {

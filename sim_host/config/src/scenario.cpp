@@ -137,6 +137,8 @@ void readControllerSettings(TableReader& t, task::TaskConfig& task, Fill fill) {
   c.settings.recovery_ratio =
       static_cast<float>(t.number("funnel_recovery_ratio", open_unit, f(c.settings.recovery_ratio)));
   c.settings.widen_initial_funnel = t.flag("widen_initial_funnel", fill(c.settings.widen_initial_funnel));
+  // Optional everywhere: the paper's tilt about ψ_d unless a file says otherwise.
+  c.measured_heading = t.flag("measured_heading", c.measured_heading);
   c.filter_natural_frequency =
       static_cast<float>(t.number("filter_natural_frequency_rad_s", positive, f(c.filter_natural_frequency)));
   c.filter_damping = static_cast<float>(t.number("filter_damping", positive, f(c.filter_damping)));

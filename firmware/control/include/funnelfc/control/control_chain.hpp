@@ -41,6 +41,11 @@ struct ControllerConfig {
   float filter_damping = 0.9F;             ///< ζ
   /// Gains of kind PidCascade (vehicle file: [pid_cascade]); PX4's defaults converted to the default vehicle.
   PidCascadeGains pid = px4DefaultGains(VehicleModel{}, ControlLimits{});
+  /// Kinds PpcNftsmc and Nftsmc: the roll/pitch reference tilts the thrust toward the commanded acceleration
+  /// about the measured heading ψ instead of the desired ψ_d (eqs. 8-9 use ψ_d). With ψ far from ψ_d (a yaw the
+  /// torque limit cannot hold) the paper's tilt points the thrust the wrong way; the measured one does not.
+  /// Vehicle file: `[controller] measured_heading`; false (the paper's) by default.
+  bool measured_heading = false;
 };
 
 /// The chain's outputs on one period.
@@ -98,6 +103,10 @@ class ControlChain {
   /// Kind PidCascade: the cascade's outputs, the funnels monitoring its errors.
   void updatePid(float t_s, float dt_s, const VehicleState& state, const Trajectory& trajectory, ChainOutput& out,
                  ChainStatus& status, bool position_due);
+  /// The heading the thrust is tilted about: the measured ψ (ControllerConfig::measured_heading) or @p yaw_ref.
+  [[nodiscard]] float heading(const VehicleState& state, float yaw_ref) const {
+    return config_.measured_heading ? state.attitude.z() : yaw_ref;
+  }
   /// The attitude setpoint the cascade starts from (φ_d, θ_d, ψ_d); leaves it reset at @p t_s.
   std::array<float, 3> startPid(float t_s, const VehicleState& state, const Trajectory& trajectory);
 

@@ -41,11 +41,11 @@ static_assert(sizeof(control::ChannelSettings) == 20, "update fingerprintOf() fo
 static_assert(sizeof(control::VehicleModel) == 44, "update fingerprintOf() for the added field");
 static_assert(sizeof(control::MixerConfig) == 36, "update fingerprintOf() for the added field");
 static_assert(sizeof(control::ControlLimits) == 32, "update fingerprintOf() for the added field");
-static_assert(sizeof(control::ControllerConfig) == 524, "update fingerprintOf() for the added field");
+static_assert(sizeof(control::ControllerConfig) == 528, "update fingerprintOf() for the added field");
 static_assert(sizeof(control::Trajectory) == 80, "update fingerprintOf() for the added field");
 static_assert(sizeof(SensorLimits) == 36, "update fingerprintOf() for the added field");
 static_assert(sizeof(estimation::EstimatorConfig) == 64, "update fingerprintOf() for the added field");
-static_assert(sizeof(TaskConfig) == 716, "update fingerprintOf() for the added field");
+static_assert(sizeof(TaskConfig) == 720, "update fingerprintOf() for the added field");
 
 namespace detail {
 
@@ -76,11 +76,15 @@ class Fnv32 {
 
 }  // namespace detail
 
-/// Feeds the controller kind into @p h, and the gains only that kind reads: nothing for the paper's law, so that
-/// its fingerprints stay what they were before there were other kinds. @p Hasher has u8(uint8) and f32(float);
+/// Feeds what was added to the controller after the paper into @p h, each only when it differs from the paper's:
+/// the measured heading when it is on, the controller kind, and the gains only that kind reads. Nothing for the
+/// paper's law as written, so that its fingerprints stay what they were. @p Hasher has u8(uint8) and f32(float);
 /// both fingerprints (this one and sim::configFingerprint) use it.
 template <class Hasher>
 constexpr void hashControllerKind(Hasher& h, const control::ControllerConfig& cc) {
+  if (cc.measured_heading) {
+    h.u8(0xA5U);  // a tag no kind byte (0, 1, 2) takes, so that heading + kind never reads as another kind
+  }
   if (cc.kind == control::ControllerKind::PpcNftsmc) {
     return;
   }

@@ -257,6 +257,15 @@ float thrustHeading(float roll, float pitch, float yaw) {
   return std::atan2(y, x);
 }
 
+/// The SPEC §3 chain with ControllerConfig::measured_heading = @p measured.
+ControlChain chainWithHeading(bool measured) {
+  ControllerConfig config = specConfig();
+  config.measured_heading = measured;
+  ControlChain chain;
+  chain.configure(config);
+  return chain;
+}
+
 TEST(ControlChain, AMeasuredHeadingTiltsTheThrustTowardTheCommandedAccelerationWhereTheDesiredOneDoesNot) {
   // GIVEN the vehicle 0.5 m on +x of a hover reference (ψ_d = 0) but yawed 0.25 rad (inside the yaw funnel)
   const Trajectory trajectory = hoverTrajectory();
@@ -264,10 +273,7 @@ TEST(ControlChain, AMeasuredHeadingTiltsTheThrustTowardTheCommandedAccelerationW
   state.position.x() += 0.5F;
   state.attitude.z() = 0.25F;
   for (const bool measured : {false, true}) {
-    ControllerConfig config = specConfig();
-    config.measured_heading = measured;
-    ControlChain chain;
-    chain.configure(config);
+    ControlChain chain = chainWithHeading(measured);
     ASSERT_EQ(chain.start(0.0F, state, trajectory).result, StartResult::Ok);
     ChainOutput out{};
     ChainStatus status{};
@@ -289,10 +295,7 @@ TEST(ControlChain, TheMeasuredHeadingChangesNothingWhileTheVehicleHoldsItsDesire
   state.position.y() -= 0.2F;
   std::array<MixerOutput, 2> outputs{};
   for (const bool measured : {false, true}) {
-    ControllerConfig config = specConfig();
-    config.measured_heading = measured;
-    ControlChain chain;
-    chain.configure(config);
+    ControlChain chain = chainWithHeading(measured);
     ASSERT_EQ(chain.start(0.0F, state, trajectory).result, StartResult::Ok);
     ChainOutput out{};
     ChainStatus status{};

@@ -257,10 +257,11 @@ float thrustHeading(float roll, float pitch, float yaw) {
   return std::atan2(y, x);
 }
 
-/// The SPEC §3 chain with ControllerConfig::measured_heading = @p measured.
-ControlChain chainWithHeading(bool measured) {
+/// The SPEC §3 chain flying @p kind, tilting about the measured heading when @p measured_heading.
+ControlChain chainOf(ControllerKind kind, bool measured_heading = false) {
   ControllerConfig config = specConfig();
-  config.measured_heading = measured;
+  config.kind = kind;
+  config.measured_heading = measured_heading;
   ControlChain chain;
   chain.configure(config);
   return chain;
@@ -273,7 +274,7 @@ TEST(ControlChain, AMeasuredHeadingTiltsTheThrustTowardTheCommandedAccelerationW
   state.position.x() += 0.5F;
   state.attitude.z() = 0.25F;
   for (const bool measured : {false, true}) {
-    ControlChain chain = chainWithHeading(measured);
+    ControlChain chain = chainOf(ControllerKind::PpcNftsmc, measured);
     ASSERT_EQ(chain.start(0.0F, state, trajectory).result, StartResult::Ok);
     ChainOutput out{};
     ChainStatus status{};
@@ -295,7 +296,7 @@ TEST(ControlChain, TheMeasuredHeadingChangesNothingWhileTheVehicleHoldsItsDesire
   state.position.y() -= 0.2F;
   std::array<MixerOutput, 2> outputs{};
   for (const bool measured : {false, true}) {
-    ControlChain chain = chainWithHeading(measured);
+    ControlChain chain = chainOf(ControllerKind::PpcNftsmc, measured);
     ASSERT_EQ(chain.start(0.0F, state, trajectory).result, StartResult::Ok);
     ChainOutput out{};
     ChainStatus status{};
@@ -311,18 +312,10 @@ TEST(ControlChain, TheMeasuredHeadingChangesNothingWhileTheVehicleHoldsItsDesire
 
 // ---- Controller kinds ----
 
-ControlChain chainOfKind(ControllerKind kind) {
-  ControllerConfig config = specConfig();
-  config.kind = kind;
-  ControlChain chain;
-  chain.configure(config);
-  return chain;
-}
-
 TEST(ControllerKinds, EveryKindHoldsAVehicleAtRestWithItsWeightAndNoTorque) {
   for (const ControllerKind kind : {ControllerKind::PpcNftsmc, ControllerKind::Nftsmc, ControllerKind::PidCascade}) {
     SCOPED_TRACE(controllerKindName(kind));
-    ControlChain chain = chainOfKind(kind);
+    ControlChain chain = chainOf(kind);
     const Trajectory trajectory = hoverTrajectory();
     ASSERT_EQ(chain.start(0.0F, onHover(), trajectory).result, StartResult::Ok);
     ChainOutput out{};
@@ -346,7 +339,7 @@ TEST(ControllerKinds, EveryKindHoldsAVehicleAtRestWithItsWeightAndNoTorque) {
 TEST(ControllerKinds, EveryKindPushesAPositionErrorBackTowardsTheReference) {
   for (const ControllerKind kind : {ControllerKind::PpcNftsmc, ControllerKind::Nftsmc, ControllerKind::PidCascade}) {
     SCOPED_TRACE(controllerKindName(kind));
-    ControlChain chain = chainOfKind(kind);
+    ControlChain chain = chainOf(kind);
     const Trajectory trajectory = hoverTrajectory();
     VehicleState state = onHover();
     state.position.x() = 0.5F;   // 0.5 m beyond the reference in x
@@ -363,7 +356,7 @@ TEST(ControllerKinds, EveryKindPushesAPositionErrorBackTowardsTheReference) {
 
 TEST(ControllerKinds, TheCascadesErrorBeyondItsFunnelIsAFunnelEventAndTheRotorsStayInRange) {
   // GIVEN the cascade on a hover reference, its x funnel shrunk towards δ∞ = 0.05 m after 20 s
-  ControlChain chain = chainOfKind(ControllerKind::PidCascade);
+  ControlChain chain = chainOf(ControllerKind::PidCascade);
   const Trajectory trajectory = hoverTrajectory();
   ASSERT_EQ(chain.start(0.0F, onHover(), trajectory).result, StartResult::Ok);
   ChainOutput out{};
@@ -392,7 +385,7 @@ TEST(ControllerKinds, NaNStateNeverReachesTheRotorsWhateverFlies) {
     SCOPED_TRACE(controllerKindName(kind));
     const Trajectory trajectory = hoverTrajectory();
     for (int field = 0; field < 4; ++field) {
-      ControlChain chain = chainOfKind(kind);
+      ControlChain chain = chainOf(kind);
       ASSERT_EQ(chain.start(0.0F, onHover(), trajectory).result, StartResult::Ok);
       VehicleState state = onHover();
       Eigen::Vector3f* fields[] = {&state.position, &state.velocity, &state.attitude, &state.attitude_rate};

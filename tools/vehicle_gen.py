@@ -224,6 +224,9 @@ def read_limits(t, c, override):
     c["torque_max"] = t.numbers("torque_max_nm", 3, keep("torque_max"))
     c["tilt_max"] = t.number("tilt_max_rad", keep("tilt_max"))
     c["min_vertical_accel"] = t.number("min_vertical_accel_m_s2", keep("min_vertical_accel"))
+    # Optional everywhere: the configured limits unless a file says otherwise.
+    c["accel_from_thrust"] = t.flag("accel_from_thrust", c.get("accel_from_thrust", False))
+    c["thrust_reserve"] = t.number("thrust_reserve", c.get("thrust_reserve", 0.25))
     t.finish()
 
 
@@ -240,6 +243,8 @@ def read_controller(t, c, override):
     c["widen_initial_funnel"] = t.flag("widen_initial_funnel", keep("widen_initial_funnel"))
     # Optional everywhere: the paper's tilt about the desired heading unless a file says otherwise.
     c["measured_heading"] = t.flag("measured_heading", c.get("measured_heading", False))
+    c["yaw_rebase_rad"] = t.number("yaw_rebase_rad", c.get("yaw_rebase_rad", 0.0))
+    c["yaw_return_rad_s"] = t.number("yaw_return_rad_s", c.get("yaw_return_rad_s", 0.1))
     c["filter_natural_frequency"] = t.number("filter_natural_frequency_rad_s", keep("filter_natural_frequency"))
     c["filter_damping"] = t.number("filter_damping", keep("filter_damping"))
     c["rate_hz"] = t.integer("control_rate_hz", keep("rate_hz"))
@@ -261,6 +266,9 @@ def read_gains(parent, c, override):
             continue
         for k in GAIN_FIELDS:
             current[k] = g.number(k, current[k] if override else None)
+        # Optional everywhere: the paper's law (nothing learned) unless a file says otherwise.
+        for k, default in ADAPTATION_FIELDS:
+            current[k] = g.number(k, current.get(k, default))
         g.finish()
     gains.finish()
 
@@ -350,6 +358,8 @@ def read_pid(t, c):
 
 
 GAIN_FIELDS = ("delta0", "delta_inf", "rate", "alpha", "beta", "gamma", "k_s", "k_robust", "boundary")
+# control::ChannelAdaptation, in declaration order, with its defaults.
+ADAPTATION_FIELDS = (("bias_rate", 0.0), ("k_rate", 0.0), ("k_leak", 0.5))
 AXES = ("x", "y", "z", "yaw")
 AXIS_FIELDS = (("offset", "offset"), ("slope", "slope"), ("amplitude", "amplitude"), ("omega", "omega_rad_s"),
                ("phase", "phase_rad"))
@@ -474,7 +484,9 @@ def render(c, ref, source, scenario_source):
     w(f"            .limits = {{.accel_max = {vec(c['accel_max'])},")
     w(f"                       .torque_max = {vec(c['torque_max'])},")
     w(f"                       .tilt_max_rad = {f(c['tilt_max'])},")
-    w(f"                       .min_vertical_accel = {f(c['min_vertical_accel'])}}},")
+    w(f"                       .min_vertical_accel = {f(c['min_vertical_accel'])},")
+    w(f"                       .accel_from_thrust = {'true' if c.get('accel_from_thrust', False) else 'false'},")
+    w(f"                       .thrust_reserve = {f(c.get('thrust_reserve', 0.25))}}},")
     w("            .gains = {{")
     for ch, g in zip(CHANNELS, c["gains"]):
         w(f"                {{{{{f(g['delta0'])}, {f(g['delta_inf'])}, {f(g['rate'])}}},  // {ch}")
@@ -491,6 +503,13 @@ def render(c, ref, source, scenario_source):
     pid = ", ".join(f"{'.' + k} = {f(c['pid'][k]) if n == 1 else vec(c['pid'][k])}" for k, n in PID_FIELDS)
     w(f"            .pid = {{{pid}}},")
     w(f"            .measured_heading = {'true' if c.get('measured_heading', False) else 'false'},")
+    w("            .adaptation = {{")
+    for ch, g in zip(CHANNELS, c["gains"]):
+        vals = ", ".join(f(g.get(k, default)) for k, default in ADAPTATION_FIELDS)
+        w(f"                {{{vals}}},  // {ch}")
+    w("            }},")
+    w(f"            .yaw_rebase_rad = {f(c.get('yaw_rebase_rad', 0.0))},")
+    w(f"            .yaw_return_rad_s = {f(c.get('yaw_return_rad_s', 0.1))},")
     w("        },")
     w("    .trajectory = {.axes = {{")
     for axis, a in zip(AXES, ref["axes"]):

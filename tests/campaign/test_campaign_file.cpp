@@ -237,5 +237,60 @@ TEST_F(CampaignFile, TheMaterializedScenarioIsTheBaseWithTheDraws) {
   EXPECT_EQ(again.faults.steps.size(), base.faults.steps.size());
 }
 
+// ---- [variants]: a kind with settings of its own, flown on the same draws ----
+
+const std::string kRobustVariant =
+    "[variants.ppc_learning]\nkind = \"ppc_nftsmc\"\n[variants.ppc_learning.set]\n"
+    "\"gains.roll.bias_rate\" = 156.25\n\"controller.measured_heading\" = true\n\"controller.yaw_rebase_rad\" = 1\n";
+
+TEST_F(CampaignFile, AVariantFliesItsKindWithItsSettingsOnTheSameDraws) {
+  const Campaign c =
+      load(campaignText(kRobustVariant + "[[dispersions]]\nfield = \"plant.mass_factor\"\nkind = \"uniform\"\n"
+                                         "low = 0.9\nhigh = 1.1\n",
+                        4, "", "[\"ppc_nftsmc\", \"ppc_learning\"]"));
+  ASSERT_EQ(c.variants.size(), 1U);
+  EXPECT_EQ(c.variants[0].kind, "ppc_nftsmc");
+  ASSERT_EQ(c.variants[0].set.size(), 3U);
+  const sim::campaign::Draw d = drawRun(c, 2);
+  const sim::Scenario paper = sim::campaign::loadMaterialized(c, sim::campaign::materialize(c, d, "ppc_nftsmc"));
+  const sim::Scenario variant = sim::campaign::loadMaterialized(c, sim::campaign::materialize(c, d, "ppc_learning"));
+  EXPECT_EQ(variant.plant.mass_kg, paper.plant.mass_kg) << "the same draw";
+  EXPECT_EQ(variant.task.controller.kind, control::ControllerKind::PpcNftsmc);
+  EXPECT_EQ(variant.task.controller.adaptation[control::kRoll].bias_rate, 156.25F);
+  EXPECT_TRUE(variant.task.controller.measured_heading);
+  EXPECT_EQ(variant.task.controller.yaw_rebase_rad, 1.0F);
+  EXPECT_EQ(paper.task.controller.adaptation[control::kRoll].bias_rate, 0.0F);
+  EXPECT_FALSE(paper.task.controller.measured_heading);
+}
+
+TEST_F(CampaignFile, RefusesBadVariantsNamingTheField) {
+  auto flying = [](const std::string& variants, const std::string& controllers = "[\"ppc_nftsmc\", \"v\"]") {
+    return campaignText(variants, 4, "", controllers);
+  };
+  EXPECT_THAT(refusal(flying("[variants.v]\nkind = \"lqr\"\n[variants.v.set]\n")),
+              HasSubstr("field 'variants.v.kind'"));
+  EXPECT_THAT(refusal(flying("[variants.v]\nkind = \"nftsmc\"\n")), HasSubstr("field 'variants.v.set': missing"));
+  EXPECT_THAT(refusal(flying("[variants.v]\nkind = \"nftsmc\"\ncolour = 1\n[variants.v.set]\n")),
+              HasSubstr("field 'variants.v.colour': unknown key"));
+  EXPECT_THAT(refusal(flying("[variants.nftsmc]\nkind = \"nftsmc\"\n[variants.nftsmc.set]\n", "[\"nftsmc\"]")),
+              HasSubstr("not a kind's name"));
+  EXPECT_THAT(refusal(flying("[variants.V]\nkind = \"nftsmc\"\n[variants.V.set]\n", "[\"V\"]")),
+              HasSubstr("field 'variants.V'"));
+  EXPECT_THAT(refusal(flying("[variants.v]\nkind = \"nftsmc\"\n[variants.v.set]\n\"gains..x\" = 1\n")),
+              HasSubstr("is not a field path"));
+  EXPECT_THAT(refusal(flying("[variants.v]\nkind = \"nftsmc\"\n[variants.v.set]\n\"controller.kind\" = \"nftsmc\"\n")),
+              HasSubstr("its own key, kind"));
+  EXPECT_THAT(refusal(flying("[variants.v]\nkind = \"nftsmc\"\n[variants.v.set]\n\"gains.x.k_rate\" = [1, 2]\n")),
+              HasSubstr("wrong type"));
+  // A setting the loader refuses is refused at load, naming the variant and the field.
+  const std::string refused =
+      refusal(flying("[variants.v]\nkind = \"nftsmc\"\n[variants.v.set]\n\"gains.x.bias_rate\" = -1\n"));
+  EXPECT_THAT(refused, HasSubstr("\"v\""));
+  EXPECT_THAT(refused, HasSubstr("gains.x.bias_rate"));
+  // A variant defined but not named in controllers is not flown; one named but not defined is unknown.
+  EXPECT_EQ(load(flying(kRobustVariant, "[\"ppc_nftsmc\"]")).controllers.size(), 1U);
+  EXPECT_THAT(refusal(flying("", "[\"ppc_nftsmc\", \"v\"]")), HasSubstr("field 'campaign.controllers'"));
+}
+
 }  // namespace
 }  // namespace funnelfc::test

@@ -90,6 +90,21 @@ std::vector<Case> badFields() {
       {"controller.filter_natural_frequency_rad_s", R::Positive,
        [](TaskConfig& c) { c.controller.filter_natural_frequency = kNaN; }},
       {"controller.filter_damping", R::Positive, [](TaskConfig& c) { c.controller.filter_damping = -0.9F; }},
+      {"controller.yaw_rebase_rad", R::NonNegative, [](TaskConfig& c) { c.controller.yaw_rebase_rad = -1.0F; }},
+      {"controller.yaw_return_rad_s", R::Positive, [](TaskConfig& c) { c.controller.yaw_return_rad_s = kNaN; }},
+      {"gains.z.bias_rate", R::NonNegative, [](TaskConfig& c) { c.controller.adaptation[2].bias_rate = -1.0F; }},
+      {"gains.yaw.k_rate", R::NonNegative, [](TaskConfig& c) { c.controller.adaptation[5].k_rate = kInf; }},
+      {"gains.roll.k_leak", R::Positive, [](TaskConfig& c) { c.controller.adaptation[3].k_leak = 0.0F; }},
+      {"limits.thrust_reserve", R::Reserve,
+       [](TaskConfig& c) {
+         c.controller.limits.accel_from_thrust = true;
+         c.controller.limits.thrust_reserve = 1.0F;
+       }},
+      {"limits.thrust_reserve", R::ThrustMargin,
+       [](TaskConfig& c) {
+         c.controller.limits.accel_from_thrust = true;
+         c.controller.limits.thrust_reserve = 0.5F;  // 0.5·15.68 N < 0.8·(9.81 + 0.1) N
+       }},
       {"controller.control_rate_hz", R::RateRange, [](TaskConfig& c) { c.rate_hz = 100; }},
       {"controller.control_rate_hz", R::RatePeriod, [](TaskConfig& c) { c.rate_hz = 999; }},
       {"controller.position_divider", R::DividerRange, [](TaskConfig& c) { c.position_divider = 0; }},
@@ -288,6 +303,20 @@ TEST(ConfigFingerprint, EachSectionChangesWithItsOwnFieldsOnly) {
   EXPECT_NE(changed([](TaskConfig& c) { c.controller.limits.torque_max[2] = 0.6F; }).limits, base.limits);
   EXPECT_NE(changed([](TaskConfig& c) { c.position_divider = 2; }).settings, base.settings);
   EXPECT_NE(changed([](TaskConfig& c) { c.sensor_limits.stale_timeout_us = 5; }).failsafe, base.failsafe);
+  // What goes beyond the paper counts only when it is on: the paper's fingerprint stays what it was.
+  EXPECT_EQ(changed([](TaskConfig& c) { c.controller.adaptation[0].k_leak = 2.0F; }).whole(), base.whole());
+  EXPECT_EQ(changed([](TaskConfig& c) { c.controller.limits.thrust_reserve = 0.3F; }).whole(), base.whole());
+  EXPECT_EQ(changed([](TaskConfig& c) { c.controller.yaw_return_rad_s = 0.3F; }).whole(), base.whole());
+  const ConfigFingerprint learns = changed([](TaskConfig& c) { c.controller.adaptation[4].bias_rate = 1.0F; });
+  EXPECT_NE(learns.settings, base.settings);
+  EXPECT_NE(changed([](TaskConfig& c) {
+              c.controller.adaptation[4].bias_rate = 1.0F;
+              c.controller.adaptation[0].k_leak = 2.0F;
+            }).settings,
+            learns.settings);
+  EXPECT_NE(changed([](TaskConfig& c) { c.controller.adaptation[1].k_rate = 1.0F; }).settings, learns.settings);
+  EXPECT_NE(changed([](TaskConfig& c) { c.controller.limits.accel_from_thrust = true; }).settings, base.settings);
+  EXPECT_NE(changed([](TaskConfig& c) { c.controller.yaw_rebase_rad = 1.0F; }).settings, base.settings);
   // The measured heading is a setting of the chain; on, it differs from off and from every kind alone.
   const ConfigFingerprint heading = changed([](TaskConfig& c) { c.controller.measured_heading = true; });
   EXPECT_NE(heading.settings, base.settings);

@@ -6,6 +6,7 @@ funnelfc_add_gtest(test_control
     test_terminal.cpp
     test_switching.cpp
     test_channel_law.cpp
+    test_channel_adaptation.cpp
     test_command_filter.cpp
     test_attitude_reference.cpp
     test_mixer.cpp

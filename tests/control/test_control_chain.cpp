@@ -310,6 +310,155 @@ TEST(ControlChain, TheMeasuredHeadingChangesNothingWhileTheVehicleHoldsItsDesire
   }
 }
 
+// ---- Beyond the paper: limits from the thrust margin, yaw given up, learning frozen by saturation ----
+
+TEST(FlownLimits, AreTheConfiguredOnesUnlessDerivedFromTheThrustMargin) {
+  ControllerConfig config = specConfig();
+  config.limits.thrust_reserve = 0.1F;  // ignored while off
+  const ControlLimits off = flownLimits(config);
+  EXPECT_EQ(off.accel_max, config.limits.accel_max);
+  config.limits.accel_from_thrust = true;
+  config.limits.thrust_reserve = 0.25F;
+  const ControlLimits on = flownLimits(config);
+  // (1 − 0.25)·4·b·Ω_max²/m − g with b = 2e-6, Ω_max = 1400, m = 0.8: 14.7 − 9.81 = 4.89 m/s²
+  const MixerConfig& m = config.mixer;
+  const float usable = 0.75F * 4.0F * m.thrust_coeff * m.omega_max * m.omega_max / config.vehicle.mass_kg;
+  EXPECT_NEAR(on.accel_max[2], usable - config.vehicle.gravity, 1e-4F);
+  EXPECT_NEAR(on.accel_max[2], 4.89F, 1e-4F);
+  EXPECT_EQ(on.accel_max[0], 3.0F) << "sideways √(14.7² − 9.81²) = 10.9 leaves the configured 3";
+  EXPECT_EQ(on.torque_max, config.limits.torque_max);
+  // Believed weaker rotors lower both; a small sideways margin caps x and y.
+  config.mixer.efficiency = {0.55F, 0.55F, 0.55F, 0.55F};
+  config.limits.thrust_reserve = 0.05F;
+  const ControlLimits weak = flownLimits(config);
+  const float weak_usable = 0.95F * 0.55F * 4.0F * m.thrust_coeff * m.omega_max * m.omega_max / config.vehicle.mass_kg;
+  EXPECT_NEAR(weak.accel_max[2], weak_usable - config.vehicle.gravity, 1e-4F);
+  EXPECT_LT(weak.accel_max[2], 3.0F);
+  const float sideways = std::sqrt(weak_usable * weak_usable - 9.81F * 9.81F);
+  ASSERT_LT(sideways, 3.0F);
+  EXPECT_NEAR(weak.accel_max[0], sideways, 1e-4F);
+  EXPECT_NEAR(weak.accel_max[1], sideways, 1e-4F);
+  // No margin at all (validation refuses such a file): the configured limits, never a negative or NaN one.
+  config.mixer.efficiency = {0.3F, 0.3F, 0.3F, 0.3F};
+  EXPECT_EQ(flownLimits(config).accel_max, config.limits.accel_max);
+}
+
+TEST(FlownLimits, TheChainClampsItsVerticalCommandAtTheDerivedLimit) {
+  const Trajectory trajectory = hoverTrajectory();
+  VehicleState state = onHover();
+  state.position.z() -= 1.5F;  // far below the reference: the z command saturates
+  for (const bool derived : {false, true}) {
+    ControllerConfig config = specConfig();
+    config.limits.accel_from_thrust = derived;
+    ControlChain chain;
+    chain.configure(config);
+    ASSERT_EQ(chain.start(0.0F, state, trajectory).result, StartResult::Ok);
+    ChainOutput out{};
+    ChainStatus status{};
+    chain.update(0.0F, kDt, state, trajectory, out, status);
+    EXPECT_NEAR(out.accel_cmd.z(), derived ? flownLimits(config).accel_max[2] : 3.0F, 1e-5F);
+    EXPECT_TRUE(status.output_limited);
+  }
+}
+
+/// The SPEC §3 chain that gives yaw up beyond @p rebase_rad.
+ControlChain yawRebasing(float rebase_rad, float return_rad_s = 0.1F) {
+  ControllerConfig config = specConfig();
+  config.measured_heading = true;
+  config.yaw_rebase_rad = rebase_rad;
+  config.yaw_return_rad_s = return_rad_s;
+  ControlChain chain;
+  chain.configure(config);
+  return chain;
+}
+
+TEST(YawGivenUp, AYawErrorBeyondTheLimitMovesTheReferenceToTheHeadingAndItReturnsAtItsRate) {
+  const Trajectory trajectory = hoverTrajectory();  // ψ_d = 0
+  ControlChain chain = yawRebasing(1.0F, 0.1F);
+  VehicleState state = onHover();
+  ASSERT_EQ(chain.start(0.0F, state, trajectory).result, StartResult::Ok);
+  ChainOutput out{};
+  ChainStatus status{};
+  chain.update(0.0F, kDt, state, trajectory, out, status);
+  EXPECT_EQ(status.reference[kYaw], 0.0F);
+  // The vehicle spun 2.5 rad away (a yaw torque it could not hold): the reference jumps to it, so the law only
+  // sees the spin rate, not an error of 2.5 rad (or, past π, one of the other sign).
+  state.attitude.z() = 2.5F;
+  state.attitude_rate.z() = 3.0F;
+  chain.update(kDt, kDt, state, trajectory, out, status);
+  EXPECT_NEAR(status.reference[kYaw], 2.5F, 1e-6F);
+  EXPECT_NEAR(status.channels[kYaw].error, 0.0F, 1e-6F);
+  EXPECT_LT(out.wrench(3), 0.0F) << "the torque brakes the spin";
+  // Held there, the reference walks back to ψ_d at 0.1 rad/s: 0.1 rad in 1 s.
+  state.attitude_rate.z() = 0.0F;
+  for (int k = 2; k <= 1001; ++k) {
+    chain.update(static_cast<float>(k) * kDt, kDt, state, trajectory, out, status);
+  }
+  EXPECT_NEAR(status.reference[kYaw], 2.4F, 1e-3F);
+  EXPECT_NEAR(status.channels[kYaw].error, 0.1F, 1e-3F);
+}
+
+TEST(YawGivenUp, PastPiTheErrorKeepsItsSignOnlyWithTheRebase) {
+  // A vehicle spinning up through +π with ψ_d = 0: the paper's wrapped error flips to −π and with it the torque,
+  // which then pushes with the spin; the rebased one keeps braking.
+  const Trajectory trajectory = hoverTrajectory();
+  for (const float rebase : {0.0F, 1.0F}) {
+    ControllerConfig config = specConfig();
+    config.settings.widen_initial_funnel = true;
+    config.measured_heading = true;
+    config.yaw_rebase_rad = rebase;
+    ControlChain chain;
+    chain.configure(config);
+    VehicleState state = onHover();
+    ASSERT_EQ(chain.start(0.0F, state, trajectory).result, StartResult::Ok);
+    ChainOutput out{};
+    ChainStatus status{};
+    state.attitude_rate.z() = 5.0F;
+    float last_torque = 0.0F;
+    for (int k = 0; k < 8; ++k) {
+      state.attitude.z() = wrapAngle(0.5F * static_cast<float>(k));  // 0 … 3.5 rad, past π
+      chain.update(static_cast<float>(k) * kDt, kDt, state, trajectory, out, status);
+      last_torque = out.wrench(3);
+    }
+    if (rebase > 0.0F) {
+      EXPECT_LT(last_torque, 0.0F) << "still braking the spin";
+    } else {
+      EXPECT_GT(last_torque, 0.0F) << "the paper's law turned to push with the spin (the reason for the rebase)";
+    }
+  }
+}
+
+TEST(ControlChainLearning, ASaturatedChannelLearnsNothing) {
+  // z far below its reference: its command is clamped at accel_max every period, so d̂_z must stay 0.
+  const Trajectory trajectory = hoverTrajectory();
+  ControllerConfig config = specConfig();
+  for (ChannelAdaptation& a : config.adaptation) {
+    a.bias_rate = 100.0F;
+  }
+  ControlChain chain;
+  chain.configure(config);
+  VehicleState state = onHover();
+  state.position.z() -= 0.002F;  // inside z's boundary layer at first ...
+  ASSERT_EQ(chain.start(0.0F, state, trajectory).result, StartResult::Ok);
+  ChainOutput out{};
+  ChainStatus status{};
+  for (int k = 0; k < 100; ++k) {
+    chain.update(static_cast<float>(k) * kDt, kDt, state, trajectory, out, status);
+  }
+  EXPECT_LT(status.channels[kZ].load, 0.0F) << "z below its reference: d̂_z < 0 (a load pulling it down)";
+  for (ChannelAdaptation& a : config.adaptation) {
+    a.bias_rate = 1e4F;
+  }
+  config.limits.accel_max[2] = 1e-3F;  // ... and clamped: the command is not flown in full
+  chain.configure(config);
+  ASSERT_EQ(chain.start(0.0F, state, trajectory).result, StartResult::Ok);
+  for (int k = 0; k < 100; ++k) {
+    chain.update(static_cast<float>(k) * kDt, kDt, state, trajectory, out, status);
+    ASSERT_TRUE(status.output_limited);
+  }
+  EXPECT_EQ(status.channels[kZ].load, 0.0F);
+}
+
 // ---- Controller kinds ----
 
 TEST(ControllerKinds, EveryKindHoldsAVehicleAtRestWithItsWeightAndNoTorque) {

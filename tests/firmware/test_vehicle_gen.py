@@ -172,5 +172,27 @@ class BoardGen(unittest.TestCase):
         self.assertIsNone(header)
 
 
+    def test_TheVariantsBeyondThePaperAreOffUnlessTheVehicleFileTurnsThemOn(self):
+        proc, header = generate(path=PAPER)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn(".accel_from_thrust = false,", header)
+        self.assertIn(".yaw_rebase_rad = static_cast<float>(0.0),", header)
+        off = "{static_cast<float>(0.0), static_cast<float>(0.0), static_cast<float>(0.5)},  //"
+        self.assertEqual(header.count(off), 6, "bias_rate, k_rate, k_leak of every channel")
+        body = paper_with("[controller]\n", "[controller]\nyaw_rebase_rad = 1.0\n")
+        body = body.replace("[gains.roll]\n", "[gains.roll]\nbias_rate = 156.25\nk_rate = 8.0\n")
+        body = body.replace("[limits]\n", "[limits]\naccel_from_thrust = true\nthrust_reserve = 0.2\n")
+        proc, header = generate(body)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn("{static_cast<float>(156.25), static_cast<float>(8.0), static_cast<float>(0.5)},  // roll",
+                      header)
+        self.assertIn(".accel_from_thrust = true,", header)
+        self.assertIn(".thrust_reserve = static_cast<float>(0.2)}", header)
+        self.assertIn(".yaw_rebase_rad = static_cast<float>(1.0),", header)
+        proc, header = generate(paper_with("[limits]\n", "[limits]\naccel_from_thrust = \"yes\"\n"))
+        self.assertEqual(proc.returncode, 1)
+        self.assertIn("accel_from_thrust", proc.stderr)
+
+
 if __name__ == "__main__":
     unittest.main(verbosity=2)

@@ -172,6 +172,37 @@ TEST_F(ScenarioFile, TheMeasuredHeadingIsOffUnlessAFileTurnsItOnAndMustBeABoolea
   EXPECT_THAT(scenarioError(), isOneLineNaming(scenarioPath(), "controller.measured_heading", "1", "true or false"));
 }
 
+TEST_F(ScenarioFile, TheVariantsBeyondThePaperAreOffUnlessAFileTurnsThemOn) {
+  const control::ControllerConfig paper = loadScenario(writeFiles()).task.controller;
+  for (const control::ChannelAdaptation& a : paper.adaptation) {
+    EXPECT_EQ(a.bias_rate, 0.0F);
+    EXPECT_EQ(a.k_rate, 0.0F);
+  }
+  EXPECT_FALSE(paper.limits.accel_from_thrust);
+  EXPECT_EQ(paper.yaw_rebase_rad, 0.0F);
+  scenario.set("[gains.roll]", "bias_rate", "156.25");
+  scenario.set("[gains.roll]", "k_rate", "8");
+  scenario.set("[gains.roll]", "k_leak", "0.25");
+  scenario.set("[limits]", "accel_from_thrust", "true");
+  scenario.set("[limits]", "thrust_reserve", "0.2");
+  scenario.set("[controller]", "yaw_rebase_rad", "1.0");
+  scenario.set("[controller]", "yaw_return_rad_s", "0.05");
+  const control::ControllerConfig variant = loadScenario(writeFiles()).task.controller;
+  EXPECT_EQ(variant.adaptation[control::kRoll].bias_rate, 156.25F);
+  EXPECT_EQ(variant.adaptation[control::kRoll].k_rate, 8.0F);
+  EXPECT_EQ(variant.adaptation[control::kRoll].k_leak, 0.25F);
+  EXPECT_EQ(variant.adaptation[control::kPitch].bias_rate, 0.0F);
+  EXPECT_TRUE(variant.limits.accel_from_thrust);
+  EXPECT_EQ(variant.limits.thrust_reserve, 0.2F);
+  EXPECT_EQ(variant.yaw_rebase_rad, 1.0F);
+  EXPECT_EQ(variant.yaw_return_rad_s, 0.05F);
+  scenario.set("[gains.roll]", "bias_rate", "-1");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(scenarioPath(), "gains.roll.bias_rate", "-1", ">= 0"));
+  scenario.set("[gains.roll]", "bias_rate", "1");
+  scenario.set("[limits]", "thrust_reserve", "0.6");
+  EXPECT_THAT(scenarioError(), isOneLineNaming(scenarioPath(), "limits.thrust_reserve", "0.6", "too little thrust"));
+}
+
 // --- Non-finite numbers -----------------------------------------------------------------------------------------
 
 TEST_F(ScenarioFile, NanDurationIsRefused) {

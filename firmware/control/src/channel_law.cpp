@@ -4,10 +4,17 @@
 
 namespace funnelfc::control {
 
-void ChannelLaw::configure(const ChannelGains& gains, const ChannelSettings& settings, LawInput input) {
+void ChannelLaw::configure(const ChannelGains& gains, const ChannelSettings& settings, LawInput input,
+                           const ChannelAdaptation& adaptation, float authority) {
   gains_ = gains;
   settings_ = settings;
   input_ = input;
+  adaptation_ = adaptation;
+  authority_ = authority;
+  load_ = 0.0F;
+  k_extra_ = 0.0F;
+  last_update_s_ = 0.0F;
+  last_signal_ = 0.0F;
   terminal_.configure(gains.gamma, settings.epsilon);
   funnel_.reset(gains.funnel, 0.0F);
   events_ = 0;
@@ -17,7 +24,11 @@ StartResult ChannelLaw::start(float t_s, float e0, FunnelStart how) {
   const bool restart = how == FunnelStart::Restart;
   if (!restart) {
     events_ = 0;
+    load_ = 0.0F;
+    k_extra_ = 0.0F;
   }
+  last_update_s_ = t_s;
+  last_signal_ = 0.0F;
   if (!std::isfinite(e0)) {
     return StartResult::NonFiniteError;
   }
@@ -63,11 +74,15 @@ void ChannelLaw::monitor(float t_s, float e, float e_dot, ChannelStatus& status)
 }
 
 float ChannelLaw::update(float t_s, float e, float e_dot, float ref_accel, const ChannelPlant& plant,
-                         ChannelStatus& status) {
+                         ChannelStatus& status, bool hold) {
   FunnelSample funnel{};
   const TransformedError tr = trackFunnel(t_s, e, e_dot, funnel, status);
+  status.load = load_;
+  status.robust_gain = gains_.k_robust + k_extra_;
   if (input_ == LawInput::Raw) {
-    return untransformed(e, e_dot, ref_accel, plant, status);
+    const float u = untransformed(e, e_dot, ref_accel, plant, status);
+    learn(t_s, status.surface, hold || tr.at_guard);
+    return u;
   }
 
   const TerminalFunction::Sample terminal = terminal_.evaluate(tr.xi);
@@ -84,14 +99,47 @@ float ChannelLaw::update(float t_s, float e, float e_dot, float ref_accel, const
                              2.0F * funnel.delta * tr.z * tr.z_dot * tr.xi_dot;  // ż/(1 − z²) = ξ̇
   const float surface_terms =
       scale * (gains_.alpha * tr.xi_dot + gains_.beta * sig_slope * tr.xi_dot + gains_.k_s * surface);
-  const float u = (-plant.drift + ref_accel + funnel_terms - surface_terms - gains_.k_robust * sw) * plant.inverse_gain;
+  // Beyond the paper: K̂ = K + k̂ in place of K and the learned load d̂ taken off (both 0 with adaptation off).
+  const float robust = status.robust_gain * sw + load_;
+  const float u = (-plant.drift + ref_accel + funnel_terms - surface_terms - robust) * plant.inverse_gain;
 
   status.xi = tr.xi;
   status.xi_dot = tr.xi_dot;
   status.surface = surface;
   status.surface_phys = surface_phys;
   status.command = u;
+  learn(t_s, funnel.delta * surface, hold || tr.at_guard);
   return u;
+}
+
+void ChannelLaw::learn(float t_s, float signal, bool hold) {
+  const float dt = t_s - last_update_s_;
+  last_update_s_ = t_s;
+  if (!std::isfinite(signal)) {
+    return;  // nothing finite to learn from
+  }
+  const float previous = last_signal_;
+  last_signal_ = signal;
+  if (hold || !(dt > 0.0F)) {
+    return;  // anti-windup, or no time passed
+  }
+  const float excess = std::fabs(signal) - gains_.boundary;  // > 0: outside the boundary layer (reaching)
+  if (adaptation_.bias_rate > 0.0F && !(excess > 0.0F)) {
+    // Conditional integration: only inside the layer, where the loop is linear; in the reaching phase the robust
+    // term is at ±K̂ anyway and integrating would wind up.
+    const float next = load_ + adaptation_.bias_rate * signal * dt;
+    load_ = next > authority_ ? authority_ : (next < -authority_ ? -authority_ : next);  // projection |d̂| ≤ U_max
+  }
+  if (adaptation_.k_rate > 0.0F) {
+    // K̂ grows only where K fails to dominate the load: outside the layer (dead zone) and while |δ·S| is not
+    // shrinking (the reaching condition S·Ṡ < 0 fails). A reaching phase that converges, as after the start or a
+    // step, leaves K̂ alone.
+    const bool reaching = std::fabs(signal) < std::fabs(previous);
+    const float growth = excess > 0.0F && !reaching ? adaptation_.k_rate * excess : 0.0F;
+    const float grown = k_extra_ + (growth - adaptation_.k_leak * k_extra_) * dt;
+    const float ceiling = authority_ > gains_.k_robust ? authority_ - gains_.k_robust : 0.0F;
+    k_extra_ = grown < 0.0F ? 0.0F : (grown > ceiling ? ceiling : grown);
+  }
 }
 
 float ChannelLaw::untransformed(float e, float e_dot, float ref_accel, const ChannelPlant& plant,
@@ -101,7 +149,7 @@ float ChannelLaw::untransformed(float e, float e_dot, float ref_accel, const Cha
   const float surface = e_dot + gains_.alpha * e + gains_.beta * terminal.value;
   const float sw = switchingFunction(settings_.switching, surface, gains_.boundary);
   const float surface_terms = gains_.alpha * e_dot + gains_.beta * terminal.slope * e_dot + gains_.k_s * surface;
-  const float u = (-plant.drift + ref_accel - surface_terms - gains_.k_robust * sw) * plant.inverse_gain;
+  const float u = (-plant.drift + ref_accel - surface_terms - status.robust_gain * sw - load_) * plant.inverse_gain;
   status.xi = e;
   status.xi_dot = e_dot;
   status.surface = surface;

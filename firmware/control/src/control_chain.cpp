@@ -32,19 +32,56 @@ const char* controllerKindName(ControllerKind kind) {
   }
 }
 
+ControlLimits flownLimits(const ControllerConfig& config) {
+  ControlLimits limits = config.limits;
+  if (!limits.accel_from_thrust) {
+    return limits;
+  }
+  const MixerConfig& m = config.mixer;
+  float believed = 0.0F;
+  for (const float rho : m.efficiency) {
+    believed += rho;
+  }
+  const float thrust_n = believed * m.thrust_coeff * m.omega_max * m.omega_max;
+  const float usable = (1.0F - limits.thrust_reserve) * thrust_n / config.vehicle.mass_kg;  // [m/s²]
+  const float g = config.vehicle.gravity;
+  constexpr float kLeast = 0.1F;  // a margin below this keeps the configured limits
+  if (!(usable - g > kLeast)) {
+    return limits;
+  }
+  limits.accel_max[2] = usable - g;
+  const float sideways = std::sqrt(usable * usable - g * g);
+  for (unsigned axis = 0; axis < 2; ++axis) {
+    limits.accel_max[axis] = std::min(limits.accel_max[axis], sideways);
+  }
+  return limits;
+}
+
+float channelAuthority(const ControlLimits& limits, const VehicleModel& vehicle, Channel c) {
+  if (c < kRoll) {
+    return limits.accel_max[c];
+  }
+  const unsigned axis = c - kRoll;
+  return limits.torque_max[axis] / vehicle.inertia[axis];
+}
+
 void ControlChain::configure(const ControllerConfig& config) {
   config_ = config;
+  limits_ = flownLimits(config);
   const LawInput input = config.kind == ControllerKind::Nftsmc ? LawInput::Raw : LawInput::Transformed;
   for (int c = 0; c < kChannelCount; ++c) {
-    laws_[static_cast<unsigned>(c)].configure(config.gains[static_cast<unsigned>(c)], config.settings, input);
+    const auto u = static_cast<unsigned>(c);
+    laws_[u].configure(config.gains[u], config.settings, input, config.adaptation[u],
+                       channelAuthority(limits_, config.vehicle, static_cast<Channel>(c)));
   }
+  limited_.fill(false);
   for (CommandFilter& filter : filters_) {
     filter.configure(config.filter_natural_frequency, config.filter_damping);
   }
   mixer_.configure(config.mixer);
-  pid_.configure(config.pid, config.vehicle, config.limits);
+  pid_.configure(config.pid, config.vehicle, limits_);
   mixer_saturated_ = false;
-  tan_tilt_max_ = std::tan(config.limits.tilt_max_rad);
+  tan_tilt_max_ = std::tan(limits_.tilt_max_rad);
   const VehicleModel& v = config.vehicle;
   const Eigen::Vector3f in = toEigen(v.inertia);
   drag_per_mass_ = toEigen(v.linear_drag) / v.mass_kg;
@@ -77,10 +114,15 @@ ChainStartResult ControlChain::start(float t_s, const VehicleState& state, const
     const PositionResult& position = held_position_;
     const float yaw_ref = trajectory.evaluate(kAxisYaw, t_s).value;
     const ThrustAttitude ta = thrustAttitude(position.accel_cmd, heading(state, yaw_ref), config_.vehicle.mass_kg,
-                                             config_.vehicle.gravity, tan_tilt_max_, config_.limits.min_vertical_accel);
+                                             config_.vehicle.gravity, tan_tilt_max_, limits_.min_vertical_accel);
+    limited_.fill(false);
+    mixer_saturated_ = false;
+    if (how == FunnelStart::Arming) {
+      yaw_offset_ = 0.0F;
+    }
     filters_[0].reset(ta.roll_rad);
     filters_[1].reset(ta.pitch_rad);
-    attitude_ref = {ta.roll_rad, ta.pitch_rad, yaw_ref};
+    attitude_ref = {ta.roll_rad, ta.pitch_rad, wrapAngle(yaw_ref + yaw_offset_)};
   }
   const std::array<float, 3> e0 = {state.attitude.x() - attitude_ref[0], state.attitude.y() - attitude_ref[1],
                                    wrapAngle(state.attitude.z() - attitude_ref[2])};
@@ -113,8 +155,8 @@ ControlChain::PositionResult ControlChain::positionLoop(float t_s, const Vehicle
     // Position channel: f = −(c/m)·v̇, g = 1; the output is a virtual acceleration.
     const ChannelPlant plant{-drag_per_mass_(axis) * state.velocity(axis), 1.0F};
     const float u_raw = laws_[u].update(t_s, state.position(axis) - ref.value, state.velocity(axis) - ref.rate,
-                                        ref.accel, plant, status.channels[u]);
-    result.accel_cmd(axis) = clampAbs(u_raw, config_.limits.accel_max[u], result.limited);
+                                        ref.accel, plant, status.channels[u], limited_[u]);
+    result.accel_cmd(axis) = limitChannel(static_cast<Channel>(axis), u_raw, limits_.accel_max[u], result.limited);
     status.reference[u] = ref.value;
   }
   return result;
@@ -143,12 +185,35 @@ Eigen::Vector3f ControlChain::attitudeLoop(float t_s, const VehicleState& state,
       e = wrapAngle(e);  // yaw error on the shortest way round
     }
     const ChannelPlant plant{drift[u], inertia[u]};
-    const float u_raw =
-        laws_[channel].update(t_s, e, rate(axis) - ref[u].rate, ref[u].accel, plant, status.channels[channel]);
-    torque(axis) = clampAbs(u_raw, config_.limits.torque_max[u], limited);
+    const float u_raw = laws_[channel].update(t_s, e, rate(axis) - ref[u].rate, ref[u].accel, plant,
+                                              status.channels[channel], limited_[channel] || mixer_saturated_);
+    torque(axis) = limitChannel(static_cast<Channel>(channel), u_raw, limits_.torque_max[u], limited);
     status.reference[channel] = ref[u].value;
   }
   return torque;
+}
+
+AxisReference ControlChain::shiftedYaw(AxisReference yaw, const VehicleState& state, float dt_s) {
+  if (!(config_.yaw_rebase_rad > 0.0F)) {
+    return yaw;
+  }
+  const float error = wrapAngle(state.attitude.z() - wrapAngle(yaw.value + yaw_offset_));
+  if (std::fabs(error) > config_.yaw_rebase_rad) {
+    yaw_offset_ = wrapAngle(yaw_offset_ + error);  // given up: the reference is where the vehicle points
+  } else if (dt_s > 0.0F) {
+    const float step = config_.yaw_return_rad_s * dt_s;  // back to ψ_d, no faster than the law can follow
+    yaw_offset_ = yaw_offset_ > step ? yaw_offset_ - step : (yaw_offset_ < -step ? yaw_offset_ + step : 0.0F);
+  }
+  yaw.value = wrapAngle(yaw.value + yaw_offset_);
+  return yaw;
+}
+
+float ControlChain::limitChannel(Channel c, float u, float limit, bool& limited) {
+  bool clamped = false;
+  const float out = clampAbs(u, limit, clamped);
+  limited_[c] = clamped;
+  limited = limited || clamped;
+  return out;
 }
 
 void ControlChain::update(float t_s, float dt_s, const VehicleState& state, const Trajectory& trajectory,
@@ -160,9 +225,13 @@ void ControlChain::update(float t_s, float dt_s, const VehicleState& state, cons
       held_position_ = positionLoop(t_s, state, trajectory, status);
     }
     const PositionResult& position = held_position_;
-    const AxisReference yaw = trajectory.evaluate(kAxisYaw, t_s);
+    const AxisReference yaw = shiftedYaw(trajectory.evaluate(kAxisYaw, t_s), state, dt_s);
     const ThrustAttitude ta = thrustAttitude(position.accel_cmd, heading(state, yaw.value), config_.vehicle.mass_kg,
-                                             config_.vehicle.gravity, tan_tilt_max_, config_.limits.min_vertical_accel);
+                                             config_.vehicle.gravity, tan_tilt_max_, limits_.min_vertical_accel);
+    if (ta.tilt_limited) {
+      limited_[kX] = true;  // the horizontal command was not flown in full
+      limited_[kY] = true;
+    }
     const FilteredCommand roll = filters_[0].update(ta.roll_rad, dt_s);
     const FilteredCommand pitch = filters_[1].update(ta.pitch_rad, dt_s);
     const std::array<AxisReference, 3> attitude_ref = {AxisReference{roll.value, roll.rate, roll.accel},
@@ -173,6 +242,7 @@ void ControlChain::update(float t_s, float dt_s, const VehicleState& state, cons
     out.accel_cmd = ta.accel;
     out.wrench = Eigen::Vector4f(ta.thrust_n, torque.x(), torque.y(), torque.z());
     out.mixer = mixer_.mix(out.wrench);
+    mixer_saturated_ = out.mixer.saturated;
     status.tilt_limited = ta.tilt_limited;
     status.output_limited = limited;
   }

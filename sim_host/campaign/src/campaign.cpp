@@ -249,6 +249,74 @@ void setControllerKind(toml::table& table, const std::string& kind) {
   }
 }
 
+/// Sets @p controller in @p table: its kind, and a variant's settings after it.
+void applyController(const Campaign& c, toml::table& table, const std::string& controller) {
+  const auto variant =
+      std::find_if(c.variants.begin(), c.variants.end(), [&](const Variant& v) { return v.name == controller; });
+  if (variant == c.variants.end()) {
+    setControllerKind(table, controller);
+    return;
+  }
+  setControllerKind(table, variant->kind);
+  for (const auto& [path, value] : variant->set) {
+    const std::string refused = setField(table, path, value);
+    if (!refused.empty()) {
+      throw ConfigError(c.file.string() + ": field 'variants." + variant->name + ".set' (" + printable(path.text) +
+                        "): " + refused);
+    }
+  }
+}
+
+/// [variants]: each `<name> = { kind, set }`, named apart from the kinds.
+std::vector<Variant> readVariants(const toml::table& root, TableReader& top) {
+  std::vector<Variant> out;
+  std::optional<TableReader> list = top.table("variants");
+  if (!list) {
+    return out;
+  }
+  for (const auto& [key, node] : *root.get("variants")->as_table()) {
+    const std::string name(key.str());
+    std::optional<TableReader> t = list->table(name);
+    if (!t) {
+      list->fail(name, "has the wrong type (expected a table with kind and set)");
+    }
+    const bool named_ok = !name.empty() && name.size() <= 64 && std::all_of(name.begin(), name.end(), [](char ch) {
+      return (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_';
+    });
+    if (!named_ok || std::find(kControllerKinds.begin(), kControllerKinds.end(), name) != kControllerKinds.end()) {
+      list->fail(name, "is not allowed as a variant's name (expected 1 to 64 of a-z, 0-9, _, and not a kind's name)");
+    }
+    Variant v;
+    v.name = name;
+    v.kind = t->choice("kind", {kControllerKinds[0], kControllerKinds[1], kControllerKinds[2]});
+    std::optional<TableReader> set = t->table("set");
+    if (!set) {
+      t->fail("set", "missing (expected a table of \"field.path\" = value, as in [[dispersions]] fields)");
+    }
+    for (const auto& [field, value] : *node.as_table()->get("set")->as_table()) {
+      std::string why;
+      std::optional<FieldPath> path = parseFieldPath(std::string(field.str()), why);
+      if (!path) {
+        set->fail(field.str(), "is not a field path (" + why + ")");
+      }
+      if (path->text == "controller.kind") {
+        set->fail(field.str(), "is not allowed (the variant's kind is its own key, kind)");
+      }
+      std::optional<FieldValue> fv = choiceValue(value);
+      if (const auto* b = value.as_boolean()) {
+        fv = FieldValue(b->get());
+      }
+      if (!fv) {
+        set->fail(field.str(), "has the wrong type (expected a number, an integer, a string or true/false)");
+      }
+      v.set.emplace_back(std::move(*path), std::move(*fv));
+    }
+    t->finish();
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
 void put(toml::table& table, const Dispersion& d, const FieldValue& value, const std::string& file, std::size_t index) {
   const std::string refused = setField(table, d.field, value);
   if (!refused.empty()) {
@@ -289,16 +357,16 @@ Campaign loadCampaign(const std::filesystem::path& file, std::optional<std::uint
   constexpr std::int64_t kMaxRuns = 100000000;
   c.runs = static_cast<std::uint64_t>(meta->integer("runs", 1, kMaxRuns));
   c.seed = static_cast<std::uint64_t>(meta->integer("seed", 0, 9007199254740991LL));
-  c.controllers = meta->choices("controllers", {kControllerKinds[0], kControllerKinds[1], kControllerKinds[2]});
-  if (c.controllers.empty()) {
-    meta->fail("controllers",
-               "value [] is not allowed (expected at least one of \"ppc_nftsmc\", \"nftsmc\", "
-               "\"pid_cascade\")");
+  c.variants = readVariants(root, top);
+  std::vector<std::string_view> flyable(kControllerKinds.begin(), kControllerKinds.end());
+  for (const Variant& v : c.variants) {
+    flyable.emplace_back(v.name);
   }
+  c.controllers = meta->choices("controllers", flyable);
   for (std::size_t i = 0; i < c.controllers.size(); ++i) {
     if (std::find(c.controllers.begin(), c.controllers.begin() + static_cast<std::ptrdiff_t>(i), c.controllers[i]) !=
         c.controllers.begin() + static_cast<std::ptrdiff_t>(i)) {
-      meta->fail("controllers", "value \"" + c.controllers[i] + "\" is named twice (expected each kind once)");
+      meta->fail("controllers", "value \"" + c.controllers[i] + "\" is named twice (expected each controller once)");
     }
   }
   c.post_fault_window_s = meta->number("post_fault_window_s", kNonNegative, 5.0);
@@ -324,6 +392,16 @@ Campaign loadCampaign(const std::filesystem::path& file, std::optional<std::uint
   const Scenario base = loadScenario(c.base, c.scenario_file);
   c.duration_s = base.duration_s;
   c.default_controller = control::controllerKindName(base.task.controller.kind);
+  for (const std::string& controller : c.controllers) {
+    toml::table flown = c.base;
+    applyController(c, flown, controller);
+    try {
+      (void)loadScenario(flown, c.scenario_file);
+    } catch (const ConfigError& e) {
+      throw ConfigError(where + ": field 'campaign.controllers': value \"" + controller +
+                        "\" makes the base scenario invalid: " + e.what());
+    }
+  }
 
   // Each field once; same_as names another, drawn field; every path resolves in the base scenario.
   for (std::size_t i = 0; i < c.dispersions.size(); ++i) {
@@ -379,7 +457,7 @@ Campaign loadCampaign(const std::filesystem::path& file, std::optional<std::uint
       }
       for (const std::string& controller : c.controllers) {
         toml::table flown = table;
-        setControllerKind(flown, controller);
+        applyController(c, flown, controller);
         try {
           (void)loadScenario(flown, c.scenario_file);
         } catch (const ConfigError& e) {
@@ -466,7 +544,7 @@ toml::table materialize(const Campaign& c, const Draw& draw, const std::string& 
   for (std::size_t j = 0; j < c.dispersions.size(); ++j) {
     put(table, c.dispersions[j], draw.values[j], c.file.string(), j);
   }
-  setControllerKind(table, controller);
+  applyController(c, table, controller);
   return table;
 }
 

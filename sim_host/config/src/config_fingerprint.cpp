@@ -13,20 +13,8 @@ namespace {
 using detail::fnvUpdate;
 using detail::kFnvOffset;
 
-// configFingerprint() serializes every field by name. When a configuration struct gains a field its size
-// changes and these fail: add the field to configFingerprint() below, then update the size here.
-static_assert(sizeof(control::FunnelParams) == 12, "update configFingerprint() for the new field");
-static_assert(sizeof(control::ChannelGains) == 36, "update configFingerprint() for the new field");
-static_assert(sizeof(control::ChannelSettings) == 20, "update configFingerprint() for the new field");
-static_assert(sizeof(control::VehicleModel) == 44, "update configFingerprint() for the new field");
-static_assert(sizeof(control::MixerConfig) == 36, "update configFingerprint() for the new field");
-static_assert(sizeof(control::ControlLimits) == 32, "update configFingerprint() for the new field");
-static_assert(sizeof(control::ControllerConfig) == 528, "update configFingerprint() for the new field");
-static_assert(sizeof(control::AxisTrajectory) == 20, "update configFingerprint() for the new field");
-static_assert(sizeof(control::Trajectory) == 80, "update configFingerprint() for the new field");
-static_assert(sizeof(task::SensorLimits) == 36, "update configFingerprint() for the new field");
-static_assert(sizeof(estimation::EstimatorConfig) == 64, "update configFingerprint() for the new field");
-static_assert(sizeof(task::TaskConfig) == 720, "update configFingerprint() for the new field");
+// configFingerprint() serializes every field by name; the size checks of task/config_fingerprint.hpp (one list
+// for both fingerprints) fail when a configuration struct gains a field.
 
 /// FNV-1a over explicitly serialized fields (little-endian, floats by bit pattern).
 class Fingerprint {

@@ -47,7 +47,8 @@ std::string describe(const toml::node& node) {
   return "a date or time";
 }
 
-std::string joined(std::initializer_list<std::string_view> allowed) {
+template <class List>
+std::string joined(const List& allowed) {
   std::string out;
   for (std::string_view a : allowed) {
     out += out.empty() ? "" : ", ";
@@ -241,7 +242,7 @@ std::string TableReader::choice(std::string_view key, std::initializer_list<std:
   fail(key, "value \"" + printable(v) + "\" is not allowed (expected " + expected + ")");
 }
 
-std::vector<std::string> TableReader::choices(std::string_view key, std::initializer_list<std::string_view> allowed) {
+std::vector<std::string> TableReader::choices(std::string_view key, const std::vector<std::string_view>& allowed) {
   const toml::node* node = lookup(key);
   const std::string expected = "an array of strings, each one of " + joined(allowed);
   if (node == nullptr) {
@@ -359,6 +360,9 @@ std::string configCheckText(const task::ConfigCheck& check, const toml::table* w
     case R::Lift:
       return "value " + value + " cannot lift the vehicle (4·b·Ω_max² = " + showNumber(check.aux) +
              " N, need more than m·g = " + showNumber(check.bound) + " N)";
+    case R::ThrustMargin:
+      return "value " + value + " leaves too little thrust ((1 − reserve)·Σρ̂·b·Ω_max² = " + showNumber(check.aux) +
+             " N, need more than m·(g + 0.1) = " + showNumber(check.bound) + " N)";
     default:
       return element + "value " + value + " is not allowed (expected " + expected + ")";
   }

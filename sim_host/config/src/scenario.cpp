@@ -82,7 +82,7 @@ void checkLift(TableReader& t, const PlantParams& p) {
   }
 }
 
-void readGains(TableReader& t, ChannelGains& g, Fill fill) {
+void readGains(TableReader& t, ChannelGains& g, control::ChannelAdaptation& a, Fill fill) {
   auto f = [&](float v) { return fill(static_cast<double>(v)); };
   const Range positive = validatedBy(ConfigRule::Positive);
   g.funnel.delta0 = static_cast<float>(t.number("delta0", positive, f(g.funnel.delta0)));
@@ -94,6 +94,11 @@ void readGains(TableReader& t, ChannelGains& g, Fill fill) {
   g.k_s = static_cast<float>(t.number("k_s", positive, f(g.k_s)));
   g.k_robust = static_cast<float>(t.number("k_robust", positive, f(g.k_robust)));
   g.boundary = static_cast<float>(t.number("boundary", positive, f(g.boundary)));
+  // Optional everywhere: the paper's law (no learning) unless a file says otherwise.
+  const Range non_negative = validatedBy(ConfigRule::NonNegative);
+  a.bias_rate = static_cast<float>(t.number("bias_rate", non_negative, static_cast<double>(a.bias_rate)));
+  a.k_rate = static_cast<float>(t.number("k_rate", non_negative, static_cast<double>(a.k_rate)));
+  a.k_leak = static_cast<float>(t.number("k_leak", positive, static_cast<double>(a.k_leak)));
   t.finish();
 }
 
@@ -113,7 +118,7 @@ void readAllGains(TableReader& parent, ControllerConfig& c, Fill fill) {
       }
       continue;
     }
-    readGains(*t, c.gains[ch], fill);
+    readGains(*t, c.gains[ch], c.adaptation[ch], fill);
   }
   gains->finish();
 }
@@ -139,6 +144,10 @@ void readControllerSettings(TableReader& t, task::TaskConfig& task, Fill fill) {
   c.settings.widen_initial_funnel = t.flag("widen_initial_funnel", fill(c.settings.widen_initial_funnel));
   // Optional everywhere: the paper's tilt about ψ_d unless a file says otherwise.
   c.measured_heading = t.flag("measured_heading", c.measured_heading);
+  c.yaw_rebase_rad = static_cast<float>(
+      t.number("yaw_rebase_rad", validatedBy(ConfigRule::NonNegative), static_cast<double>(c.yaw_rebase_rad)));
+  c.yaw_return_rad_s =
+      static_cast<float>(t.number("yaw_return_rad_s", positive, static_cast<double>(c.yaw_return_rad_s)));
   c.filter_natural_frequency =
       static_cast<float>(t.number("filter_natural_frequency_rad_s", positive, f(c.filter_natural_frequency)));
   c.filter_damping = static_cast<float>(t.number("filter_damping", positive, f(c.filter_damping)));
@@ -264,6 +273,10 @@ void readLimits(TableReader& t, ControllerConfig& c, Fill fill) {
       t.number("tilt_max_rad", validatedBy(ConfigRule::Tilt), fill(static_cast<double>(c.limits.tilt_max_rad))));
   c.limits.min_vertical_accel = static_cast<float>(
       t.number("min_vertical_accel_m_s2", positive, fill(static_cast<double>(c.limits.min_vertical_accel))));
+  // Optional everywhere: the configured limits unless a file says otherwise.
+  c.limits.accel_from_thrust = t.flag("accel_from_thrust", c.limits.accel_from_thrust);
+  c.limits.thrust_reserve = static_cast<float>(
+      t.number("thrust_reserve", validatedBy(ConfigRule::Reserve), static_cast<double>(c.limits.thrust_reserve)));
   t.finish();
 }
 

@@ -22,6 +22,16 @@ struct ChannelGains {
   float boundary = 0.05F;  ///< φ > 0, boundary layer of Sat/Tanh on S_phys [channel unit/s]
 };
 
+/// Beyond the paper (issue 15, docs/design.md "Robust variants"): what one channel learns in flight. Both rates
+/// zero (the default) is the paper's law as written. The learning signal is δ·S, the surface in channel units
+/// without the funnel's (1 − z²) weight, so that it does not fade at the funnel edge where S_phys does.
+struct ChannelAdaptation {
+  float bias_rate = 0.0F;  ///< γ_d ≥ 0 [1/s]: integral action, the lumped load d̂ with ḋ̂ = γ_d·δ·S; 0 = off
+  float k_rate = 0.0F;  ///< γ_K ≥ 0 [1/s]: adaptive K, K̂ = K + k̂ with k̂̇ = γ_K·(δ|S| − φ) − σ·k̂ while
+                        ///< δ|S| > φ and not shrinking, −σ·k̂ otherwise
+  float k_leak = 0.5F;  ///< σ > 0 [1/s]: how fast k̂ leaks back to 0
+};
+
 /// Settings shared by all channels.
 struct ChannelSettings {
   Switching switching = Switching::Sat;
@@ -47,6 +57,8 @@ struct ChannelStatus {
   float surface = 0.0F;             ///< S, eq. (13)
   float surface_phys = 0.0F;        ///< S_phys = δ(1 − z²)·S [channel unit/s]
   float command = 0.0F;             ///< U
+  float load = 0.0F;                ///< d̂, the learned load [channel unit/s²]; 0 unless bias_rate > 0
+  float robust_gain = 0.0F;         ///< K̂ = K + k̂ in use [channel unit/s²]; K unless k_rate > 0
   bool funnel_event = false;        ///< the guard was reached on this update
   std::uint32_t funnel_events = 0;  ///< events since start
 };
@@ -70,16 +82,22 @@ enum class FunnelStart : std::uint8_t { Arming, Restart };
 /// One PPC-NFTSMC channel. Call start() once, then update() every period.
 class ChannelLaw {
  public:
-  void configure(const ChannelGains& gains, const ChannelSettings& settings, LawInput input = LawInput::Transformed);
+  /// @p adaptation and @p authority (the channel's output limit in channel units, |d̂| ≤ it and K̂ ≤ max(K, it))
+  /// are the variants beyond the paper; the defaults fly the paper's law.
+  void configure(const ChannelGains& gains, const ChannelSettings& settings, LawInput input = LawInput::Transformed,
+                 const ChannelAdaptation& adaptation = {}, float authority = 0.0F);
 
   /// Starts the funnel at @p t_s with the initial error @p e0; refuses δ0 ≤ |e0| unless widening is on.
   /// With FunnelStart::Restart (in flight, after the reference changed) it widens as needed instead of refusing, and
-  /// keeps the funnel-event count.
+  /// keeps the funnel-event count and what the channel learned (the load does not change with the reference).
   [[nodiscard]] StartResult start(float t_s, float e0, FunnelStart how = FunnelStart::Arming);
 
   /// Computes U for error @p e, rate @p e_dot and reference acceleration @p ref_accel at @p t_s.
   /// On a funnel event the funnel is re-widened from the current error (counted in the status).
-  float update(float t_s, float e, float e_dot, float ref_accel, const ChannelPlant& plant, ChannelStatus& status);
+  /// With @p hold (the last command was not applied in full: a limit or the mixer) and on a funnel event nothing
+  /// is learned on this update (anti-windup).
+  float update(float t_s, float e, float e_dot, float ref_accel, const ChannelPlant& plant, ChannelStatus& status,
+               bool hold = false);
 
   /// Tracks the funnel only, for a channel that another law controls: δ, e/δ, ξ and funnel events (re-widened as
   /// in update()) in @p status; surface and command untouched but for zeroed surfaces.
@@ -93,6 +111,8 @@ class ChannelLaw {
   TransformedError trackFunnel(float t_s, float e, float e_dot, FunnelSample& funnel, ChannelStatus& status);
   [[nodiscard]] float untransformed(float e, float e_dot, float ref_accel, const ChannelPlant& plant,
                                     ChannelStatus& status) const;
+  /// Advances d̂ and k̂ by the time since the last update from @p signal = δ·S (channel units/s), unless @p hold.
+  void learn(float t_s, float signal, bool hold);
 
   ChannelGains gains_{};
   ChannelSettings settings_{};
@@ -100,6 +120,12 @@ class ChannelLaw {
   TerminalFunction terminal_{};
   Funnel funnel_{};
   std::uint32_t events_ = 0;
+  ChannelAdaptation adaptation_{};
+  float authority_ = 0.0F;
+  float load_ = 0.0F;           // d̂
+  float k_extra_ = 0.0F;        // k̂
+  float last_update_s_ = 0.0F;  // when learn() last ran (start() sets it)
+  float last_signal_ = 0.0F;    // δ·S of that update
 };
 
 }  // namespace funnelfc::control

@@ -46,7 +46,25 @@ struct ControllerConfig {
   /// torque limit cannot hold) the paper's tilt points the thrust the wrong way; the measured one does not.
   /// Vehicle file: `[controller] measured_heading`; false (the paper's) by default.
   bool measured_heading = false;
+  /// Kinds PpcNftsmc and Nftsmc, per channel: integral action and adaptive K (ChannelAdaptation). All zero, the
+  /// default, is the paper's law. Vehicle file: `bias_rate`, `k_rate`, `k_leak` in [gains.<channel>].
+  std::array<ChannelAdaptation, kChannelCount> adaptation{};
+  /// Kinds PpcNftsmc and Nftsmc: yaw given up. A yaw error beyond this [rad] moves the yaw reference to the measured
+  /// heading, so that the law brakes the spin instead of chasing ψ_d round the circle (past ±π the wrapped error
+  /// changes sign and the torque with it); the reference then returns to ψ_d at yaw_return_rad_s. 0 (the default,
+  /// the paper's) is off. Vehicle file: `[controller] yaw_rebase_rad`, `yaw_return_rad_s`.
+  float yaw_rebase_rad = 0.0F;
+  float yaw_return_rad_s = 0.1F;
 };
+
+/// The limits the chain flies with: @p config's limits, or with ControlLimits::accel_from_thrust the vertical one
+/// (1 − reserve)·T̂/m − g and the horizontal ones at most √(((1 − reserve)·T̂/m)² − g²), T̂ = Σ ρ̂ᵢ·b·Ω_max² the
+/// thrust the believed rotors give. A margin of no more than 0.1 m/s² keeps accel_max (validation refuses it).
+[[nodiscard]] ControlLimits flownLimits(const ControllerConfig& config);
+
+/// The output limit of channel @p c in channel units: accel_max for a position channel, torque_max/I for an
+/// attitude channel (what the learned load and gain of ChannelAdaptation are bounded by).
+[[nodiscard]] float channelAuthority(const ControlLimits& limits, const VehicleModel& vehicle, Channel c);
 
 /// The chain's outputs on one period.
 struct ChainOutput {
@@ -100,9 +118,13 @@ class ControlChain {
   PositionResult positionLoop(float t_s, const VehicleState& state, const Trajectory& trajectory, ChainStatus& status);
   Eigen::Vector3f attitudeLoop(float t_s, const VehicleState& state, const std::array<AxisReference, 3>& ref,
                                ChainStatus& status, bool& limited);
+  /// Channel @p c's command clamped to @p limit; records the clamp for the next period's anti-windup.
+  float limitChannel(Channel c, float u, float limit, bool& limited);
   /// Kind PidCascade: the cascade's outputs, the funnels monitoring its errors.
   void updatePid(float t_s, float dt_s, const VehicleState& state, const Trajectory& trajectory, ChainOutput& out,
                  ChainStatus& status, bool position_due);
+  /// @p yaw with the yaw reference's shift (ControllerConfig::yaw_rebase_rad) applied and advanced by @p dt_s.
+  [[nodiscard]] AxisReference shiftedYaw(AxisReference yaw, const VehicleState& state, float dt_s);
   /// The heading the thrust is tilted about: the measured ψ (ControllerConfig::measured_heading) or @p yaw_ref.
   [[nodiscard]] float heading(const VehicleState& state, float yaw_ref) const {
     return config_.measured_heading ? state.attitude.z() : yaw_ref;
@@ -116,6 +138,9 @@ class ControlChain {
   Mixer mixer_{};
   PidCascade pid_{};
   bool mixer_saturated_ = false;  // the last period's mix was limited: the cascade's rate integrators freeze
+  std::array<bool, kChannelCount> limited_{};  // the channel's last command was clamped: it learns nothing
+  ControlLimits limits_{};                     // flownLimits(config_)
+  float yaw_offset_ = 0.0F;                    // the yaw reference's shift from ψ_d after yaw was given up [rad]
   PositionResult held_position_{Eigen::Vector3f::Zero(), false};  // last position-loop result
   // Ratios of the model that every period uses, computed by configure().
   float tan_tilt_max_ = 0.5F;

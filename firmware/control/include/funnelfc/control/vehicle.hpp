@@ -34,6 +34,10 @@ struct ControlLimits {
   Vec3 torque_max{1.2F, 1.2F, 0.5F};  ///< |U2|, |U3|, |U4| [N·m]
   float tilt_max_rad = 0.5F;          ///< thrust-vector tilt from vertical [rad]
   float min_vertical_accel = 1.0F;    ///< floor of U1z + g [m/s²]
+  /// Beyond the paper: |U1z| from the thrust margin of the believed rotors instead of accel_max[2], and |U1x|,
+  /// |U1y| no more than that thrust can give sideways (flownLimits()). Vehicle file: `[limits] accel_from_thrust`.
+  bool accel_from_thrust = false;
+  float thrust_reserve = 0.25F;  ///< share of the believed maximum thrust kept for the torques, [0, 1)
 };
 
 /// @p value clamped to [−@p limit, @p limit]; sets @p limited when it had to clamp.

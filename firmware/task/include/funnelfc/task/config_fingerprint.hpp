@@ -34,18 +34,24 @@ struct ConfigFingerprint {
   [[nodiscard]] constexpr bool operator==(const ConfigFingerprint&) const = default;
 };
 
-// fingerprintOf() hashes every field, one by one. When a configuration struct gains a field its size changes and
-// these fail: add the field to fingerprintOf() below (and to sim::configFingerprint()), then update the size.
-static_assert(sizeof(control::ChannelGains) == 36, "update fingerprintOf() for the added field");
-static_assert(sizeof(control::ChannelSettings) == 20, "update fingerprintOf() for the added field");
-static_assert(sizeof(control::VehicleModel) == 44, "update fingerprintOf() for the added field");
-static_assert(sizeof(control::MixerConfig) == 36, "update fingerprintOf() for the added field");
-static_assert(sizeof(control::ControlLimits) == 32, "update fingerprintOf() for the added field");
-static_assert(sizeof(control::ControllerConfig) == 528, "update fingerprintOf() for the added field");
-static_assert(sizeof(control::Trajectory) == 80, "update fingerprintOf() for the added field");
-static_assert(sizeof(SensorLimits) == 36, "update fingerprintOf() for the added field");
-static_assert(sizeof(estimation::EstimatorConfig) == 64, "update fingerprintOf() for the added field");
-static_assert(sizeof(TaskConfig) == 720, "update fingerprintOf() for the added field");
+// fingerprintOf() and sim::configFingerprint() hash every field, one by one. When a configuration struct gains a
+// field its size changes and these fail: add the field to both, then update the size here (the one list).
+#define FUNNELFC_FINGERPRINT_SIZE(type, bytes) \
+  static_assert(sizeof(type) == (bytes), "update fingerprintOf() and sim::configFingerprint() for the added field")
+FUNNELFC_FINGERPRINT_SIZE(control::FunnelParams, 12);
+FUNNELFC_FINGERPRINT_SIZE(control::ChannelGains, 36);
+FUNNELFC_FINGERPRINT_SIZE(control::ChannelAdaptation, 12);
+FUNNELFC_FINGERPRINT_SIZE(control::ChannelSettings, 20);
+FUNNELFC_FINGERPRINT_SIZE(control::VehicleModel, 44);
+FUNNELFC_FINGERPRINT_SIZE(control::MixerConfig, 36);
+FUNNELFC_FINGERPRINT_SIZE(control::ControlLimits, 40);
+FUNNELFC_FINGERPRINT_SIZE(control::ControllerConfig, 616);
+FUNNELFC_FINGERPRINT_SIZE(control::AxisTrajectory, 20);
+FUNNELFC_FINGERPRINT_SIZE(control::Trajectory, 80);
+FUNNELFC_FINGERPRINT_SIZE(SensorLimits, 36);
+FUNNELFC_FINGERPRINT_SIZE(estimation::EstimatorConfig, 64);
+FUNNELFC_FINGERPRINT_SIZE(TaskConfig, 808);
+#undef FUNNELFC_FINGERPRINT_SIZE
 
 namespace detail {
 
@@ -77,13 +83,35 @@ class Fnv32 {
 }  // namespace detail
 
 /// Feeds what was added to the controller after the paper into @p h, each only when it differs from the paper's:
-/// the measured heading when it is on, the controller kind, and the gains only that kind reads. Nothing for the
+/// the measured heading, yaw given up, the limits from the thrust margin and the learning rates (ChannelAdaptation)
+/// when they are on, the controller kind, and the gains only that kind reads. Nothing for the
 /// paper's law as written, so that its fingerprints stay what they were. @p Hasher has u8(uint8) and f32(float);
 /// both fingerprints (this one and sim::configFingerprint) use it.
 template <class Hasher>
 constexpr void hashControllerKind(Hasher& h, const control::ControllerConfig& cc) {
   if (cc.measured_heading) {
     h.u8(0xA5U);  // a tag no kind byte (0, 1, 2) takes, so that heading + kind never reads as another kind
+  }
+  if (cc.yaw_rebase_rad > 0.0F) {
+    h.u8(0xA8U);
+    h.f32(cc.yaw_rebase_rad);
+    h.f32(cc.yaw_return_rad_s);
+  }
+  if (cc.limits.accel_from_thrust) {
+    h.u8(0xA6U);
+    h.f32(cc.limits.thrust_reserve);
+  }
+  bool learns = false;
+  for (const control::ChannelAdaptation& a : cc.adaptation) {
+    learns = learns || a.bias_rate > 0.0F || a.k_rate > 0.0F;  // validated >= 0
+  }
+  if (learns) {
+    h.u8(0xA7U);
+    for (const control::ChannelAdaptation& a : cc.adaptation) {
+      h.f32(a.bias_rate);
+      h.f32(a.k_rate);
+      h.f32(a.k_leak);
+    }
   }
   if (cc.kind == control::ControllerKind::PpcNftsmc) {
     return;

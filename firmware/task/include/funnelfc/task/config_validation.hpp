@@ -44,6 +44,8 @@ enum class ConfigRule : std::uint8_t {
   RejectedFixes,           ///< an integer in [1, kMaxRejectedFixes]
   StateSourceKnown,        ///< one of the StateSource enumerators
   ControllerKindKnown,     ///< one of the ControllerKind enumerators
+  Reserve,                 ///< in [0, 1)
+  ThrustMargin,  ///< (1 − reserve)·T̂ > m·(g + 0.1) (ConfigCheck::bound = m·(g + 0.1), aux = (1 − reserve)·T̂)
 };
 
 inline constexpr std::uint32_t kMaxStaleTimeoutUs = 1'000'000;
@@ -142,6 +144,10 @@ struct ConfigCheck {
       return "one of \"truth\", \"estimator\"";
     case ConfigRule::ControllerKindKnown:
       return "one of \"ppc_nftsmc\", \"nftsmc\", \"pid_cascade\"";
+    case ConfigRule::Reserve:
+      return "a number in [0, 1)";
+    case ConfigRule::ThrustMargin:
+      return "a reserve that leaves (1 - thrust_reserve)*sum(rho)*b*omega_max^2 > m*(g + 0.1)";
     case ConfigRule::None:
     default:
       return "valid";
@@ -164,6 +170,8 @@ inline constexpr float kFloatMax = std::numeric_limits<float>::max();
       return v > 0.0F && v < 1.0F;
     case ConfigRule::HalfOpenUnit:
       return v > 0.0F && v <= 1.0F;
+    case ConfigRule::Reserve:
+      return v >= 0.0F && v < 1.0F;
     case ConfigRule::Tilt:
       // Against π/2 in double: float(π/2) is above π/2, and the bound must not move.
       return v > 0.0F && static_cast<double>(v) < std::numbers::pi / 2.0;
@@ -302,6 +310,26 @@ inline constexpr std::array<const char*, 4> kAxisKeys = {"x", "y", "z", "yaw"};
   c.numbers({"limits", nullptr, "torque_max_nm"}, l.torque_max, R::Positive);
   c.number({"limits", nullptr, "tilt_max_rad"}, l.tilt_max_rad, R::Tilt);
   c.number({"limits", nullptr, "min_vertical_accel_m_s2"}, l.min_vertical_accel, R::Positive);
+  if (l.accel_from_thrust) {
+    const ConfigKey reserve_key{"limits", nullptr, "thrust_reserve"};
+    c.number(reserve_key, l.thrust_reserve, R::Reserve);
+    float believed = 0.0F;
+    for (const float rho : m.efficiency) {
+      believed += rho;
+    }
+    // As control::flownLimits() computes it; a margin of 0.1 m/s² or less leaves nothing to derive.
+    const float usable = (1.0F - l.thrust_reserve) * believed * m.thrust_coeff * m.omega_max * m.omega_max;
+    const float needed = v.mass_kg * (v.gravity + 0.1F);
+    if (c.result().ok() && !(usable > needed)) {
+      ConfigCheck margin{};
+      margin.key = reserve_key;
+      margin.rule = R::ThrustMargin;
+      margin.value = l.thrust_reserve;
+      margin.bound = needed;
+      margin.aux = usable;
+      c.fail(margin);
+    }
+  }
 
   c.integer({"controller", nullptr, "kind"}, static_cast<std::uint32_t>(cc.kind), R::ControllerKindKnown,
             static_cast<std::uint32_t>(cc.kind) <= static_cast<std::uint32_t>(control::kLastControllerKind));
@@ -329,6 +357,8 @@ inline constexpr std::array<const char*, 4> kAxisKeys = {"x", "y", "z", "yaw"};
   c.compare(recovery_key, s.recovery_ratio, R::BelowOther, "funnel_guard", s.funnel_guard);
   c.number({"controller", nullptr, "filter_natural_frequency_rad_s"}, cc.filter_natural_frequency, R::Positive);
   c.number({"controller", nullptr, "filter_damping"}, cc.filter_damping, R::Positive);
+  c.number({"controller", nullptr, "yaw_rebase_rad"}, cc.yaw_rebase_rad, R::NonNegative);
+  c.number({"controller", nullptr, "yaw_return_rad_s"}, cc.yaw_return_rad_s, R::Positive);
   c.fail(checkRate(t.rate_hz));
   c.fail(checkDivider(t.position_divider));
 
@@ -346,6 +376,10 @@ inline constexpr std::array<const char*, 4> kAxisKeys = {"x", "y", "z", "yaw"};
     c.number({"gains", sub, "k_robust"}, g.k_robust, R::Positive);
     c.number({"gains", sub, "boundary"}, g.boundary, R::Positive);
     c.compare(delta_inf_key, g.funnel.delta_inf, R::AtMostOther, "delta0", g.funnel.delta0);
+    const control::ChannelAdaptation& a = cc.adaptation[ch];
+    c.number({"gains", sub, "bias_rate"}, a.bias_rate, R::NonNegative);
+    c.number({"gains", sub, "k_rate"}, a.k_rate, R::NonNegative);
+    c.number({"gains", sub, "k_leak"}, a.k_leak, R::Positive);
   }
 
   const SensorLimits& f = t.sensor_limits;

@@ -87,7 +87,7 @@ class TableReader {
   /// An array of tables ([[key]]); empty when absent.
   std::vector<TableReader> tables(std::string_view key);
   /// An array of strings, each one of @p allowed.
-  std::vector<std::string> choices(std::string_view key, std::initializer_list<std::string_view> allowed);
+  std::vector<std::string> choices(std::string_view key, const std::vector<std::string_view>& allowed);
 
   /// Refuses any key that was never asked for.
   void finish() const;

@@ -39,6 +39,14 @@ struct Dispersion {
   [[nodiscard]] std::vector<std::string> columns() const;  ///< its runs.csv columns
 };
 
+/// A controller of its own name: a kind with settings put into every run's scenario after the draws
+/// (`[variants.<name>]`, docs/campaigns.md), so that variants of one law fly the same draws as the kinds.
+struct Variant {
+  std::string name;
+  std::string kind;                                   ///< one of kControllerKinds
+  std::vector<std::pair<FieldPath, FieldValue>> set;  ///< in the file's order
+};
+
 /// A loaded, checked campaign.
 struct Campaign {
   std::string name;
@@ -47,7 +55,8 @@ struct Campaign {
   toml::table base;                     ///< the base scenario's contents
   std::uint64_t runs = 0;
   std::uint64_t seed = 0;
-  std::vector<std::string> controllers;
+  std::vector<std::string> controllers;  ///< kinds and variant names, in the file's order
+  std::vector<Variant> variants;         ///< the variants the file defines (each flown only if named above)
   double post_fault_window_s = 5.0;
   std::vector<Dispersion> dispersions;
   std::string default_controller =
@@ -83,7 +92,7 @@ struct Draw {
 [[nodiscard]] Draw drawRun(const Campaign& campaign, std::uint64_t run);
 inline constexpr std::uint64_t kFirstDispersionStream = 64;
 
-/// The base scenario with @p draw's values put in and `[controller] kind = @p controller`.
+/// The base scenario with @p draw's values put in and @p controller's kind (and a variant's settings) set.
 [[nodiscard]] toml::table materialize(const Campaign& campaign, const Draw& draw, const std::string& controller);
 
 /// Loads a materialized scenario as if it were the base scenario file (its vehicle path relative to it).

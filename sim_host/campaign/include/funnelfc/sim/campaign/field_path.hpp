@@ -26,8 +26,9 @@ struct FieldPath {
   std::vector<PathStep> steps;
 };
 
-/// A value put into a scenario: a number, an integer, a string, or an array of numbers (rotor efficiencies).
-using FieldValue = std::variant<double, std::int64_t, std::string, std::vector<double>>;
+/// A value put into a scenario: a number, an integer, a string, an array of numbers (rotor efficiencies), or a
+/// flag (a variant's setting).
+using FieldValue = std::variant<double, std::int64_t, std::string, std::vector<double>, bool>;
 
 /// Parses @p text; the reason it is not a path otherwise (nullopt and @p why set).
 [[nodiscard]] std::optional<FieldPath> parseFieldPath(const std::string& text, std::string& why);

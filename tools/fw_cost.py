@@ -62,12 +62,17 @@ PARTS_DOC = {
     "funnel_monitor_pid_cascade": "kind pid_cascade: 6 x ChannelLaw::monitor, the funnels on the cascade's position "
                                   "and attitude errors",
     "mixer_pid_cascade": "kind pid_cascade: Mixer::mix of the cascade's wrench",
+    "chain_ppc_robust": "control::ControlChain::update of the robust variant (control::robustVariant() of the "
+                        "vehicle's controller: integral action, adaptive K, measured heading, yaw given up, limits "
+                        "from the thrust margin), fed the task's inputs; the whole chain only",
 }
-# The chain and its parts of each controller kind other than the vehicle's (ppc_nftsmc: chain and the parts above).
+# The chain and its parts of each controller kind other than the vehicle's (ppc_nftsmc: chain and the parts above),
+# and of the robust variant (its chain only).
 KIND_PARTS = {
     "nftsmc": ("chain_nftsmc", "position_loop_nftsmc", "attitude_reference_nftsmc", "attitude_loop_nftsmc",
                "mixer_nftsmc"),
     "pid_cascade": ("chain_pid_cascade", "cascade_pid_cascade", "funnel_monitor_pid_cascade", "mixer_pid_cascade"),
+    "ppc_robust": ("chain_ppc_robust",),
 }
 # The parts the benchmark must report (the targets are the image's, chain_target and estimator_target, on the
 # vehicle's kind; the other kinds' chains have none).

@@ -10,7 +10,12 @@ first); a move is kept when it is better; after a pass with no kept move the ste
 after the last. Every candidate is one line of OUT/tuning.log (the effort: how many candidates, which won) and the
 best gains are printed as a [pid_cascade] table for board_configs/paper_quad/vehicle.toml.
 
+With --thrust-limits the tuning campaign flies the cascade with the acceleration limits from the thrust margin
+(`[limits] accel_from_thrust = true`, thrust_reserve 0.25: the default campaign's `pid_thrust`), so that the
+cascade the robust variant is judged against is tuned for the limits it flies with.
+
 Usage: /usr/bin/python3 tools/tune_pid.py [--build build/host] [--out runs/pid_tuning] [--runs 60] [--seed 7]
+                                          [--thrust-limits]
 """
 
 import argparse
@@ -102,8 +107,9 @@ def fly(args, gains, name):
     os.makedirs(d, exist_ok=True)
     with open(SCENARIO, encoding="utf-8") as f:
         scenario = re.sub(r'^vehicle = .*$', f'vehicle = "{VEHICLE}"', f.read(), flags=re.M)
+    limits = "[limits]\naccel_from_thrust = true\nthrust_reserve = 0.25\n" if args.thrust_limits else ""
     with open(os.path.join(d, "scenario.toml"), "w", encoding="utf-8") as f:
-        f.write(scenario + "\n" + pid_table(gains))
+        f.write(scenario + "\n" + pid_table(gains) + limits)
     with open(CAMPAIGN, encoding="utf-8") as f:
         campaign = f.read()
     for key, value in (("scenario", '"scenario.toml"'), ("seed", str(args.seed)), ("runs", str(args.runs)),
@@ -146,6 +152,8 @@ def main(argv):
     p.add_argument("--out", default=os.path.join(ROOT, "runs/pid_tuning"))
     p.add_argument("--runs", type=int, default=60)
     p.add_argument("--seed", type=int, default=7)
+    p.add_argument("--thrust-limits", action="store_true",
+                   help="tune with the acceleration limits from the thrust margin (the campaign's pid_thrust)")
     a = p.parse_args(argv)
     if a.seed == 20261218:
         print("tune_pid: --seed: value 20261218 is not allowed (the default campaign's own seed)", file=sys.stderr)
@@ -164,7 +172,8 @@ def main(argv):
     best = start_gains()
     score = fly(a, best, "c0")
     count = 1
-    note(f"tuning campaign: seed {a.seed}, {a.runs} runs; candidate, move, contained, lost, p50 post-fault RMS (m)")
+    note(f"tuning campaign: seed {a.seed}, {a.runs} runs{', limits from the thrust margin' if a.thrust_limits else ''}; "
+         "candidate, move, contained, lost, p50 post-fault RMS (m)")
     note(f"c0 start (hand-tuned) {score[0]} {score[1]} {score[2]:.5g}")
     for step in STEPS:
         improved = True

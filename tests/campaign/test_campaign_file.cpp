@@ -7,6 +7,7 @@
 #include <variant>
 
 #include "campaign_files.hpp"
+#include "funnelfc/control/robust_variant.hpp"
 #include "funnelfc/sim/campaign/campaign.hpp"
 #include "funnelfc/sim/campaign/field_path.hpp"
 #include "funnelfc/sim/config_reader.hpp"
@@ -91,9 +92,46 @@ TEST_F(CampaignFile, LoadsTheDefaultCampaign) {
   const Campaign c = loadCampaign(file);
   EXPECT_EQ(c.name, "paper_faults");
   EXPECT_EQ(c.runs, 1000U);
-  EXPECT_EQ(c.controllers.size(), 3U);
+  EXPECT_EQ(c.controllers.size(), 7U);
+  EXPECT_EQ(c.variants.size(), 4U);
   EXPECT_EQ(c.dispersions.size(), 15U);
   EXPECT_EQ(c.default_controller, "ppc_nftsmc");
+}
+
+TEST_F(CampaignFile, TheDefaultCampaignsRobustVariantIsTheRuleOfTheFirmware) {
+  // The numbers of [variants.ppc_robust] are control::robustVariant() of the vehicle's controller, bit for bit: one
+  // rule, which the M4F benchmark costs and the scenario paper_robust.toml flies.
+  const Campaign c = loadCampaign(kSourceDir / "sim_host/campaigns/paper_faults.toml");
+  const sim::campaign::Draw d = drawRun(c, 0);
+  const control::ControllerConfig flown =
+      sim::campaign::loadMaterialized(c, sim::campaign::materialize(c, d, "ppc_robust")).task.controller;
+  const control::ControllerConfig paper =
+      sim::campaign::loadMaterialized(c, sim::campaign::materialize(c, d, "ppc_nftsmc")).task.controller;
+  const control::ControllerConfig rule = control::robustVariant(paper);
+  for (unsigned ch = 0; ch < control::kChannelCount; ++ch) {
+    EXPECT_EQ(flown.adaptation[ch].bias_rate, rule.adaptation[ch].bias_rate) << "channel " << ch;
+    EXPECT_EQ(flown.adaptation[ch].k_rate, rule.adaptation[ch].k_rate) << "channel " << ch;
+    EXPECT_EQ(flown.adaptation[ch].k_leak, rule.adaptation[ch].k_leak) << "channel " << ch;
+    EXPECT_GT(flown.adaptation[ch].bias_rate, 0.0F);
+  }
+  EXPECT_EQ(flown.measured_heading, rule.measured_heading);
+  EXPECT_EQ(flown.yaw_rebase_rad, rule.yaw_rebase_rad);
+  EXPECT_EQ(flown.yaw_return_rad_s, rule.yaw_return_rad_s);
+  EXPECT_EQ(flown.limits.accel_from_thrust, rule.limits.accel_from_thrust);
+  EXPECT_EQ(flown.limits.thrust_reserve, rule.limits.thrust_reserve);
+  // (a) and (b) alone are its parts.
+  const control::ControllerConfig integral =
+      sim::campaign::loadMaterialized(c, sim::campaign::materialize(c, d, "ppc_integral")).task.controller;
+  const control::ControllerConfig adaptive =
+      sim::campaign::loadMaterialized(c, sim::campaign::materialize(c, d, "ppc_adaptive")).task.controller;
+  for (unsigned ch = 0; ch < control::kChannelCount; ++ch) {
+    EXPECT_EQ(integral.adaptation[ch].bias_rate, rule.adaptation[ch].bias_rate);
+    EXPECT_EQ(integral.adaptation[ch].k_rate, 0.0F);
+    EXPECT_EQ(adaptive.adaptation[ch].k_rate, rule.adaptation[ch].k_rate);
+    EXPECT_EQ(adaptive.adaptation[ch].bias_rate, 0.0F);
+  }
+  EXPECT_FALSE(integral.measured_heading);
+  EXPECT_FALSE(integral.limits.accel_from_thrust);
 }
 
 TEST_F(CampaignFile, RunsOverrideTheFile) { EXPECT_EQ(load(campaignText(""), 17).runs, 17U); }

@@ -2,7 +2,8 @@
 """fw_cost.json of the benchmark image (written by the firmware.cost test, tools/fw_cost.py): it reports the
 estimator beside the chain, as min, mean, max and samples per part; predict runs every step, fuse on the steps
 with a new fix (100 Hz), and the estimator part is their sum; every controller kind is costed (the chain and its
-parts of nftsmc and pid_cascade beside the vehicle's ppc_nftsmc, on as many steps, fed the same inputs), and the
+parts of nftsmc and pid_cascade beside the vehicle's ppc_nftsmc, and the robust variant's chain, on as many steps,
+fed the same inputs), and the
 other kinds' chains count differently from the default one; every bit-for-bit check held and both targets are
 stated with their verdicts.
 
@@ -20,6 +21,7 @@ KIND_PARTS = {
     "nftsmc": ("chain_nftsmc", "position_loop_nftsmc", "attitude_reference_nftsmc", "attitude_loop_nftsmc",
                "mixer_nftsmc"),
     "pid_cascade": ("chain_pid_cascade", "cascade_pid_cascade", "funnel_monitor_pid_cascade", "mixer_pid_cascade"),
+    "ppc_robust": ("chain_ppc_robust",),  # the robust variant: its whole chain only
 }
 KINDS_PARTS = tuple(name for names in KIND_PARTS.values() for name in names)
 FIX_EVERY_STEPS = 10  # the on-board model's fix: 100 Hz at the 1 kHz control rate
@@ -84,10 +86,16 @@ class FwCostJson(unittest.TestCase):
         pid = tuple(self.parts["chain_pid_cascade"][key] for key in ("min", "mean", "max"))
         self.assertNotEqual(nftsmc, pid)
 
+    def test_the_robust_variant_pays_for_what_it_learns(self):
+        # The same chain with integral action, adaptive K, the heading rebase and the derived limits: more work
+        # per step than the paper's law as written, on the same inputs.
+        self.assertEqual(self.report["kinds"]["ppc_robust"], ["chain_ppc_robust"])
+        self.assertGreater(self.parts["chain_ppc_robust"]["mean"], self.parts["chain"]["mean"])
+
     def test_each_kind_s_parts_add_up_to_its_chain(self):
         # The parts are the chain's work split into sections (their outputs equal the chain's every step): their
         # means add up to the chain's within 20 %.
-        chains = {"chain": CHAIN_PARTS[2:], **{names[0]: names[1:] for names in KIND_PARTS.values()}}
+        chains = {"chain": CHAIN_PARTS[2:], **{names[0]: names[1:] for names in KIND_PARTS.values() if names[1:]}}
         for chain, names in chains.items():
             with self.subTest(chain=chain):
                 parts_mean = sum(self.parts[name]["mean"] for name in names)

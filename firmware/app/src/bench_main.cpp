@@ -37,6 +37,7 @@
 ///   FUNNELFC RESULT PASS ... (tools/fw_cost.py turns these into fw_cost.json)
 
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -47,6 +48,7 @@
 #include "funnelfc/control/command_filter.hpp"
 #include "funnelfc/control/control_chain.hpp"
 #include "funnelfc/control/mixer.hpp"
+#include "funnelfc/control/robust_variant.hpp"
 #include "funnelfc/estimation/eskf.hpp"
 #include "funnelfc/hal/stm32/cortex_m.hpp"
 #include "funnelfc/hal/stm32/startup.hpp"
@@ -55,7 +57,7 @@
 namespace funnelfc::app {
 namespace {
 
-constexpr std::uint32_t kSteps = 2000;
+constexpr std::uint32_t kSteps = 1200;
 constexpr std::uint32_t kFaultStep = kSteps / 2;
 constexpr float kPeriodS = 1.0F / static_cast<float>(bsp::kControlRateHz);
 constexpr std::uint32_t kNopBlock = 1000;
@@ -288,6 +290,7 @@ enum Part : std::uint8_t {
   kCascadePidCascade,
   kFunnelMonitorPidCascade,
   kMixerPidCascade,
+  kChainPpcRobust,
   kPartCount
 };
 constexpr std::array<const char*, kPartCount> kPartNames = {"task_step",
@@ -307,7 +310,8 @@ constexpr std::array<const char*, kPartCount> kPartNames = {"task_step",
                                                             "chain_pid_cascade",
                                                             "cascade_pid_cascade",
                                                             "funnel_monitor_pid_cascade",
-                                                            "mixer_pid_cascade"};
+                                                            "mixer_pid_cascade",
+                                                            "chain_ppc_robust"};
 
 /// The vehicle's controller (the image's, generated from its file) with only its kind changed.
 consteval control::ControllerConfig controllerOfKind(control::ControllerKind kind) {
@@ -325,13 +329,14 @@ consteval bool acceptedWithKind(control::ControllerKind kind) {
 
 /// One pass of the closed loop: the kind the second chain and the parts run, and where their counts go (the
 /// sliding-mode kinds: chain, position loop, attitude reference, attitude loop, mixer; pid_cascade: chain,
-/// cascade, funnel monitor, mixer, and kPartCount for the part it does not have).
+/// cascade, funnel monitor, mixer, and kPartCount for the part it does not have). The robust variant's pass costs
+/// the whole chain only (all parts kPartCount): its parts are the paper's with the learning inside ChannelLaw.
 struct Pass {
   control::ControllerConfig controller;
   Part chain;
   std::array<Part, 4> parts;
 };
-constexpr std::array<Pass, 3> kPasses = {{
+constexpr std::array<Pass, 4> kPasses = {{
     {controllerOfKind(control::ControllerKind::PpcNftsmc),
      kChain,
      {kPositionLoop, kAttitudeReference, kAttitudeLoop, kMixer}},
@@ -341,8 +346,17 @@ constexpr std::array<Pass, 3> kPasses = {{
     {controllerOfKind(control::ControllerKind::PidCascade),
      kChainPidCascade,
      {kCascadePidCascade, kFunnelMonitorPidCascade, kMixerPidCascade, kPartCount}},
+    {control::robustVariant(kFlightConfig.controller),
+     kChainPpcRobust,
+     {kPartCount, kPartCount, kPartCount, kPartCount}},
 }};
 constexpr std::uint32_t kPassCount = kPasses.size();
+// QEMU's STM32 timer model keeps its count's origin in 32 bits of ticks of its 1 GHz clock: a control timer
+// (re)started after 2^32 ns (4.29 s) of virtual time fires at the wrong times (the pass then fails safe on a lost
+// fix). Every pass restarts the timer, so every pass must start before then: with 4 passes, 1,200 steps each.
+static_assert(static_cast<std::uint64_t>(kPassCount - 1U) * kSteps * 1'000'000'000ULL / bsp::kControlRateHz <=
+                  4'000'000'000ULL,
+              "the last pass would start after 4 s of virtual time (QEMU's timer origin; see above)");
 
 static_assert(
     kFlightConfig.controller.kind == control::ControllerKind::PpcNftsmc,
@@ -360,6 +374,29 @@ constexpr bool pidGainsSet(const control::PidCascadeGains& g) {
   return set;
 }
 static_assert(pidGainsSet(kPasses[2].controller.pid), "the pid_cascade pass has a zero gain");
+consteval bool robustAccepted() {
+  task::TaskConfig c = kFlightConfig;
+  c.controller = control::robustVariant(kFlightConfig.controller);
+  return task::validateConfig(c).ok();
+}
+static_assert(robustAccepted(),
+              "the vehicle's configuration as the robust variant breaks a rule of task::validateConfig");
+/// The robust pass was built as the rule says, and left the paper's gains alone (GCC 12 constant evaluation).
+consteval bool robustPassBuilt() {
+  const control::ControllerConfig& c = kPasses[3].controller;
+  bool built = true;
+  for (unsigned ch = 0; ch < control::kChannelCount; ++ch) {
+    const control::ChannelAdaptation want = control::robustAdaptation(kFlightConfig.controller.gains[ch]);
+    built = built &&
+            std::bit_cast<std::uint32_t>(c.adaptation[ch].bias_rate) == std::bit_cast<std::uint32_t>(want.bias_rate) &&
+            std::bit_cast<std::uint32_t>(c.adaptation[ch].k_rate) == std::bit_cast<std::uint32_t>(want.k_rate) &&
+            std::bit_cast<std::uint32_t>(c.gains[ch].k_robust) ==
+                std::bit_cast<std::uint32_t>(kFlightConfig.controller.gains[ch].k_robust) &&
+            c.adaptation[ch].bias_rate > 0.0F;
+  }
+  return built && c.measured_heading && c.limits.accel_from_thrust;
+}
+static_assert(robustPassBuilt(), "the robust pass's settings differ from control::robustVariant()'s rule");
 
 /// The model's rotor efficiencies before the fault (OnboardModel's own at start).
 constexpr std::array<float, 4> kHealthyEfficiency = {1.0F, 1.0F, 1.0F, 1.0F};
@@ -458,6 +495,9 @@ void measureEstimator(const hal::ImuSample& imu, bool have_fix, const hal::PoseF
 void measureParts(const Pass& pass, float t, float dt, const control::VehicleState& state,
                   const control::Trajectory& traj, const control::ChainOutput& out,
                   const control::ChainStatus& status) {
+  if (pass.parts[0] == kPartCount) {
+    return;  // a pass that costs the whole chain only
+  }
   if (pass.controller.kind == control::ControllerKind::PidCascade) {
     g_cost[pass.parts[0]].add(measure([&] { g_parts.cascade(t, dt, state, traj); }));
     g_cost[pass.parts[1]].add(measure([&] { g_parts.monitor(t, state, traj); }));
@@ -561,8 +601,9 @@ void startBench(std::uint32_t p) {
       task::toVehicleState(task::sampleOf(g_task.estimator().output(), imu.timestamp_us));
   g_chain.configure(pass.controller);
   g_parts.configure(pass.controller);
+  const bool split = pass.parts[0] != kPartCount;
   if (g_chain.start(0.0F, state, g_config.trajectory).result != control::StartResult::Ok ||
-      !g_parts.start(0.0F, state, g_config.trajectory)) {
+      (split && !g_parts.start(0.0F, state, g_config.trajectory))) {
     failEarly("bench", "start", p);
   }
 }

@@ -11,6 +11,7 @@ void ChannelLaw::configure(const ChannelGains& gains, const ChannelSettings& set
   input_ = input;
   adaptation_ = adaptation;
   authority_ = authority;
+  learning_ = adaptation.bias_rate > 0.0F || adaptation.k_rate > 0.0F;
   load_ = 0.0F;
   k_extra_ = 0.0F;
   last_update_s_ = 0.0F;
@@ -81,7 +82,9 @@ float ChannelLaw::update(float t_s, float e, float e_dot, float ref_accel, const
   status.robust_gain = gains_.k_robust + k_extra_;
   if (input_ == LawInput::Raw) {
     const float u = untransformed(e, e_dot, ref_accel, plant, status);
-    learn(t_s, status.surface, hold || tr.at_guard);
+    if (learning_) {
+      learn(t_s, status.surface, hold || tr.at_guard);
+    }
     return u;
   }
 
@@ -108,7 +111,9 @@ float ChannelLaw::update(float t_s, float e, float e_dot, float ref_accel, const
   status.surface = surface;
   status.surface_phys = surface_phys;
   status.command = u;
-  learn(t_s, funnel.delta * surface, hold || tr.at_guard);
+  if (learning_) {
+    learn(t_s, funnel.delta * surface, hold || tr.at_guard);
+  }
   return u;
 }
 

@@ -121,6 +121,7 @@ class ChannelLaw {
   Funnel funnel_{};
   std::uint32_t events_ = 0;
   ChannelAdaptation adaptation_{};
+  bool learning_ = false;  // a rate of adaptation_ is on: learn() runs (the paper's law pays nothing for it)
   float authority_ = 0.0F;
   float load_ = 0.0F;           // d̂
   float k_extra_ = 0.0F;        // k̂

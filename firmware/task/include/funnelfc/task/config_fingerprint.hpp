@@ -11,6 +11,7 @@
 
 #include <array>
 #include <bit>
+#include <cstddef>
 #include <cstdint>
 
 #include "funnelfc/task/task_config.hpp"
@@ -36,22 +37,24 @@ struct ConfigFingerprint {
 
 // fingerprintOf() and sim::configFingerprint() hash every field, one by one. When a configuration struct gains a
 // field its size changes and these fail: add the field to both, then update the size here (the one list).
-#define FUNNELFC_FINGERPRINT_SIZE(type, bytes) \
-  static_assert(sizeof(type) == (bytes), "update fingerprintOf() and sim::configFingerprint() for the added field")
-FUNNELFC_FINGERPRINT_SIZE(control::FunnelParams, 12);
-FUNNELFC_FINGERPRINT_SIZE(control::ChannelGains, 36);
-FUNNELFC_FINGERPRINT_SIZE(control::ChannelAdaptation, 12);
-FUNNELFC_FINGERPRINT_SIZE(control::ChannelSettings, 20);
-FUNNELFC_FINGERPRINT_SIZE(control::VehicleModel, 44);
-FUNNELFC_FINGERPRINT_SIZE(control::MixerConfig, 36);
-FUNNELFC_FINGERPRINT_SIZE(control::ControlLimits, 40);
-FUNNELFC_FINGERPRINT_SIZE(control::ControllerConfig, 616);
-FUNNELFC_FINGERPRINT_SIZE(control::AxisTrajectory, 20);
-FUNNELFC_FINGERPRINT_SIZE(control::Trajectory, 80);
-FUNNELFC_FINGERPRINT_SIZE(SensorLimits, 36);
-FUNNELFC_FINGERPRINT_SIZE(estimation::EstimatorConfig, 64);
-FUNNELFC_FINGERPRINT_SIZE(TaskConfig, 808);
-#undef FUNNELFC_FINGERPRINT_SIZE
+template <class T, std::size_t Bytes>
+struct FingerprintedSize {
+  static_assert(sizeof(T) == Bytes, "update fingerprintOf() and sim::configFingerprint() for the added field");
+  static constexpr bool ok = true;
+};
+static_assert(FingerprintedSize<control::FunnelParams, 12>::ok);
+static_assert(FingerprintedSize<control::ChannelGains, 36>::ok);
+static_assert(FingerprintedSize<control::ChannelAdaptation, 12>::ok);
+static_assert(FingerprintedSize<control::ChannelSettings, 20>::ok);
+static_assert(FingerprintedSize<control::VehicleModel, 44>::ok);
+static_assert(FingerprintedSize<control::MixerConfig, 36>::ok);
+static_assert(FingerprintedSize<control::ControlLimits, 40>::ok);
+static_assert(FingerprintedSize<control::ControllerConfig, 616>::ok);
+static_assert(FingerprintedSize<control::AxisTrajectory, 20>::ok);
+static_assert(FingerprintedSize<control::Trajectory, 80>::ok);
+static_assert(FingerprintedSize<SensorLimits, 36>::ok);
+static_assert(FingerprintedSize<estimation::EstimatorConfig, 64>::ok);
+static_assert(FingerprintedSize<TaskConfig, 808>::ok);
 
 namespace detail {
 

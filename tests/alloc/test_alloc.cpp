@@ -21,6 +21,7 @@
 
 #include "counting_allocator.hpp"
 #include "funnelfc/control/control_chain.hpp"
+#include "funnelfc/control/robust_variant.hpp"
 #include "funnelfc/hal/concepts.hpp"
 #include "funnelfc/hal/host/lockstep_board.hpp"
 #include "funnelfc/hal/host/spsc_queue.hpp"
@@ -630,8 +631,13 @@ std::array<control::VehicleState, 12> hostileStates(const control::VehicleState&
   return states;
 }
 
-/// Every controller kind the vehicle file can pick runs the same hostile script.
-class ControlChainAllocation : public ::testing::TestWithParam<control::ControllerKind> {};
+/// Every controller kind the vehicle file can pick, and the robust variant, runs the same hostile script.
+struct Flown {
+  const char* name;
+  control::ControllerKind kind;
+  bool robust;  // control::robustVariant() of the paper's controller
+};
+class ControlChainAllocation : public ::testing::TestWithParam<Flown> {};
 
 TEST_P(ControlChainAllocation, ControlChainNeverAllocatesOnHostileStates) {
   // GIVEN the paper chain flying the kind under test, configured (initialisation), and the states it will be fed
@@ -640,7 +646,10 @@ TEST_P(ControlChainAllocation, ControlChainNeverAllocatesOnHostileStates) {
   constexpr std::uint32_t kCleanSteps = 40;   // of each block: zero error before the hostile state
   constexpr std::uint32_t kChainSteps = 200'000;
   task::TaskConfig config = paperConfig();
-  config.controller.kind = GetParam();
+  config.controller.kind = GetParam().kind;
+  if (GetParam().robust) {
+    config.controller = control::robustVariant(config.controller);
+  }
   control::ControlChain chain;
   chain.configure(config.controller);
   const control::VehicleState on_reference{
@@ -693,11 +702,11 @@ TEST_P(ControlChainAllocation, ControlChainNeverAllocatesOnHostileStates) {
 }
 
 INSTANTIATE_TEST_SUITE_P(EveryKind, ControlChainAllocation,
-                         ::testing::Values(control::ControllerKind::PpcNftsmc, control::ControllerKind::Nftsmc,
-                                           control::ControllerKind::PidCascade),
-                         [](const ::testing::TestParamInfo<control::ControllerKind>& kind) {
-                           return std::string(control::controllerKindName(kind.param));
-                         });
+                         ::testing::Values(Flown{"ppc_nftsmc", control::ControllerKind::PpcNftsmc, false},
+                                           Flown{"nftsmc", control::ControllerKind::Nftsmc, false},
+                                           Flown{"pid_cascade", control::ControllerKind::PidCascade, false},
+                                           Flown{"ppc_robust", control::ControllerKind::PpcNftsmc, true}),
+                         [](const ::testing::TestParamInfo<Flown>& flown) { return std::string(flown.param.name); });
 
 // ---- the telemetry hand-off through the SPSC queue ----
 

@@ -1,6 +1,7 @@
 // The whole chain: position loop → thrust/attitude reference → command filter → attitude loop → mixer,
 // and the yaw-error wrap.
 #include "funnelfc/control/control_chain.hpp"
+#include "funnelfc/control/robust_variant.hpp"
 
 #include <gtest/gtest.h>
 
@@ -188,6 +189,40 @@ TEST(ControlChain, OneNaNStateDoesNotLockTheOutputForTheFollowingPeriods) {
   // THEN the commands are valid again: the command filters held their last good state
   EXPECT_FALSE(out.mixer.invalid_input);
   EXPECT_TRUE(out.wrench.allFinite());
+  expectRotorsFiniteAndInRange(out.mixer, chain.config().mixer);
+}
+
+TEST(ControlChain, TheRobustVariantLearnsNothingFromANonFiniteStateAndFliesOnAfterIt) {
+  const Trajectory trajectory = hoverTrajectory();
+  ControlChain chain;
+  chain.configure(robustVariant(specConfig()));
+  VehicleState state = onHover();
+  state.position.z() -= 0.002F;  // a small error, inside every boundary layer: the loads learn
+  ASSERT_EQ(chain.start(0.0F, state, trajectory).result, StartResult::Ok);
+  ChainOutput out{};
+  ChainStatus status{};
+  int k = 0;
+  for (; k < 50; ++k) {
+    chain.update(static_cast<float>(k) * kDt, kDt, state, trajectory, out, status);
+  }
+  const float learned = status.channels[kZ].load;
+  ASSERT_NE(learned, 0.0F);
+  for (const float bad : {kNaN, std::numeric_limits<float>::infinity()}) {
+    VehicleState hostile = state;
+    hostile.position.z() = bad;
+    hostile.attitude_rate.x() = bad;
+    chain.update(static_cast<float>(k++) * kDt, kDt, hostile, trajectory, out, status);
+    EXPECT_TRUE(out.mixer.invalid_input || out.mixer.saturated);
+  }
+  chain.update(static_cast<float>(k++) * kDt, kDt, state, trajectory, out, status);
+  chain.update(static_cast<float>(k++) * kDt, kDt, state, trajectory, out, status);
+  EXPECT_FALSE(out.mixer.invalid_input);
+  EXPECT_TRUE(out.wrench.allFinite());
+  for (const ChannelStatus& c : status.channels) {
+    EXPECT_TRUE(std::isfinite(c.load));
+    EXPECT_TRUE(std::isfinite(c.robust_gain));
+  }
+  EXPECT_NEAR(status.channels[kZ].load, learned, 0.1F * std::fabs(learned) + 1e-4F);
   expectRotorsFiniteAndInRange(out.mixer, chain.config().mixer);
 }
 

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 
+#include "funnelfc/control/robust_variant.hpp"
 #include "funnelfc/sim/replay.hpp"
 #include "funnelfc/sim/runner.hpp"
 #include "replay_helpers.hpp"
@@ -105,6 +106,19 @@ TEST_F(Replay, EveryControllerKindReplaysExactlyAndIsToldApartByTheHeader) {
     EXPECT_TRUE(sim::headerMismatch(log.header, scenario.name, config).has_value())
         << control::controllerKindName(kind);
   }
+}
+
+TEST_F(Replay, TheRobustVariantReplaysExactlyWithWhatItLearnedAndIsToldApartFromThePaperLaw) {
+  // The learned loads and gains are state of the law: a replay that did not rebuild them bit for bit would differ.
+  task::TaskConfig robust = config;
+  robust.controller = control::robustVariant(config.controller);
+  const sim::FlightLog log = record(robust, {}, 500);
+  ASSERT_EQ(log.records.size(), 500U);
+  EXPECT_NE(sim::hashRecords(log.records), sim::hashRecords(record(config, {}, 500).records));
+  const sim::ReplayResult r = sim::replayFlightLog(robust, log);
+  EXPECT_EQ(r.steps, 500U);
+  EXPECT_EQ(r.mismatches, 0U) << (r.first ? r.first->field : std::string());
+  EXPECT_TRUE(sim::headerMismatch(log.header, scenario.name, config).has_value());
 }
 
 TEST_F(Replay, TwoRecordingsOfTheSameRunHaveTheSameHash) {

@@ -92,8 +92,8 @@ TEST_F(CampaignFile, LoadsTheDefaultCampaign) {
   const Campaign c = loadCampaign(file);
   EXPECT_EQ(c.name, "paper_faults");
   EXPECT_EQ(c.runs, 1000U);
-  EXPECT_EQ(c.controllers.size(), 7U);
-  EXPECT_EQ(c.variants.size(), 4U);
+  EXPECT_EQ(c.controllers.size(), 8U);
+  EXPECT_EQ(c.variants.size(), 5U);
   EXPECT_EQ(c.dispersions.size(), 15U);
   EXPECT_EQ(c.default_controller, "ppc_nftsmc");
 }
@@ -318,8 +318,10 @@ TEST_F(CampaignFile, RefusesBadVariantsNamingTheField) {
               HasSubstr("is not a field path"));
   EXPECT_THAT(refusal(flying("[variants.v]\nkind = \"nftsmc\"\n[variants.v.set]\n\"controller.kind\" = \"nftsmc\"\n")),
               HasSubstr("its own key, kind"));
-  EXPECT_THAT(refusal(flying("[variants.v]\nkind = \"nftsmc\"\n[variants.v.set]\n\"gains.x.k_rate\" = [1, 2]\n")),
+  EXPECT_THAT(refusal(flying("[variants.v]\nkind = \"nftsmc\"\n[variants.v.set]\n\"gains.x.k_rate\" = [1, \"a\"]\n")),
               HasSubstr("wrong type"));
+  EXPECT_THAT(refusal(flying("[variants.v]\nkind = \"nftsmc\"\n[variants.v.set]\n\"gains.x.k_rate\" = [1, 2]\n")),
+              HasSubstr("gains.x.k_rate"));  // an array where the loader wants a number
   // A setting the loader refuses is refused at load, naming the variant and the field.
   const std::string refused =
       refusal(flying("[variants.v]\nkind = \"nftsmc\"\n[variants.v.set]\n\"gains.x.bias_rate\" = -1\n"));

@@ -306,8 +306,20 @@ std::vector<Variant> readVariants(const toml::table& root, TableReader& top) {
       if (const auto* b = value.as_boolean()) {
         fv = FieldValue(b->get());
       }
+      if (const auto* numbers_node = value.as_array(); numbers_node != nullptr && !numbers_node->empty()) {
+        std::vector<double> numbers;
+        for (const toml::node& item : *numbers_node) {
+          if (const std::optional<double> x = item.value<double>(); x && !item.is_boolean()) {
+            numbers.push_back(*x);
+          }
+        }
+        if (numbers.size() == numbers_node->size()) {
+          fv = FieldValue(std::move(numbers));
+        }
+      }
       if (!fv) {
-        set->fail(field.str(), "has the wrong type (expected a number, an integer, a string or true/false)");
+        set->fail(field.str(),
+                  "has the wrong type (expected a number, an integer, a string, true/false or an array of numbers)");
       }
       v.set.emplace_back(std::move(*path), std::move(*fv));
     }

@@ -60,7 +60,7 @@ TEST_F(CampaignFlights, LocalAndParallelEnginesGiveByteIdenticalRunsAndSummary) 
   // One thread or two: the same rows (runScenario is safe on several threads and the rows do not depend on them).
   ASSERT_EQ(fly(kSmallCampaign, dir / "one", {"--jobs", "1"}).status, 0);
   EXPECT_EQ(readText(dir / "one" / "runs.csv"), runs);
-  // The summary holds the keys.
+  // The summary holds the documented keys (docs/campaigns.md).
   const nlohmann::json s = nlohmann::json::parse(readText(dir / "local" / "summary.json"));
   for (const char* key : {"rate", "lower95", "upper95"}) {
     EXPECT_TRUE(s["controllers"]["ppc_nftsmc"]["containment"].contains(key)) << key;

@@ -1,5 +1,5 @@
 // The paper run on real sensors (sim_host/scenarios/paper_realistic.toml): the on-board estimator on a simulated
-// ICM-42688-P and a motion-capture fix, a rigid-body plant with motor lag and 5 % mismatch. Issue bar: no funnel
+// ICM-42688-P and a motion-capture fix, a rigid-body plant with motor lag and 5 % mismatch. The bar: no funnel
 // event, max |e/δ| < 0.9 on all six channels (true errors), no failsafe, position RMS ≤ 5 mm over [10, 40) s and
 // ≤ 30 mm over [45, 80) s, estimated attitude error RMS ≤ 0.5°.
 

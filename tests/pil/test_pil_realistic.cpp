@@ -2,7 +2,7 @@
 // a motion-capture fix, rigid body, 20 ms motor lag, 5 % mismatch) flown by its firmware image under QEMU
 // (funnel-sim --pil, RAW_SENSOR frames): the estimator runs on the MCU. CI flies its first 12 s, the initial
 // transient from 1 m off the reference and two seconds of the nominal window; the whole 80 s run is documented in
-// docs/testing.md ("Realistic scenario in PIL"). The bar is the where it applies to what was flown: no
+// docs/testing.md ("Realistic scenario in PIL"). The bar is the SITL one where it applies to what was flown: no
 // funnel event, max |e/δ| < 0.9 on every channel, no failsafe, position RMS ≤ 5 mm over [10, 12) s, estimated
 // attitude error RMS ≤ 0.5°; and the run is SITL's to within what the image's float library explains.
 

@@ -374,7 +374,7 @@ nlohmann::json summarize(const Campaign& campaign, const std::vector<Row>& rows,
         failing.push_back(std::move(f));
       }
     }
-    nlohmann::json c = block(all);  // the all-runs figures at the keys the issue names
+    nlohmann::json c = block(all);  // the all-runs figures at the documented keys (docs/campaigns.md)
     c["all"] = block(all);
     c["feasible"] = block(feasible);
     c["failing_runs"] = std::move(failing);

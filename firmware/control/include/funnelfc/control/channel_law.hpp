@@ -22,7 +22,7 @@ struct ChannelGains {
   float boundary = 0.05F;  ///< φ > 0, boundary layer of Sat/Tanh on S_phys [channel unit/s]
 };
 
-/// Beyond the paper (issue 15, docs/design.md "Robust variants"): what one channel learns in flight. Both rates
+/// Beyond the paper (docs/design.md, "Robust variants"): what one channel learns in flight. Both rates
 /// zero (the default) is the paper's law as written. The learning signal is δ·S, the surface in channel units
 /// without the funnel's (1 − z²) weight, so that it does not fade at the funnel edge where S_phys does.
 struct ChannelAdaptation {

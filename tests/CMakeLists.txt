@@ -93,7 +93,8 @@ set_tests_properties(tools.plot_run PROPERTIES LABELS "tools;slow")
 # The campaign report (tools/campaign_report.py) on a synthetic campaign folder, and its refusals.
 add_test(NAME tools.campaign_report COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_campaign_report.py)
 set_tests_properties(tools.campaign_report PROPERTIES LABELS "tools;slow" TIMEOUT 600)
-# The cascade's gain search (tools/tune_pid.py): its refusals, its start and its order of candidates (no flight).
+# The cascade's gain search (tools/tune_pid.py): its refusals, its start, its order of candidates and the tuning
+# campaign it writes (no flight: a stand-in for funnel-campaign).
 add_test(NAME tools.tune_pid COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_tune_pid.py)
 set_tests_properties(tools.tune_pid PROPERTIES LABELS "tools")
 # The realism ladder (tools/realism_ladder.sh, ladder_table.py) flown with the built funnel-sim, and

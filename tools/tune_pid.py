@@ -114,7 +114,8 @@ def fly(args, gains, name):
         campaign = f.read()
     for key, value in (("scenario", '"scenario.toml"'), ("seed", str(args.seed)), ("runs", str(args.runs)),
                        ("controllers", '["pid_cascade"]'), ("name", f'"pid_tuning_{name}"')):
-        campaign = re.sub(rf"^{key} = .*$", f"{key} = {value}", campaign, count=1, flags=re.M)
+        # A value to the end of its line, or an array over as many lines as it takes (controllers).
+        campaign = re.sub(rf"^{key} = (\[[^\]]*\]|.*$)", f"{key} = {value}", campaign, count=1, flags=re.M)
     with open(os.path.join(d, "campaign.toml"), "w", encoding="utf-8") as f:
         f.write(campaign)
     result = os.path.join(d, "result")

@@ -1,12 +1,14 @@
 #!/usr/bin/env python3
 """tools/tune_pid.py: the campaign's own seed and a missing build are refused with one line and exit 2 (nothing
 flown); the search starts from the hand-tuned set over PX4's defaults; the order of candidates (contained, then
-lost, then a p50 lower by 1 % at least); a move sets both gains of a pair and leaves the start untouched."""
+lost, then a p50 lower by 1 % at least); a move sets both gains of a pair and leaves the start untouched; a
+candidate's tuning scenario carries the limits from the thrust margin with --thrust-limits only."""
 
 import os
 import subprocess
 import sys
 import tempfile
+import tomllib
 import unittest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -61,6 +63,35 @@ class TunePid(unittest.TestCase):
         self.assertEqual(m["rate_p"], [0.5, 0.5, 0.4])
         self.assertEqual(g["rate_p"], [0.15, 0.15, 0.4])
         self.assertIn("rate_p = [0.5, 0.5, 0.4]\n", tune_pid.pid_table(m))
+
+    def test_ThrustLimitsGoIntoTheTuningScenarioOnlyWhenAsked(self):
+        # A stand-in for funnel-campaign: one contained row, so that fly() can read what it needs.
+        with tempfile.TemporaryDirectory() as tmp:
+            tool_dir = os.path.join(tmp, "build", "sim_host")
+            os.makedirs(tool_dir)
+            tool = os.path.join(tool_dir, "funnel-campaign")
+            with open(tool, "w", encoding="utf-8") as f:
+                f.write("#!/bin/sh\nout=$4\nmkdir -p \"$out\"\n"
+                        "echo '{\"controllers\": {\"pid_cascade\": {\"containment\": {\"contained\": 1}, "
+                        "\"post_fault_rms_m\": {\"p50\": 0.002}}}}' > \"$out/summary.json\"\n"
+                        "printf 'run,post_fault_rms_m\\n0,0.002\\n' > \"$out/runs.csv\"\n")
+            os.chmod(tool, 0o755)
+            for thrust, name in ((False, "plain"), (True, "thrust")):
+                args = tune_pid.argparse.Namespace(build=os.path.join(tmp, "build"), out=os.path.join(tmp, "out"),
+                                                   runs=3, seed=7, thrust_limits=thrust)
+                score = tune_pid.fly(args, tune_pid.start_gains(), name)
+                self.assertEqual(score, (1, 0, 0.002))
+                with open(os.path.join(tmp, "out", name, "scenario.toml"), encoding="utf-8") as f:
+                    scenario = f.read()
+                self.assertIn("[pid_cascade]", scenario)
+                self.assertEqual("accel_from_thrust = true" in scenario, thrust, name)
+                with open(os.path.join(tmp, "out", name, "campaign.toml"), encoding="utf-8") as f:
+                    campaign = f.read()
+                parsed = tomllib.loads(campaign)["campaign"]  # the default campaign's list spans two lines
+                self.assertEqual(parsed["seed"], 7)
+                self.assertEqual(parsed["runs"], 3)
+                self.assertEqual(parsed["controllers"], ["pid_cascade"])
+                self.assertEqual(parsed["scenario"], "scenario.toml")
 
 
 if __name__ == "__main__":

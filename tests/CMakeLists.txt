@@ -97,6 +97,10 @@ set_tests_properties(tools.campaign_report PROPERTIES LABELS "tools;slow" TIMEOU
 # campaign it writes (no flight: a stand-in for funnel-campaign).
 add_test(NAME tools.tune_pid COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_tune_pid.py)
 set_tests_properties(tools.tune_pid PROPERTIES LABELS "tools")
+# The robust variant's search (tools/tune_robust.py): its refusals, its start, its tables, and the gate of the paper
+# runs against a stand-in funnel-sim.
+add_test(NAME tools.tune_robust COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_tune_robust.py)
+set_tests_properties(tools.tune_robust PROPERTIES LABELS "tools")
 # The realism ladder (tools/realism_ladder.sh, ladder_table.py) flown with the built funnel-sim, and
 # tools/plot_estimation.py on the realistic run; about 20 s.
 add_test(NAME tools.realism_ladder

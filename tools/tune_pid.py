@@ -1,14 +1,12 @@
 #!/usr/bin/env python3
 """Tunes the PID cascade baseline of the paper vehicle by coordinate search on a tuning campaign.
 
-Honest by construction: every candidate flies the same tuning campaign, the default campaign's dispersions with a
-seed of its own (--seed, default 7; never the default campaign's 20261218) and --runs runs (default 60). A
-candidate is better when it contains more runs (no funnel event on x, y, z, yaw, no failsafe), ties broken by fewer
-lost runs (post-fault RMS above 0.5 m), then by a p50 post-fault RMS lower by 1 % at least. The search starts
-from the hand-tuned set (HAND_TUNED below) and, gain by gain, tries the gain times and divided by the step (1.5
-first); a move is kept when it is better; after a pass with no kept move the step shrinks (1.5, 1.25, 1.1) and the search ends
-after the last. Every candidate is one line of OUT/tuning.log (the effort: how many candidates, which won) and the
-best gains are printed as a [pid_cascade] table for board_configs/paper_quad/vehicle.toml.
+Honest by construction: every candidate flies the tuning campaign of tools/tuning.py, the default campaign's
+dispersions with a seed of its own (--seed, default 7; never the default campaign's 20261218) and --runs runs
+(default 60), and candidates are ordered and moved as tools/tuning.py says (contained, then lost, then a p50 lower by
+1 %; factors 1.5, 1.25, 1.1). The search starts from the hand-tuned set (HAND_TUNED below), gain by gain. Every
+candidate is one line of OUT/tuning.log (the effort: how many candidates, which won) and the best gains are printed
+as a [pid_cascade] table for board_configs/paper_quad/vehicle.toml.
 
 With --thrust-limits the tuning campaign flies the cascade with the acceleration limits from the thrust margin
 (`[limits] accel_from_thrust = true`, thrust_reserve 0.25: the default campaign's `pid_thrust`), so that the
@@ -18,22 +16,12 @@ Usage: /usr/bin/python3 tools/tune_pid.py [--build build/host] [--out runs/pid_t
                                           [--thrust-limits]
 """
 
-import argparse
-import json
 import os
-import re
-import shutil
-import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import tuning  # noqa: E402
 import vehicle_gen  # noqa: E402
-
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-VEHICLE = os.path.join(ROOT, "board_configs/paper_quad/vehicle.toml")
-SCENARIO = os.path.join(ROOT, "sim_host/scenarios/paper.toml")
-CAMPAIGN = os.path.join(ROOT, "sim_host/campaigns/paper_faults.toml")
-LOST_RMS_M = 0.5
 
 # The searched gains: name -> (key, indices of the key's list it sets, or None for a scalar). Roll and pitch move
 # together (the vehicle is symmetric), as do x and y.
@@ -58,8 +46,6 @@ SEARCH = {
 }
 # Bounds a move must stay in (PX4's own parameter ranges where it has one; yaw_weight is a weight in (0, 1]).
 BOUNDS = {"yaw_weight": (0.05, 1.0)}
-STEPS = (1.5, 1.25, 1.1)
-MIN_GAIN = 0.01
 # Where the search starts: the hand-tuned set (chosen on the paper run alone; docs/design.md, "The tuned gains of
 # the paper vehicle"), every other gain PX4's default (the struct's, read as tools/vehicle_gen.py reads it).
 HAND_TUNED = {"torque_scale_nm": [9.6, 9.6, 4.0], "xy_p": 2.0, "xy_vel_p": 4.0, "xy_vel_i": 2.0, "z_p": 2.0,
@@ -102,100 +88,28 @@ def pid_table(gains):
 
 
 def fly(args, gains, name):
-    """Flies the tuning campaign with @p gains; returns (contained, lost, p50) and the summary's folder."""
-    d = os.path.join(args.out, name)
-    os.makedirs(d, exist_ok=True)
-    with open(SCENARIO, encoding="utf-8") as f:
-        scenario = re.sub(r'^vehicle = .*$', f'vehicle = "{VEHICLE}"', f.read(), flags=re.M)
+    """Flies the tuning campaign with @p gains; returns (contained, lost, p50)."""
     limits = "[limits]\naccel_from_thrust = true\nthrust_reserve = 0.25\n" if args.thrust_limits else ""
-    with open(os.path.join(d, "scenario.toml"), "w", encoding="utf-8") as f:
-        f.write(scenario + "\n" + pid_table(gains) + limits)
-    with open(CAMPAIGN, encoding="utf-8") as f:
-        campaign = f.read()
-    for key, value in (("scenario", '"scenario.toml"'), ("seed", str(args.seed)), ("runs", str(args.runs)),
-                       ("controllers", '["pid_cascade"]'), ("name", f'"pid_tuning_{name}"')):
-        # A value to the end of its line, or an array over as many lines as it takes (controllers).
-        campaign = re.sub(rf"^{key} = (\[[^\]]*\]|.*$)", f"{key} = {value}", campaign, count=1, flags=re.M)
-    with open(os.path.join(d, "campaign.toml"), "w", encoding="utf-8") as f:
-        f.write(campaign)
-    result = os.path.join(d, "result")
-    shutil.rmtree(result, ignore_errors=True)
-    tool = os.path.join(args.build, "sim_host/funnel-campaign")
-    subprocess.run([tool, "--campaign", os.path.join(d, "campaign.toml"), "--out", result, "--quiet"], check=True,
-                   stdout=subprocess.DEVNULL)
-    with open(os.path.join(result, "summary.json"), encoding="utf-8") as f:
-        s = json.load(f)["controllers"]["pid_cascade"]
-    lost = 0
-    with open(os.path.join(result, "runs.csv"), encoding="utf-8") as f:
-        header = f.readline().rstrip("\n").split(",")
-        col = header.index("post_fault_rms_m")
-        for line in f:
-            v = line.rstrip("\n").split(",")[col]
-            lost += 1 if v == "" or float(v) > LOST_RMS_M else 0
-    p50 = s["post_fault_rms_m"]["p50"]
-    shutil.rmtree(result)
-    return (s["containment"]["contained"], lost, p50 if p50 is not None else float("inf"))
+    return tuning.fly(args.build, os.path.join(args.out, name), pid_table(gains) + limits, args.seed, args.runs,
+                      "pid_cascade", f"pid_tuning_{name}")
 
 
-def better(a, b):
-    """a better than b: more contained, then fewer lost, then a p50 lower by at least MIN_GAIN (a smaller gain is
-    noise of the draws, and would keep the search going for nothing)."""
-    if a[0] != b[0]:
-        return a[0] > b[0]
-    if a[1] != b[1]:
-        return a[1] < b[1]
-    return a[2] < b[2] * (1.0 - MIN_GAIN)
+better = tuning.better
 
 
 def main(argv):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--build", default=os.path.join(ROOT, "build/host"))
-    p.add_argument("--out", default=os.path.join(ROOT, "runs/pid_tuning"))
-    p.add_argument("--runs", type=int, default=60)
-    p.add_argument("--seed", type=int, default=7)
+    p = tuning.parser(__doc__.splitlines()[0], "pid_tuning")
     p.add_argument("--thrust-limits", action="store_true",
                    help="tune with the acceleration limits from the thrust margin (the campaign's pid_thrust)")
     a = p.parse_args(argv)
-    if a.seed == 20261218:
-        print("tune_pid: --seed: value 20261218 is not allowed (the default campaign's own seed)", file=sys.stderr)
+    refused = tuning.refusal("tune_pid", a.build, a.seed)
+    if refused:
+        print(refused, file=sys.stderr)
         return 2
-    if not os.access(os.path.join(a.build, "sim_host/funnel-campaign"), os.X_OK):
-        print(f"tune_pid: {a.build}/sim_host/funnel-campaign missing (build the host preset first)", file=sys.stderr)
-        return 2
-    os.makedirs(a.out, exist_ok=True)
-    log = open(os.path.join(a.out, "tuning.log"), "w", encoding="utf-8")
-
-    def note(line):
-        print(line, flush=True)
-        log.write(line + "\n")
-        log.flush()
-
-    best = start_gains()
-    score = fly(a, best, "c0")
-    count = 1
+    note = tuning.open_log(a.out)
     note(f"tuning campaign: seed {a.seed}, {a.runs} runs{', limits from the thrust margin' if a.thrust_limits else ''}; "
          "candidate, move, contained, lost, p50 post-fault RMS (m)")
-    note(f"c0 start (hand-tuned) {score[0]} {score[1]} {score[2]:.5g}")
-    for step in STEPS:
-        improved = True
-        while improved:
-            improved = False
-            for name in SEARCH:
-                for factor in (step, 1.0 / step):
-                    value = get(best, name) * factor
-                    low, high = BOUNDS.get(name, (1e-6, 1e6))
-                    if value <= 0.0 and get(best, name) == 0.0:
-                        continue
-                    if not low <= value <= high:
-                        continue
-                    cand = moved(best, name, value)
-                    s = fly(a, cand, f"c{count}")
-                    kept = better(s, score)
-                    note(f"c{count} {name}x{factor:.3g}={value:.4g} {s[0]} {s[1]} {s[2]:.5g}{' kept' if kept else ''}")
-                    count += 1
-                    if kept:
-                        best, score, improved = cand, s, True
-                        break
+    best, score, count = tuning.search(start_gains(), SEARCH, get, moved, BOUNDS, lambda g, n: fly(a, g, n), note)
     note(f"best after {count} candidates: contained {score[0]} of {a.runs}, lost {score[1]}, p50 {score[2]:.5g} m")
     note(pid_table(best))
     return 0

@@ -236,6 +236,7 @@ def read_controller(t, c, override):
     keep = (lambda k: c[k]) if override else (lambda k: None)
     # Optional everywhere: the paper's law unless a file says otherwise.
     c["kind"] = t.choice("kind", ("ppc_nftsmc", "nftsmc", "pid_cascade"), c.get("kind", "ppc_nftsmc"))
+    c["variant"] = t.choice("variant", ("paper", "robust"), c.get("variant", "paper"))
     c["switching"] = t.choice("switching", ("sign", "sat", "tanh"), keep("switching"))
     c["epsilon"] = t.number("epsilon", keep("epsilon"))
     c["funnel_guard"] = t.number("funnel_guard", keep("funnel_guard"))
@@ -453,6 +454,7 @@ def render(c, ref, source, scenario_source):
     w("#include <cstdint>")
     w("#include <limits>")
     w("")
+    w('#include "funnelfc/control/robust_variant.hpp"')
     w('#include "funnelfc/generated/vehicle_rate.hpp"')
     w('#include "funnelfc/task/config_validation.hpp"')
     w('#include "funnelfc/task/task_config.hpp"')
@@ -466,7 +468,10 @@ def render(c, ref, source, scenario_source):
     w("/// assignments: GCC 12's constant evaluation of an assignment to an element of a default-initialized")
     w("/// std::array member can corrupt that default for the whole translation unit.")
     w("inline constexpr task::TaskConfig kTaskConfig{")
-    w("    .controller =")
+    robust = c.get("variant", "paper") == "robust"
+    if robust:
+        w("    // [controller] variant = \"robust\": the numbers below as control::robustVariant() flies them.")
+    w("    .controller =" + (" control::robustVariant(control::ControllerConfig" if robust else ""))
     w("        {")
     kind = {"ppc_nftsmc": "PpcNftsmc", "nftsmc": "Nftsmc", "pid_cascade": "PidCascade"}[c["kind"]]
     w(f"            .kind = control::ControllerKind::{kind},")
@@ -510,7 +515,7 @@ def render(c, ref, source, scenario_source):
     w("            }},")
     w(f"            .yaw_rebase_rad = {f(c.get('yaw_rebase_rad', 0.0))},")
     w(f"            .yaw_return_rad_s = {f(c.get('yaw_return_rad_s', 0.1))},")
-    w("        },")
+    w("        }" + (")," if robust else ","))
     w("    .trajectory = {.axes = {{")
     for axis, a in zip(AXES, ref["axes"]):
         vals = ", ".join(f(a[k]) for k, _ in AXIS_FIELDS)
@@ -585,6 +590,19 @@ def write_atomically(path, text):
     os.replace(tmp, path)
 
 
+def check_variant(c, source):
+    """The robust variant's rule sets every channel's learning rates: rates of the file's own would be lost, so they
+    are refused with the variant (as the host's loader does)."""
+    if c.get("variant", "paper") != "robust":
+        return
+    for ch, g in zip(CHANNELS, c["gains"]):
+        for key in ("bias_rate", "k_rate"):
+            if g.get(key, 0.0) > 0.0:
+                raise VehicleFileError(f"{source}: field 'controller.variant': value \"robust\" is not allowed with "
+                                       f"gains.{ch}.{key} set (expected variant = \"paper\" with rates of the "
+                                       "file's own, or no rates: the variant's rule sets them)")
+
+
 def main(argv):
     parser = argparse.ArgumentParser(description="Vehicle TOML -> constexpr C++ header for firmware images")
     parser.add_argument("toml", help="board_configs/<vehicle>/vehicle.toml")
@@ -603,6 +621,7 @@ def main(argv):
         reference = load_reference(args.scenario, args.scenario_settings)
         if args.scenario_settings:
             apply_scenario_settings(args.scenario, config)
+        check_variant(config, args.scenario if args.scenario_settings else args.toml)
     except VehicleFileError as e:
         print(f"vehicle_gen: {e}", file=sys.stderr)
         return 1

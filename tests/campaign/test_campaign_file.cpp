@@ -98,40 +98,49 @@ TEST_F(CampaignFile, LoadsTheDefaultCampaign) {
   EXPECT_EQ(c.default_controller, "ppc_nftsmc");
 }
 
+/// @p flown's gains and rates are @p rule's, to float rounding (the file holds decimals of the rule's numbers).
+void expectRuleGains(const control::ControllerConfig& flown, const control::ControllerConfig& rule, bool bias,
+                     bool k_rate, const char* variant) {
+  for (unsigned ch = 0; ch < control::kChannelCount; ++ch) {
+    EXPECT_FLOAT_EQ(flown.gains[ch].k_s, rule.gains[ch].k_s) << variant << " channel " << ch;
+    EXPECT_FLOAT_EQ(flown.gains[ch].k_robust, rule.gains[ch].k_robust) << variant << " channel " << ch;
+    EXPECT_FLOAT_EQ(flown.gains[ch].boundary, rule.gains[ch].boundary) << variant << " channel " << ch;
+    EXPECT_EQ(flown.gains[ch].funnel.delta0, rule.gains[ch].funnel.delta0) << variant << " channel " << ch;
+    EXPECT_EQ(flown.gains[ch].funnel.delta_inf, rule.gains[ch].funnel.delta_inf) << variant << " channel " << ch;
+    EXPECT_FLOAT_EQ(flown.adaptation[ch].bias_rate, bias ? rule.adaptation[ch].bias_rate : 0.0F)
+        << variant << " channel " << ch;
+    EXPECT_FLOAT_EQ(flown.adaptation[ch].k_rate, k_rate ? rule.adaptation[ch].k_rate : 0.0F)
+        << variant << " channel " << ch;
+    EXPECT_FLOAT_EQ(flown.adaptation[ch].k_leak, rule.adaptation[ch].k_leak) << variant << " channel " << ch;
+    EXPECT_GT(rule.adaptation[ch].bias_rate, 0.0F);
+  }
+}
+
 TEST_F(CampaignFile, TheDefaultCampaignsRobustVariantIsTheRuleOfTheFirmware) {
-  // The numbers of [variants.ppc_robust] are control::robustVariant() of the vehicle's controller, bit for bit: one
-  // rule, which the M4F benchmark costs and the scenario paper_robust.toml flies.
+  // The numbers of [variants.ppc_robust] are control::robustVariant() of the vehicle's controller: one rule, which
+  // the M4F benchmark costs and the scenario paper_robust.toml flies.
   const Campaign c = loadCampaign(kSourceDir / "sim_host/campaigns/paper_faults.toml");
   const sim::campaign::Draw d = drawRun(c, 0);
-  const control::ControllerConfig flown =
-      sim::campaign::loadMaterialized(c, sim::campaign::materialize(c, d, "ppc_robust")).task.controller;
-  const control::ControllerConfig paper =
-      sim::campaign::loadMaterialized(c, sim::campaign::materialize(c, d, "ppc_nftsmc")).task.controller;
+  const auto controller = [&](const char* kind) {
+    return sim::campaign::loadMaterialized(c, sim::campaign::materialize(c, d, kind)).task.controller;
+  };
+  const control::ControllerConfig flown = controller("ppc_robust");
+  const control::ControllerConfig paper = controller("ppc_nftsmc");
   const control::ControllerConfig rule = control::robustVariant(paper);
-  for (unsigned ch = 0; ch < control::kChannelCount; ++ch) {
-    EXPECT_EQ(flown.adaptation[ch].bias_rate, rule.adaptation[ch].bias_rate) << "channel " << ch;
-    EXPECT_EQ(flown.adaptation[ch].k_rate, rule.adaptation[ch].k_rate) << "channel " << ch;
-    EXPECT_EQ(flown.adaptation[ch].k_leak, rule.adaptation[ch].k_leak) << "channel " << ch;
-    EXPECT_GT(flown.adaptation[ch].bias_rate, 0.0F);
-  }
+  expectRuleGains(flown, rule, true, true, "ppc_robust");
   EXPECT_EQ(flown.measured_heading, rule.measured_heading);
-  EXPECT_EQ(flown.yaw_rebase_rad, rule.yaw_rebase_rad);
+  EXPECT_FLOAT_EQ(flown.yaw_rebase_rad, rule.yaw_rebase_rad);
   EXPECT_EQ(flown.yaw_return_rad_s, rule.yaw_return_rad_s);
   EXPECT_EQ(flown.limits.accel_from_thrust, rule.limits.accel_from_thrust);
-  EXPECT_EQ(flown.limits.thrust_reserve, rule.limits.thrust_reserve);
-  // (a) and (b) alone are its parts.
-  const control::ControllerConfig integral =
-      sim::campaign::loadMaterialized(c, sim::campaign::materialize(c, d, "ppc_integral")).task.controller;
-  const control::ControllerConfig adaptive =
-      sim::campaign::loadMaterialized(c, sim::campaign::materialize(c, d, "ppc_adaptive")).task.controller;
-  for (unsigned ch = 0; ch < control::kChannelCount; ++ch) {
-    EXPECT_EQ(integral.adaptation[ch].bias_rate, rule.adaptation[ch].bias_rate);
-    EXPECT_EQ(integral.adaptation[ch].k_rate, 0.0F);
-    EXPECT_EQ(adaptive.adaptation[ch].k_rate, rule.adaptation[ch].k_rate);
-    EXPECT_EQ(adaptive.adaptation[ch].bias_rate, 0.0F);
-  }
+  EXPECT_FLOAT_EQ(flown.limits.thrust_reserve, rule.limits.thrust_reserve);
+  // (a) and (b) alone are its parts: the variant's gains with one of its learning laws, nothing else.
+  const control::ControllerConfig integral = controller("ppc_integral");
+  const control::ControllerConfig adaptive = controller("ppc_adaptive");
+  expectRuleGains(integral, rule, true, false, "ppc_integral");
+  expectRuleGains(adaptive, rule, false, true, "ppc_adaptive");
   EXPECT_FALSE(integral.measured_heading);
   EXPECT_FALSE(integral.limits.accel_from_thrust);
+  EXPECT_FALSE(adaptive.measured_heading);
 }
 
 TEST_F(CampaignFile, RunsOverrideTheFile) { EXPECT_EQ(load(campaignText(""), 17).runs, 17U); }

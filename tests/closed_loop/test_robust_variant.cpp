@@ -47,16 +47,20 @@ void expectTheRule(const char* variant, const char* base) {
   const control::ControllerConfig flown = loadScenario(kScenarios / variant).task.controller;
   const control::ControllerConfig rule = control::robustVariant(loadScenario(kScenarios / base).task.controller);
   for (unsigned ch = 0; ch < control::kChannelCount; ++ch) {
-    EXPECT_EQ(flown.adaptation[ch].bias_rate, rule.adaptation[ch].bias_rate) << variant << " channel " << ch;
-    EXPECT_EQ(flown.adaptation[ch].k_rate, rule.adaptation[ch].k_rate) << variant << " channel " << ch;
-    EXPECT_EQ(flown.adaptation[ch].k_leak, rule.adaptation[ch].k_leak) << variant << " channel " << ch;
-    EXPECT_EQ(flown.gains[ch].k_robust, rule.gains[ch].k_robust) << variant << " channel " << ch;
+    // The file holds decimals of the rule's numbers: equal to float rounding.
+    EXPECT_FLOAT_EQ(flown.adaptation[ch].bias_rate, rule.adaptation[ch].bias_rate) << variant << " channel " << ch;
+    EXPECT_FLOAT_EQ(flown.adaptation[ch].k_rate, rule.adaptation[ch].k_rate) << variant << " channel " << ch;
+    EXPECT_FLOAT_EQ(flown.adaptation[ch].k_leak, rule.adaptation[ch].k_leak) << variant << " channel " << ch;
+    EXPECT_FLOAT_EQ(flown.gains[ch].k_s, rule.gains[ch].k_s) << variant << " channel " << ch;
+    EXPECT_FLOAT_EQ(flown.gains[ch].k_robust, rule.gains[ch].k_robust) << variant << " channel " << ch;
+    EXPECT_FLOAT_EQ(flown.gains[ch].boundary, rule.gains[ch].boundary) << variant << " channel " << ch;
+    EXPECT_EQ(flown.gains[ch].funnel.delta_inf, rule.gains[ch].funnel.delta_inf) << variant << " channel " << ch;
   }
   EXPECT_EQ(flown.measured_heading, rule.measured_heading);
-  EXPECT_EQ(flown.yaw_rebase_rad, rule.yaw_rebase_rad);
+  EXPECT_FLOAT_EQ(flown.yaw_rebase_rad, rule.yaw_rebase_rad);
   EXPECT_EQ(flown.yaw_return_rad_s, rule.yaw_return_rad_s);
   EXPECT_EQ(flown.limits.accel_from_thrust, rule.limits.accel_from_thrust);
-  EXPECT_EQ(flown.limits.thrust_reserve, rule.limits.thrust_reserve);
+  EXPECT_FLOAT_EQ(flown.limits.thrust_reserve, rule.limits.thrust_reserve);
   EXPECT_EQ(flown.limits.accel_max, rule.limits.accel_max);
   EXPECT_EQ(flown.filter_natural_frequency, rule.filter_natural_frequency);
 }

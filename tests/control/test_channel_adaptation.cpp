@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "funnelfc/control/channel_law.hpp"
+#include "position_gains.hpp"
 
 namespace funnelfc::control {
 namespace {
@@ -17,22 +18,12 @@ constexpr ChannelPlant kUnit{0.0F, 1.0F};
 constexpr float kAuthority = 3.0F;  // |U| limit of the channel [m/s²]
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
-ChannelGains xGains() {
-  ChannelGains g{};
-  g.funnel = {2.0F, 0.05F, 0.5F};
-  g.alpha = 1.0F;
-  g.beta = 0.3F;
-  g.gamma = 0.7F;
-  g.k_s = 2.0F;
-  g.k_robust = 0.5F;
-  g.boundary = 0.05F;
-  return g;
-}
+using fixtures::positionGains;
 
 /// The derived integral rate of docs/design.md: (k_s + K/φ)²/16.
 ChannelAdaptation integral() {
   ChannelAdaptation a{};
-  const ChannelGains g = xGains();
+  const ChannelGains g = positionGains();
   const float k = g.k_s + g.k_robust / g.boundary;
   a.bias_rate = k * k / 16.0F;
   return a;
@@ -56,7 +47,7 @@ struct Loop {
   float max_gain = 0.0F;
 
   Loop(const ChannelAdaptation& a, float e0 = 0.0F, LawInput input = LawInput::Transformed) : e(e0) {
-    law.configure(xGains(), ChannelSettings{}, input, a, kAuthority);
+    law.configure(positionGains(), ChannelSettings{}, input, a, kAuthority);
     EXPECT_EQ(law.start(0.0F, e0), StartResult::Ok);
   }
   template <class Load>
@@ -97,7 +88,7 @@ TEST(ChannelAdaptation, TheRawLawLearnsTheLoadToo) {
 
 TEST(ChannelAdaptation, NothingIsLearnedOutsideTheBoundaryLayer) {
   ChannelLaw law;
-  law.configure(xGains(), ChannelSettings{}, LawInput::Transformed, integral(), kAuthority);
+  law.configure(positionGains(), ChannelSettings{}, LawInput::Transformed, integral(), kAuthority);
   ASSERT_EQ(law.start(0.0F, 0.0F), StartResult::Ok);
   ChannelStatus status{};
   for (int i = 0; i < 1000; ++i) {
@@ -108,7 +99,7 @@ TEST(ChannelAdaptation, NothingIsLearnedOutsideTheBoundaryLayer) {
 
 TEST(ChannelAdaptation, HoldFreezesTheLearning) {
   ChannelLaw law;
-  law.configure(xGains(), ChannelSettings{}, LawInput::Transformed, integral(), kAuthority);
+  law.configure(positionGains(), ChannelSettings{}, LawInput::Transformed, integral(), kAuthority);
   ASSERT_EQ(law.start(0.0F, 0.0F), StartResult::Ok);
   ChannelStatus status{};
   for (int i = 0; i < 1000; ++i) {
@@ -126,7 +117,7 @@ TEST(ChannelAdaptation, TheLearnedLoadNeverExceedsTheAuthority) {
   ChannelLaw law;
   ChannelAdaptation a = integral();
   a.bias_rate = 1e6F;  // as fast as a file may ask
-  law.configure(xGains(), ChannelSettings{}, LawInput::Transformed, a, kAuthority);
+  law.configure(positionGains(), ChannelSettings{}, LawInput::Transformed, a, kAuthority);
   ASSERT_EQ(law.start(0.0F, 0.0F), StartResult::Ok);
   ChannelStatus status{};
   float u = 0.0F;
@@ -168,14 +159,14 @@ TEST(ChannelAdaptation, AdaptiveGainHoldsALoadAboveKAndLeaksBack) {
   EXPECT_EQ(fast.events_after_start, 0U);
   // The load gone, K̂ leaks back to K (σ = 0.5/s: e^-10 of the excess after 20 s).
   adaptive.fly(20.0F, [](float) { return 0.0F; });
-  EXPECT_NEAR(adaptive.status.robust_gain, xGains().k_robust, 1e-3F);
+  EXPECT_NEAR(adaptive.status.robust_gain, positionGains().k_robust, 1e-3F);
 }
 
 TEST(ChannelAdaptation, AConvergingReachingPhaseLeavesKAlone) {
   Loop loop(adaptiveK(), 1.5F);  // a large initial error inside δ0 = 2, no load: the reaching law converges
   loop.fly(20.0F, [](float) { return 0.0F; });
   EXPECT_LT(std::fabs(loop.e), 1e-3F);
-  EXPECT_LT(loop.max_gain, 1.05F * xGains().k_robust);
+  EXPECT_LT(loop.max_gain, 1.05F * positionGains().k_robust);
 }
 
 TEST(ChannelAdaptation, ANonFiniteErrorLearnsNothingAndLeavesNothingBehind) {
@@ -193,11 +184,11 @@ TEST(ChannelAdaptation, ANonFiniteErrorLearnsNothingAndLeavesNothingBehind) {
 
 TEST(ChannelAdaptation, ZeroRatesFlyThePaperLawBitForBit) {
   ChannelLaw paper;
-  paper.configure(xGains(), ChannelSettings{});
+  paper.configure(positionGains(), ChannelSettings{});
   ChannelLaw off;
   ChannelAdaptation zero{};
   zero.k_leak = 3.0F;  // ignored while the rates are 0
-  off.configure(xGains(), ChannelSettings{}, LawInput::Transformed, zero, kAuthority);
+  off.configure(positionGains(), ChannelSettings{}, LawInput::Transformed, zero, kAuthority);
   ASSERT_EQ(paper.start(0.0F, 0.4F), StartResult::Ok);
   ASSERT_EQ(off.start(0.0F, 0.4F), StartResult::Ok);
   ChannelStatus a{};
@@ -212,7 +203,7 @@ TEST(ChannelAdaptation, ZeroRatesFlyThePaperLawBitForBit) {
       EXPECT_EQ(ua, ub) << "e = " << e;
     }
     EXPECT_EQ(b.load, 0.0F);
-    EXPECT_EQ(b.robust_gain, xGains().k_robust);
+    EXPECT_EQ(b.robust_gain, positionGains().k_robust);
     t += 0.5F;
   }
 }

@@ -1,5 +1,6 @@
 // One PPC-NFTSMC channel: paper eqs. (11)–(16) in physical units, start checks and funnel-event recovery.
 #include "funnelfc/control/channel_law.hpp"
+#include "position_gains.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,24 +13,14 @@ namespace {
 
 constexpr float kDt = 1e-3F;             // 1 kHz control period [s]
 constexpr float kSteadyState_s = 60.0F;  // 30 funnel time constants: δ = δ∞, δ̇ = δ̈ ≈ 0
-constexpr float kDelta0 = 2.0F;
-constexpr float kDeltaInf = 0.05F;
+constexpr float kDelta0 = fixtures::kPositionDelta0;
+constexpr float kDeltaInf = fixtures::kPositionDeltaInf;
 constexpr float kRefAccel = 1.7F;             // v̈_d
 constexpr ChannelPlant kPlant{0.3F, 0.082F};  // f, 1/g (an attitude-like channel)
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 /// SPEC §3 starting gains of the x channel.
-ChannelGains positionGains() {
-  ChannelGains gains{};
-  gains.funnel = {kDelta0, kDeltaInf, 0.5F};
-  gains.alpha = 1.0F;
-  gains.beta = 0.3F;
-  gains.gamma = 0.7F;
-  gains.k_s = 2.0F;
-  gains.k_robust = 0.5F;
-  gains.boundary = 0.05F;
-  return gains;
-}
+using fixtures::positionGains;
 
 ChannelLaw startedLaw(ChannelSettings settings = {}, float e0 = 0.0F) {
   ChannelLaw law;

@@ -193,6 +193,22 @@ class BoardGen(unittest.TestCase):
         self.assertEqual(proc.returncode, 1)
         self.assertIn("accel_from_thrust", proc.stderr)
 
+    def test_TheRobustVariantIsTheRuleAppliedToTheFilesNumbers(self):
+        proc, header = generate(path=PAPER)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertNotIn("robustVariant", header)
+        proc, header = generate(paper_with("[controller]\n", "[controller]\nvariant = \"robust\"\n"))
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn(".controller = control::robustVariant(control::ControllerConfig", header)
+        self.assertIn('#include "funnelfc/control/robust_variant.hpp"', header)
+        # The file's own numbers, which the rule scales and derives from.
+        self.assertIn("static_cast<float>(2.0), static_cast<float>(0.5), static_cast<float>(0.05)},", header)
+        self.assertRefused(paper_with("[controller]\n", "[controller]\nvariant = \"fast\"\n"), "controller.variant",
+                           '"fast"')
+        body = paper_with("[controller]\n", "[controller]\nvariant = \"robust\"\n")
+        body = body.replace("[gains.roll]\n", "[gains.roll]\nk_rate = 8.0\n")
+        self.assertRefused(body, "controller.variant", "gains.roll.k_rate", 'variant = "paper"')
+
 
 if __name__ == "__main__":
     unittest.main(verbosity=2)

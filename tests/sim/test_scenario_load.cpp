@@ -203,6 +203,47 @@ TEST_F(ScenarioFile, TheVariantsBeyondThePaperAreOffUnlessAFileTurnsThemOn) {
   EXPECT_THAT(scenarioError(), isOneLineNaming(scenarioPath(), "limits.thrust_reserve", "0.6", "too little thrust"));
 }
 
+TEST_F(ScenarioFile, TheRobustVariantIsTheRuleOnTheFilesNumbersAndTheScenarioCanTurnItOff) {
+  const Scenario paper = loadScenario(writeFiles());
+  EXPECT_EQ(paper.variant, control::LawVariant::Paper);
+  vehicle.set("[controller]", "variant", "\"robust\"");
+  const Scenario robust = loadScenario(writeFiles());
+  EXPECT_EQ(robust.variant, control::LawVariant::Robust);
+  EXPECT_EQ(robust.vehicle.variant, control::LawVariant::Robust);
+  // What flies is control::robustVariant() of the numbers as read; the vehicle keeps the file's own numbers.
+  const control::ControllerConfig rule = control::robustVariant(paper.task.controller);
+  for (unsigned ch = 0; ch < control::kChannelCount; ++ch) {
+    EXPECT_EQ(robust.task.controller.adaptation[ch].bias_rate, rule.adaptation[ch].bias_rate) << ch;
+    EXPECT_GT(robust.task.controller.adaptation[ch].bias_rate, 0.0F) << ch;
+    EXPECT_EQ(robust.task.controller.gains[ch].k_s, rule.gains[ch].k_s) << ch;
+    EXPECT_EQ(robust.vehicle.task.controller.gains[ch].k_s, paper.task.controller.gains[ch].k_s) << ch;
+  }
+  EXPECT_TRUE(robust.task.controller.measured_heading);
+  EXPECT_TRUE(robust.task.controller.limits.accel_from_thrust);
+  // A scenario's override of a gain is scaled by the rule like the vehicle's own.
+  scenario.set("[gains.z]", "k_s", "5.0");
+  const Scenario z = loadScenario(writeFiles());
+  EXPECT_EQ(z.task.controller.gains[control::kZ].k_s, 5.0F * control::kRobustRule.channels[control::kZ].k_s_scale);
+  scenario.set("[controller]", "variant", "\"paper\"");
+  const Scenario off = loadScenario(writeFiles());
+  EXPECT_EQ(off.variant, control::LawVariant::Paper);
+  EXPECT_EQ(off.task.controller.adaptation[control::kZ].bias_rate, 0.0F) << "the scenario flies the paper's law";
+  EXPECT_FALSE(off.task.controller.measured_heading);
+}
+
+TEST_F(ScenarioFile, TheRobustVariantRefusesRatesOfTheFilesOwnAndUnknownNames) {
+  vehicle.set("[controller]", "variant", "\"fast\"");
+  EXPECT_THAT(boardError(), isOneLineNaming(vehiclePath(), "controller.variant", "\"fast\"", "\"robust\""));
+  vehicle.set("[controller]", "variant", "\"robust\"");
+  vehicle.set("[gains.yaw]", "bias_rate", "10.0");
+  EXPECT_THAT(boardError(), AllOf(isOneLineNaming(vehiclePath(), "controller.variant", "\"robust\"", "paper"),
+                                  HasSubstr("gains.yaw.bias_rate")));
+  vehicle.set("[gains.yaw]", "bias_rate", "0.0");
+  scenario.set("[gains.x]", "k_rate", "2.0");
+  EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "controller.variant", "\"robust\"", "paper"),
+                                     HasSubstr("gains.x.k_rate")));
+}
+
 // --- Non-finite numbers -----------------------------------------------------------------------------------------
 
 TEST_F(ScenarioFile, NanDurationIsRefused) {

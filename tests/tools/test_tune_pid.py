@@ -4,6 +4,7 @@ flown); the search starts from the hand-tuned set over PX4's defaults; the order
 lost, then a p50 lower by 1 % at least); a move sets both gains of a pair and leaves the start untouched; a
 candidate's tuning scenario carries the limits from the thrust margin with --thrust-limits only."""
 
+import argparse
 import os
 import subprocess
 import sys
@@ -77,7 +78,7 @@ class TunePid(unittest.TestCase):
                         "printf 'run,post_fault_rms_m\\n0,0.002\\n' > \"$out/runs.csv\"\n")
             os.chmod(tool, 0o755)
             for thrust, name in ((False, "plain"), (True, "thrust")):
-                args = tune_pid.argparse.Namespace(build=os.path.join(tmp, "build"), out=os.path.join(tmp, "out"),
+                args = argparse.Namespace(build=os.path.join(tmp, "build"), out=os.path.join(tmp, "out"),
                                                    runs=3, seed=7, thrust_limits=thrust)
                 score = tune_pid.fly(args, tune_pid.start_gains(), name)
                 self.assertEqual(score, (1, 0, 0.002))

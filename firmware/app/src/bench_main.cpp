@@ -381,17 +381,20 @@ consteval bool robustAccepted() {
 }
 static_assert(robustAccepted(),
               "the vehicle's configuration as the robust variant breaks a rule of task::validateConfig");
-/// The robust pass was built as the rule says, and left the paper's gains alone (GCC 12 constant evaluation).
+constexpr bool sameBits(float a, float b) { return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b); }
+/// The robust pass was built as the rule says, channel by channel (GCC 12 constant evaluation).
 consteval bool robustPassBuilt() {
   const control::ControllerConfig& c = kPasses[3].controller;
+  const control::RobustRule& rule = control::kRobustRule;
   bool built = true;
   for (unsigned ch = 0; ch < control::kChannelCount; ++ch) {
-    const control::ChannelAdaptation want = control::robustAdaptation(kFlightConfig.controller.gains[ch]);
-    built = built &&
-            std::bit_cast<std::uint32_t>(c.adaptation[ch].bias_rate) == std::bit_cast<std::uint32_t>(want.bias_rate) &&
-            std::bit_cast<std::uint32_t>(c.adaptation[ch].k_rate) == std::bit_cast<std::uint32_t>(want.k_rate) &&
-            std::bit_cast<std::uint32_t>(c.gains[ch].k_robust) ==
-                std::bit_cast<std::uint32_t>(kFlightConfig.controller.gains[ch].k_robust) &&
+    const control::ChannelGains gains = control::robustGains(kFlightConfig.controller.gains[ch], rule.channels[ch]);
+    const control::ChannelAdaptation want = control::robustAdaptation(gains, rule.channels[ch], rule.k_leak);
+    built = built && sameBits(c.adaptation[ch].bias_rate, want.bias_rate) &&
+            sameBits(c.adaptation[ch].k_rate, want.k_rate) && sameBits(c.adaptation[ch].k_leak, want.k_leak) &&
+            sameBits(c.gains[ch].k_s, gains.k_s) && sameBits(c.gains[ch].k_robust, gains.k_robust) &&
+            sameBits(c.gains[ch].boundary, gains.boundary) &&
+            sameBits(c.gains[ch].funnel.delta0, kFlightConfig.controller.gains[ch].funnel.delta0) &&
             c.adaptation[ch].bias_rate > 0.0F;
   }
   return built && c.measured_heading && c.limits.accel_from_thrust;

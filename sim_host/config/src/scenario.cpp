@@ -123,7 +123,25 @@ void readAllGains(TableReader& parent, ControllerConfig& c, Fill fill) {
   gains->finish();
 }
 
-void readControllerSettings(TableReader& t, task::TaskConfig& task, Fill fill) {
+/// The robust variant's rule sets every channel's learning rates: rates of the file's own would be lost, so they
+/// are refused with the variant (one line naming the first).
+void checkVariant(const std::string& where, const ControllerConfig& c, control::LawVariant variant) {
+  if (variant != control::LawVariant::Robust) {
+    return;
+  }
+  for (std::size_t ch = 0; ch < kChannelNames.size(); ++ch) {
+    const control::ChannelAdaptation& a = c.adaptation[ch];
+    const char* key = a.bias_rate > 0.0F ? "bias_rate" : a.k_rate > 0.0F ? "k_rate" : nullptr;
+    if (key != nullptr) {
+      throw ConfigError(where + ": field 'controller.variant': value \"robust\" is not allowed with gains." +
+                        std::string(kChannelNames[ch]) + "." + key +
+                        " set (expected variant = \"paper\" with rates "
+                        "of the file's own, or no rates: the variant's rule sets them)");
+    }
+  }
+}
+
+void readControllerSettings(TableReader& t, task::TaskConfig& task, control::LawVariant& variant, Fill fill) {
   ControllerConfig& c = task.controller;
   auto f = [&](float v) { return fill(static_cast<double>(v)); };
   // Optional everywhere: the paper's law unless a file says otherwise.
@@ -142,6 +160,11 @@ void readControllerSettings(TableReader& t, task::TaskConfig& task, Fill fill) {
   c.settings.recovery_ratio =
       static_cast<float>(t.number("funnel_recovery_ratio", open_unit, f(c.settings.recovery_ratio)));
   c.settings.widen_initial_funnel = t.flag("widen_initial_funnel", fill(c.settings.widen_initial_funnel));
+  // Optional everywhere: the paper's law as written unless a file says otherwise.
+  variant = t.choice("variant", {"paper", "robust"},
+                     std::string(variant == control::LawVariant::Robust ? "robust" : "paper")) == "robust"
+                ? control::LawVariant::Robust
+                : control::LawVariant::Paper;
   // Optional everywhere: the paper's tilt about ψ_d unless a file says otherwise.
   c.measured_heading = t.flag("measured_heading", c.measured_heading);
   c.yaw_rebase_rad = static_cast<float>(
@@ -447,7 +470,7 @@ VehicleConfig loadVehicle(const std::filesystem::path& file) {
   TableReader limits = required(top, "limits", "a [limits] table");
   readLimits(limits, config.task.controller, all);
   TableReader controller = required(top, "controller", "a [controller] table");
-  readControllerSettings(controller, config.task, all);
+  readControllerSettings(controller, config.task, config.variant, all);
   readAllGains(top, config.task.controller, all);
   ControllerConfig& cc = config.task.controller;
   cc.pid = control::px4DefaultGains(cc.vehicle, cc.limits);
@@ -461,8 +484,12 @@ VehicleConfig loadVehicle(const std::filesystem::path& file) {
     readEstimator(*estimator, config.task);
   }
   top.finish();
-  // The ranges of everything above that the controller holds: the firmware's rules, on its float values.
-  if (const task::ConfigCheck check = task::validateConfig(config.task); !check.ok()) {
+  // The ranges of everything above that the controller holds: the firmware's rules, on its float values, as the
+  // vehicle flies them.
+  checkVariant(file.string(), config.task.controller, config.variant);
+  task::TaskConfig flown = config.task;
+  flown.controller = control::withVariant(flown.controller, config.variant);
+  if (const task::ConfigCheck check = task::validateConfig(flown); !check.ok()) {
     throw ConfigError(configCheckLine(file.string(), check, &root));
   }
   return config;
@@ -499,10 +526,11 @@ Scenario loadScenario(const toml::table& root, const std::filesystem::path& file
 
   sc.vehicle = loadVehicle(vehicle_path);
   sc.task = sc.vehicle.task;
+  sc.variant = sc.vehicle.variant;
   sc.plant = sc.vehicle.plant;
 
   if (std::optional<TableReader> controller = top.table("controller")) {
-    readControllerSettings(*controller, sc.task, overrides);
+    readControllerSettings(*controller, sc.task, sc.variant, overrides);
   }
   readAllGains(top, sc.task.controller, overrides);
   if (std::optional<TableReader> limits = top.table("limits")) {
@@ -585,6 +613,8 @@ Scenario loadScenario(const toml::table& root, const std::filesystem::path& file
     reference->finish();
   }
   // The board alone passed; what fails now comes from this file's overrides or reference.
+  checkVariant(where, sc.task.controller, sc.variant);
+  sc.task.controller = control::withVariant(sc.task.controller, sc.variant);
   if (const task::ConfigCheck check = task::validateConfig(sc.task); !check.ok()) {
     throw ConfigError(configCheckLine(where, check, &root));
   }

@@ -8,6 +8,7 @@
 
 #include <toml++/toml.h>
 
+#include "funnelfc/control/robust_variant.hpp"
 #include "funnelfc/sim/environment.hpp"
 #include "funnelfc/sim/imu_model.hpp"
 #include "funnelfc/sim/plant.hpp"
@@ -21,8 +22,11 @@ namespace funnelfc::sim {
 struct VehicleConfig {
   std::string name;
   std::filesystem::path source;
-  task::TaskConfig task{};  ///< trajectory left at its default; scenarios set it
-  PlantParams plant{};      ///< the same vehicle in double: the plant, unless a scenario's [plant] changes it
+  /// The numbers the file holds, trajectory left at its default (scenarios set it). With variant Robust the vehicle
+  /// flies control::withVariant(task.controller, variant): a scenario's overrides apply to these numbers first.
+  task::TaskConfig task{};
+  control::LawVariant variant = control::LawVariant::Paper;  ///< [controller] variant
+  PlantParams plant{};  ///< the same vehicle in double: the plant, unless a scenario's [plant] changes it
 };
 
 /// The simulated sensors of a run ([sensors]): what the on-board estimator reads.
@@ -43,8 +47,10 @@ struct Scenario {
   VehicleConfig vehicle;  ///< the vehicle file named by the scenario
   double duration_s = 10.0;
   int plant_substeps = 4;
-  task::TaskConfig task{};  ///< the vehicle's configuration with the scenario's overrides and trajectory
-  PlantParams plant{};      ///< the true plant
+  /// The vehicle's configuration with the scenario's overrides and trajectory, the variant's rule applied: what flies.
+  task::TaskConfig task{};
+  control::LawVariant variant = control::LawVariant::Paper;  ///< the vehicle's, or the scenario's [controller] variant
+  PlantParams plant{};                                       ///< the true plant
   PlantModel plant_model = PlantModel::Euler;
   Eigen::Vector3d inertia_products{0.0, 0.0, 0.0};  ///< Ixy, Ixz, Iyz [kg·m²] (rigid body only)
   PlantState initial{};

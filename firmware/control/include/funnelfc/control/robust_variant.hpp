@@ -29,10 +29,10 @@ struct RobustRule {
 };
 
 /// The rule's constants (x = y, roll = pitch: the vehicle is symmetric), from the search of tools/tune_robust.py on
-/// the tuning campaign (seed 7, 60 runs, 316 candidates from s_d = 1/16, s_K = 0.2, scales 1, each first held to the
-/// paper runs' bounds; docs/design.md, "Robust variants").
-inline constexpr RobustChannelRule kRobustXy{0.2109375F, 0.2F, 1.25F, 1.0F, 1.0F};
-inline constexpr RobustChannelRule kRobustZ{0.09375F, 0.2F, 1.0F, 1.0F, 1.0F};
+/// the tuning campaign (seed 7, 60 runs, 272 candidates from s_d = 1/16, s_K = 0.2, scales 1, each first held to the
+/// paper runs' bounds and SPEC §4; docs/design.md, "Robust variants").
+inline constexpr RobustChannelRule kRobustXy{0.12890625F, 0.2F, 1.0F, 1.0F, 1.0F};
+inline constexpr RobustChannelRule kRobustZ{1.0F / 16.0F, 0.2F, 1.0F, 1.0F, 1.0F};
 inline constexpr RobustChannelRule kRobustRollPitch{1.0F / 16.0F, 0.2F, 1.5F, 1.5F, 2.0F / 3.0F};
 inline constexpr RobustChannelRule kRobustYaw{1.0F / 16.0F, 0.2F, 1.0F, 1.0F, 1.0F};
 inline constexpr RobustRule kRobustRule{

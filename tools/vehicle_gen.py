@@ -236,7 +236,8 @@ def read_controller(t, c, override):
     keep = (lambda k: c[k]) if override else (lambda k: None)
     # Optional everywhere: the paper's law unless a file says otherwise.
     c["kind"] = t.choice("kind", ("ppc_nftsmc", "nftsmc", "pid_cascade"), c.get("kind", "ppc_nftsmc"))
-    c["variant"] = t.choice("variant", ("paper", "robust"), c.get("variant", "paper"))
+    # Optional everywhere: the robust variant unless a file says otherwise (as the host's loader).
+    c["variant"] = t.choice("variant", ("paper", "robust"), c.get("variant", "robust"))
     c["switching"] = t.choice("switching", ("sign", "sat", "tanh"), keep("switching"))
     c["epsilon"] = t.number("epsilon", keep("epsilon"))
     c["funnel_guard"] = t.number("funnel_guard", keep("funnel_guard"))
@@ -468,7 +469,7 @@ def render(c, ref, source, scenario_source):
     w("/// assignments: GCC 12's constant evaluation of an assignment to an element of a default-initialized")
     w("/// std::array member can corrupt that default for the whole translation unit.")
     w("inline constexpr task::TaskConfig kTaskConfig{")
-    robust = c.get("variant", "paper") == "robust"
+    robust = c["variant"] == "robust"
     if robust:
         w("    // [controller] variant = \"robust\": the numbers below as control::robustVariant() flies them.")
     w("    .controller =" + (" control::robustVariant(control::ControllerConfig" if robust else ""))
@@ -593,7 +594,7 @@ def write_atomically(path, text):
 def check_variant(c, source):
     """The robust variant's rule sets every channel's learning rates: rates of the file's own would be lost, so they
     are refused with the variant (as the host's loader does)."""
-    if c.get("variant", "paper") != "robust":
+    if c["variant"] != "robust":
         return
     for ch, g in zip(CHANNELS, c["gains"]):
         for key in ("bias_rate", "k_rate"):

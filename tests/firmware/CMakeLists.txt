@@ -108,7 +108,7 @@ endfunction()
 set(_refused "breaks a rule of task::validateConfig")
 funnelfc_vehicle_check(paper_quad_is_valid)
 # The robust variant: the header applies control::robustVariant() in its constexpr initializer, checked the same way.
-funnelfc_vehicle_check(robust_variant_is_valid EDIT_OLD "[controller]\n" EDIT_NEW "[controller]\nvariant = \"robust\"\n")
+funnelfc_vehicle_check(robust_variant_is_valid EDIT_OLD "variant = \"paper\"" EDIT_NEW "variant = \"robust\"")
 funnelfc_vehicle_check(negative_funnel_width_fails_the_build EDIT_OLD "delta0 = 0.3" EDIT_NEW "delta0 = -0.3"
                        EXPECT_ERROR "${_refused}"
                        EXPECT_NOTE "DiagnosticText{\"gains.yaw.delta0\"}, funnelfc::task::DiagnosticText{\"expected a finite number > 0\"}, -3[.0-9]*e-1f")

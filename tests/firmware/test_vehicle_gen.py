@@ -196,16 +196,18 @@ class BoardGen(unittest.TestCase):
     def test_TheRobustVariantIsTheRuleAppliedToTheFilesNumbers(self):
         proc, header = generate(path=PAPER)
         self.assertEqual(proc.returncode, 0, proc.stderr)
-        self.assertNotIn("robustVariant", header)
-        proc, header = generate(paper_with("[controller]\n", "[controller]\nvariant = \"robust\"\n"))
+        self.assertNotIn("robustVariant", header, "the paper vehicle says variant = \"paper\"")
+        proc, header = generate(paper_with('variant = "paper"\n', ""))
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn("control::robustVariant(", header, "a vehicle file that does not say flies the robust variant")
+        proc, header = generate(paper_with('variant = "paper"\n', 'variant = "robust"\n'))
         self.assertEqual(proc.returncode, 0, proc.stderr)
         self.assertIn(".controller = control::robustVariant(control::ControllerConfig", header)
         self.assertIn('#include "funnelfc/control/robust_variant.hpp"', header)
         # The file's own numbers, which the rule scales and derives from.
         self.assertIn("static_cast<float>(2.0), static_cast<float>(0.5), static_cast<float>(0.05)},", header)
-        self.assertRefused(paper_with("[controller]\n", "[controller]\nvariant = \"fast\"\n"), "controller.variant",
-                           '"fast"')
-        body = paper_with("[controller]\n", "[controller]\nvariant = \"robust\"\n")
+        self.assertRefused(paper_with('variant = "paper"\n', 'variant = "fast"\n'), "controller.variant", '"fast"')
+        body = paper_with('variant = "paper"\n', 'variant = "robust"\n')
         body = body.replace("[gains.roll]\n", "[gains.roll]\nk_rate = 8.0\n")
         self.assertRefused(body, "controller.variant", "gains.roll.k_rate", 'variant = "paper"')
 

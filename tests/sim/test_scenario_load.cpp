@@ -205,7 +205,8 @@ TEST_F(ScenarioFile, TheVariantsBeyondThePaperAreOffUnlessAFileTurnsThemOn) {
 
 TEST_F(ScenarioFile, TheRobustVariantIsTheRuleOnTheFilesNumbersAndTheScenarioCanTurnItOff) {
   const Scenario paper = loadScenario(writeFiles());
-  EXPECT_EQ(paper.variant, control::LawVariant::Paper);
+  EXPECT_EQ(paper.variant, control::LawVariant::Paper) << "the paper vehicle says variant = \"paper\"";
+  EXPECT_EQ(paper.task.controller.adaptation[control::kZ].bias_rate, 0.0F);
   vehicle.set("[controller]", "variant", "\"robust\"");
   const Scenario robust = loadScenario(writeFiles());
   EXPECT_EQ(robust.variant, control::LawVariant::Robust);
@@ -229,6 +230,16 @@ TEST_F(ScenarioFile, TheRobustVariantIsTheRuleOnTheFilesNumbersAndTheScenarioCan
   EXPECT_EQ(off.variant, control::LawVariant::Paper);
   EXPECT_EQ(off.task.controller.adaptation[control::kZ].bias_rate, 0.0F) << "the scenario flies the paper's law";
   EXPECT_FALSE(off.task.controller.measured_heading);
+}
+
+TEST_F(ScenarioFile, AVehicleFileThatDoesNotSayFliesTheRobustVariant) {
+  vehicle.remove("[controller]", "variant");
+  const Scenario sc = loadScenario(writeFiles());
+  EXPECT_EQ(sc.vehicle.variant, control::LawVariant::Robust);
+  EXPECT_EQ(sc.variant, control::LawVariant::Robust);
+  EXPECT_GT(sc.task.controller.adaptation[control::kZ].bias_rate, 0.0F);
+  EXPECT_TRUE(sc.task.controller.limits.accel_from_thrust);
+  EXPECT_EQ(loadVehicle(vehiclePath()).variant, control::LawVariant::Robust);
 }
 
 TEST_F(ScenarioFile, TheRobustVariantRefusesRatesOfTheFilesOwnAndUnknownNames) {

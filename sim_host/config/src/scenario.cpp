@@ -160,7 +160,8 @@ void readControllerSettings(TableReader& t, task::TaskConfig& task, control::Law
   c.settings.recovery_ratio =
       static_cast<float>(t.number("funnel_recovery_ratio", open_unit, f(c.settings.recovery_ratio)));
   c.settings.widen_initial_funnel = t.flag("widen_initial_funnel", fill(c.settings.widen_initial_funnel));
-  // Optional everywhere: the paper's law as written unless a file says otherwise.
+  // Optional everywhere: the robust variant unless a file says otherwise (the vehicle's default is
+  // VehicleConfig::variant's, a scenario's the vehicle's).
   variant = t.choice("variant", {"paper", "robust"},
                      std::string(variant == control::LawVariant::Robust ? "robust" : "paper")) == "robust"
                 ? control::LawVariant::Robust

@@ -25,7 +25,8 @@ struct VehicleConfig {
   /// The numbers the file holds, trajectory left at its default (scenarios set it). With variant Robust the vehicle
   /// flies control::withVariant(task.controller, variant): a scenario's overrides apply to these numbers first.
   task::TaskConfig task{};
-  control::LawVariant variant = control::LawVariant::Paper;  ///< [controller] variant
+  /// [controller] variant; a file without the key flies the robust variant (README, the default campaign's table).
+  control::LawVariant variant = control::LawVariant::Robust;
   PlantParams plant{};  ///< the same vehicle in double: the plant, unless a scenario's [plant] changes it
 };
 

@@ -8,8 +8,8 @@ are the constants of the variant's rule (firmware/control/include/funnelfc/contr
 channel group (xy, z, roll and pitch, yaw): the integral share s_d (γ_d = s_d·(k_s + K/φ)²), the gain-rate share
 s_K (γ_K = s_K·K/φ) and the scales of the sliding-mode gains k_s, K and φ against the vehicle file's; and, for all
 channels, the leak σ, the yaw rebase limit and the thrust reserve. The funnels (δ0, δ∞, rate) are never moved: they
-are what containment is judged against. It starts from the rule as it stood before the search (s_d = 1/16,
-s_K = 0.2, scales 1, σ 0.5, rebase 1 rad, reserve 0.25). Every candidate is one line of OUT/tuning.log; the best
+are what containment is judged against. It starts from s_d = 1/16 (a quarter of critical damping),
+s_K = 0.2, scales 1, σ 0.5, rebase 1 rad, reserve 0.25. Every candidate is one line of OUT/tuning.log; the best
 constants are printed for robust_variant.hpp.
 
 A candidate flies the tuning campaign only after the gate: the ideal paper run and the realistic one

@@ -469,7 +469,7 @@ def render(c, ref, source, scenario_source):
     w("/// assignments: GCC 12's constant evaluation of an assignment to an element of a default-initialized")
     w("/// std::array member can corrupt that default for the whole translation unit.")
     w("inline constexpr task::TaskConfig kTaskConfig{")
-    robust = c["variant"] == "robust"
+    robust = c["variant"] == "robust" and c["kind"] == "ppc_nftsmc"  # the variant is of the paper's law
     if robust:
         w("    // [controller] variant = \"robust\": the numbers below as control::robustVariant() flies them.")
     w("    .controller =" + (" control::robustVariant(control::ControllerConfig" if robust else ""))
@@ -549,6 +549,9 @@ def render(c, ref, source, scenario_source):
     w(f"static_assert(sizeof(control::PidCascadeGains) == {sum(n for _, n in PID_FIELDS)} * sizeof(float),")
     w('              "tools/vehicle_gen.py read every field of control::PidCascadeGains");')
     w("")
+    w("/// The law's variant the configuration above was built with (`[controller] variant`).")
+    w(f"inline constexpr control::LawVariant kLawVariant = control::LawVariant::{'Robust' if robust else 'Paper'};")
+    w("")
     w("/// The true rotor efficiencies of the scenario's first fault (the on-board model's, after the image's fault).")
     w(f"inline constexpr std::array<float, 4> kFaultEfficiency = {vec(ref['fault_efficiency'])};")
     w("")
@@ -592,16 +595,26 @@ def write_atomically(path, text):
 
 
 def check_variant(c, source):
-    """The robust variant's rule sets every channel's learning rates: rates of the file's own would be lost, so they
-    are refused with the variant (as the host's loader does)."""
-    if c["variant"] != "robust":
+    """The robust variant's rule sets the learning rates, the heading, the yaw rebase and the thrust-margin limits: a
+    value of the file's own for any of them would be lost, so it is refused with the variant (as the host's loader
+    does). Only where the rule applies (kind ppc_nftsmc)."""
+    if c["variant"] != "robust" or c["kind"] != "ppc_nftsmc":
         return
+    key = None
     for ch, g in zip(CHANNELS, c["gains"]):
-        for key in ("bias_rate", "k_rate"):
-            if g.get(key, 0.0) > 0.0:
-                raise VehicleFileError(f"{source}: field 'controller.variant': value \"robust\" is not allowed with "
-                                       f"gains.{ch}.{key} set (expected variant = \"paper\" with rates of the "
-                                       "file's own, or no rates: the variant's rule sets them)")
+        for name, default in ADAPTATION_FIELDS:
+            if key is None and g.get(name, default) != default:
+                key = f"gains.{ch}.{name}"
+    for name, field, default in (("controller.measured_heading", "measured_heading", False),
+                                 ("controller.yaw_rebase_rad", "yaw_rebase_rad", 0.0),
+                                 ("limits.accel_from_thrust", "accel_from_thrust", False),
+                                 ("limits.thrust_reserve", "thrust_reserve", 0.25)):
+        if key is None and c.get(field, default) != default:
+            key = name
+    if key is not None:
+        raise VehicleFileError(f"{source}: field 'controller.variant': value \"robust\" is not allowed with {key} "
+                               "set (expected variant = \"paper\" with settings of the file's own, or none: the "
+                               "variant's rule sets them)")
 
 
 def main(argv):
@@ -619,10 +632,11 @@ def main(argv):
     args = parser.parse_args(argv)
     try:
         config = load(args.toml)
+        check_variant(config, args.toml)  # the vehicle alone, as the host's loader checks it first
         reference = load_reference(args.scenario, args.scenario_settings)
         if args.scenario_settings:
             apply_scenario_settings(args.scenario, config)
-        check_variant(config, args.scenario if args.scenario_settings else args.toml)
+            check_variant(config, args.scenario)
     except VehicleFileError as e:
         print(f"vehicle_gen: {e}", file=sys.stderr)
         return 1

@@ -61,8 +61,10 @@ struct StateOnlyBoard {
 };
 
 TaskConfig estimatorConfig() {
-  TaskConfig c =
-      sim::loadVehicle(std::filesystem::path(FUNNELFC_SOURCE_DIR) / "board_configs/paper_quad/vehicle.toml").task;
+  const sim::VehicleConfig vehicle =
+      sim::loadVehicle(std::filesystem::path(FUNNELFC_SOURCE_DIR) / "board_configs/paper_quad/vehicle.toml");
+  TaskConfig c = vehicle.task;
+  c.controller = control::withVariant(c.controller, vehicle.variant);  // what the vehicle flies
   c.state_source = StateSource::Estimator;
   c.trajectory = {};  // hold the origin
   c.sensor_limits.fix_timeout_us = 100'000;

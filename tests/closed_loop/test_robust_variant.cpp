@@ -1,11 +1,13 @@
 // The robust variant of the law (docs/design.md, "Robust variants") on the paper run: ideal (paper_robust.toml)
 // and on real sensors (paper_realistic_robust.toml). Targets: position RMS ≤ 5 mm over [45, 80) s, max |e/δ| < 0.9
-// and no funnel event on the ideal run; ≤ 10 mm over [45, 80) s on the realistic one. The scenarios are their
-// base scenarios with control::robustVariant() applied, nothing else.
+// and no funnel event on the ideal run; ≤ 10 mm over [45, 80) s on the realistic one; SPEC §4 met on both, as the
+// paper's law meets it. The scenarios are their base scenarios with variant = "robust", nothing else.
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "funnelfc/control/robust_variant.hpp"
 #include "funnelfc/sim/runner.hpp"
@@ -26,6 +28,7 @@ void expectFunnelsHeld(const RunMetrics& m) {
   }
   EXPECT_EQ(m.failsafe_steps, 0U);
   EXPECT_EQ(m.non_finite_steps, 0U);
+  EXPECT_EQ(m.spec4Failures(), std::vector<std::string>{}) << "SPEC §4";
 }
 
 TEST(RobustVariant, TheIdealPaperRunHoldsEveryFunnelWithin5MillimetresAfterTheFault) {
@@ -47,20 +50,19 @@ void expectTheRule(const char* variant, const char* base) {
   const control::ControllerConfig flown = loadScenario(kScenarios / variant).task.controller;
   const control::ControllerConfig rule = control::robustVariant(loadScenario(kScenarios / base).task.controller);
   for (unsigned ch = 0; ch < control::kChannelCount; ++ch) {
-    // The file holds decimals of the rule's numbers: equal to float rounding.
-    EXPECT_FLOAT_EQ(flown.adaptation[ch].bias_rate, rule.adaptation[ch].bias_rate) << variant << " channel " << ch;
-    EXPECT_FLOAT_EQ(flown.adaptation[ch].k_rate, rule.adaptation[ch].k_rate) << variant << " channel " << ch;
-    EXPECT_FLOAT_EQ(flown.adaptation[ch].k_leak, rule.adaptation[ch].k_leak) << variant << " channel " << ch;
-    EXPECT_FLOAT_EQ(flown.gains[ch].k_s, rule.gains[ch].k_s) << variant << " channel " << ch;
-    EXPECT_FLOAT_EQ(flown.gains[ch].k_robust, rule.gains[ch].k_robust) << variant << " channel " << ch;
-    EXPECT_FLOAT_EQ(flown.gains[ch].boundary, rule.gains[ch].boundary) << variant << " channel " << ch;
+    EXPECT_EQ(flown.adaptation[ch].bias_rate, rule.adaptation[ch].bias_rate) << variant << " channel " << ch;
+    EXPECT_EQ(flown.adaptation[ch].k_rate, rule.adaptation[ch].k_rate) << variant << " channel " << ch;
+    EXPECT_EQ(flown.adaptation[ch].k_leak, rule.adaptation[ch].k_leak) << variant << " channel " << ch;
+    EXPECT_EQ(flown.gains[ch].k_s, rule.gains[ch].k_s) << variant << " channel " << ch;
+    EXPECT_EQ(flown.gains[ch].k_robust, rule.gains[ch].k_robust) << variant << " channel " << ch;
+    EXPECT_EQ(flown.gains[ch].boundary, rule.gains[ch].boundary) << variant << " channel " << ch;
     EXPECT_EQ(flown.gains[ch].funnel.delta_inf, rule.gains[ch].funnel.delta_inf) << variant << " channel " << ch;
   }
   EXPECT_EQ(flown.measured_heading, rule.measured_heading);
-  EXPECT_FLOAT_EQ(flown.yaw_rebase_rad, rule.yaw_rebase_rad);
+  EXPECT_EQ(flown.yaw_rebase_rad, rule.yaw_rebase_rad);
   EXPECT_EQ(flown.yaw_return_rad_s, rule.yaw_return_rad_s);
   EXPECT_EQ(flown.limits.accel_from_thrust, rule.limits.accel_from_thrust);
-  EXPECT_FLOAT_EQ(flown.limits.thrust_reserve, rule.limits.thrust_reserve);
+  EXPECT_EQ(flown.limits.thrust_reserve, rule.limits.thrust_reserve);
   EXPECT_EQ(flown.limits.accel_max, rule.limits.accel_max);
   EXPECT_EQ(flown.filter_natural_frequency, rule.filter_natural_frequency);
 }

@@ -20,7 +20,7 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 using fixtures::positionGains;
 
-/// The derived integral rate of docs/design.md: (k_s + K/φ)²/16.
+/// An integral rate at a quarter of critical damping (docs/design.md, "Robust variants"): (k_s + K/φ)²/16.
 ChannelAdaptation integral() {
   ChannelAdaptation a{};
   const ChannelGains g = positionGains();

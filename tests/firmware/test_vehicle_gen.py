@@ -208,8 +208,23 @@ class BoardGen(unittest.TestCase):
         self.assertIn("static_cast<float>(2.0), static_cast<float>(0.5), static_cast<float>(0.05)},", header)
         self.assertRefused(paper_with('variant = "paper"\n', 'variant = "fast"\n'), "controller.variant", '"fast"')
         body = paper_with('variant = "paper"\n', 'variant = "robust"\n')
-        body = body.replace("[gains.roll]\n", "[gains.roll]\nk_rate = 8.0\n")
-        self.assertRefused(body, "controller.variant", "gains.roll.k_rate", 'variant = "paper"')
+        self.assertRefused(body.replace("[gains.roll]\n", "[gains.roll]\nk_rate = 8.0\n"), "controller.variant",
+                           "gains.roll.k_rate", 'variant = "paper"')
+        # Every setting the rule sets: a value of the file's own would be lost.
+        self.assertRefused(body.replace("[limits]\n", "[limits]\nthrust_reserve = 0.4\n"), "controller.variant",
+                           "limits.thrust_reserve")
+        self.assertRefused(body.replace("[gains.z]\n", "[gains.z]\nk_leak = 0.25\n"), "controller.variant",
+                           "gains.z.k_leak")
+        self.assertRefused(body.replace("[controller]\n", "[controller]\nmeasured_heading = true\n"),
+                           "controller.variant", "controller.measured_heading")
+        proc, header = generate(body)
+        self.assertIn("inline constexpr control::LawVariant kLawVariant = control::LawVariant::Robust;", header)
+        # The rule is of the paper's law: another kind flies as written, its own settings allowed.
+        pid = paper_with('variant = "paper"\n', 'kind = "pid_cascade"\n')
+        proc, header = generate(pid.replace("[limits]\n", "[limits]\nthrust_reserve = 0.4\n"))
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertNotIn("robustVariant(", header)
+        self.assertIn("kLawVariant = control::LawVariant::Paper;", header)
 
 
 if __name__ == "__main__":

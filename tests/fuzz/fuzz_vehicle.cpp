@@ -30,7 +30,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   fuzz::writeFile(file, std::span(data, size));
   try {
     const sim::VehicleConfig vehicle = sim::loadVehicle(file);
-    if (!funnelfc::task::validateConfig(vehicle.task).ok()) {
+    funnelfc::task::TaskConfig flown = vehicle.task;  // what the vehicle flies: its numbers under its variant
+    flown.controller = funnelfc::control::withVariant(flown.controller, vehicle.variant);
+    if (!funnelfc::task::validateConfig(flown).ok()) {
       fuzz::finding("loadVehicle accepted a task configuration that task::validateConfig refuses");
     }
   } catch (const sim::ConfigError&) {

@@ -221,10 +221,13 @@ TEST_F(ScenarioFile, TheRobustVariantIsTheRuleOnTheFilesNumbersAndTheScenarioCan
   }
   EXPECT_TRUE(robust.task.controller.measured_heading);
   EXPECT_TRUE(robust.task.controller.limits.accel_from_thrust);
-  // A scenario's override of a gain is scaled by the rule like the vehicle's own.
-  scenario.set("[gains.z]", "k_s", "5.0");
-  const Scenario z = loadScenario(writeFiles());
-  EXPECT_EQ(z.task.controller.gains[control::kZ].k_s, 5.0F * control::kRobustRule.channels[control::kZ].k_s_scale);
+  // A scenario's override of a gain is scaled by the rule like the vehicle's own (roll: k_s × 1.5).
+  scenario.set("[gains.roll]", "k_s", "12.0");
+  const Scenario roll = loadScenario(writeFiles());
+  ASSERT_NE(control::kRobustRule.channels[control::kRoll].k_s_scale, 1.0F);
+  EXPECT_EQ(roll.task.controller.gains[control::kRoll].k_s,
+            12.0F * control::kRobustRule.channels[control::kRoll].k_s_scale);
+  scenario.remove("[gains.roll]", "k_s");
   scenario.set("[controller]", "variant", "\"paper\"");
   const Scenario off = loadScenario(writeFiles());
   EXPECT_EQ(off.variant, control::LawVariant::Paper);
@@ -253,6 +256,26 @@ TEST_F(ScenarioFile, TheRobustVariantRefusesRatesOfTheFilesOwnAndUnknownNames) {
   scenario.set("[gains.x]", "k_rate", "2.0");
   EXPECT_THAT(scenarioError(), AllOf(isOneLineNaming(scenarioPath(), "controller.variant", "\"robust\"", "paper"),
                                      HasSubstr("gains.x.k_rate")));
+  scenario.remove("[gains.x]", "k_rate");
+  // Every other setting the rule sets is refused as well: a value of the file's own would be lost.
+  for (const auto& [header, key, value] :
+       std::array<std::array<const char*, 3>, 5>{{{"[gains.z]", "k_leak", "0.25"},
+                                                  {"[controller]", "measured_heading", "true"},
+                                                  {"[controller]", "yaw_rebase_rad", "0.5"},
+                                                  {"[limits]", "accel_from_thrust", "true"},
+                                                  {"[limits]", "thrust_reserve", "0.4"}}}) {
+    scenario.set(header, key, value);
+    EXPECT_THAT(scenarioError(), HasSubstr(std::string(header).substr(1, std::string(header).size() - 2) + "." + key))
+        << key;
+    scenario.remove(header, key);
+  }
+  EXPECT_NO_THROW((void)loadScenario(writeFiles()));
+  // The rule is of the paper's law: another kind flies as configured, its own settings allowed.
+  vehicle.set("[controller]", "kind", "\"pid_cascade\"");
+  scenario.set("[limits]", "thrust_reserve", "0.4");
+  const Scenario pid = loadScenario(writeFiles());
+  EXPECT_EQ(pid.task.controller.limits.thrust_reserve, 0.4F);
+  EXPECT_EQ(pid.task.controller.adaptation[control::kZ].bias_rate, 0.0F);
 }
 
 // --- Non-finite numbers -----------------------------------------------------------------------------------------

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """tools/tune_robust.py: the campaign's own seed and a missing build are refused with one line and exit 2 (nothing
-flown); the search starts from the rule as it stood (s_d = 1/16, s_K = 0.2, scales 1) and never moves a funnel; a
+flown); the search starts from s_d = 1/16, s_K = 0.2 and scales 1 and never moves a funnel; a
 candidate's tables derive the rates from the scaled gains; the tables go into a scenario that already has some of
 them as valid TOML with the candidate's values; the gate refuses a candidate whose paper run loses a funnel (roll
 included), misses SPEC §4 or fails, and passes one that holds them, against a stand-in funnel-sim."""
@@ -59,7 +59,7 @@ class TuneRobust(unittest.TestCase):
             self.assertIn("funnel-campaign missing", proc.stderr)
             self.assertFalse(os.path.exists(out))
 
-    def test_TheSearchStartsFromTheRuleAsItStoodAndNeverMovesAFunnel(self):
+    def test_TheSearchStartsFromAQuarterOfCriticalAndNeverMovesAFunnel(self):
         for g in tune_robust.GROUPS:
             self.assertEqual(tune_robust.START[f"bias_share_{g}"], 1.0 / 16.0)
             self.assertEqual(tune_robust.START[f"k_share_{g}"], 0.2)

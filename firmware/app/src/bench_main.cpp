@@ -358,6 +358,9 @@ static_assert(static_cast<std::uint64_t>(kPassCount - 1U) * kSteps * 1'000'000'0
                   4'000'000'000ULL,
               "the last pass would start after 4 s of virtual time (QEMU's timer origin; see above)");
 
+static_assert(vehicle::kLawVariant == control::LawVariant::Paper,
+              "the benchmark's first pass is the paper's law and its robust pass applies the rule to the paper's "
+              "numbers: build it from a vehicle file with [controller] variant = \"paper\"");
 static_assert(
     kFlightConfig.controller.kind == control::ControllerKind::PpcNftsmc,
     "the benchmark's first pass is the task's own kind, ppc_nftsmc, whose chain it checks against the task's");

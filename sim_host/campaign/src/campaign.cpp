@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "funnelfc/sim/config_fingerprint.hpp"
 #include "funnelfc/sim/config_reader.hpp"
 #include "funnelfc/sim/fnv1a.hpp"
 
@@ -483,6 +484,13 @@ Campaign loadCampaign(const std::filesystem::path& file, std::optional<std::uint
 
   std::uint64_t h = fnv1a(14695981039346656037ULL, fileBytes(file));
   h = fnv1a(h, fileBytes(c.scenario_file));
+  // What each controller flies on the base scenario, numbers as flown: a change to the vehicle file or to a rule
+  // of the firmware's (the robust variant's constants) changes the campaign as much as an edit of this file.
+  for (const std::string& controller : c.controllers) {
+    toml::table flown = c.base;
+    applyController(c, flown, controller);
+    h = fnv1a(h, std::to_string(configFingerprint(loadScenario(flown, c.scenario_file).task)));
+  }
   c.fingerprint = fnv1a(h, std::to_string(c.seed));
   return c;
 }

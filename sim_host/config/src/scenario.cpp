@@ -123,21 +123,37 @@ void readAllGains(TableReader& parent, ControllerConfig& c, Fill fill) {
   gains->finish();
 }
 
-/// The robust variant's rule sets every channel's learning rates: rates of the file's own would be lost, so they
-/// are refused with the variant (one line naming the first).
+/// The robust variant's rule sets the learning rates, the heading, the yaw rebase and the thrust-margin limits: a
+/// value of the file's own for any of them would be lost, so it is refused with the variant (one line naming the
+/// first). Only where the rule applies (kind ppc_nftsmc).
 void checkVariant(const std::string& where, const ControllerConfig& c, control::LawVariant variant) {
-  if (variant != control::LawVariant::Robust) {
+  if (!control::variantApplies(c, variant)) {
     return;
   }
-  for (std::size_t ch = 0; ch < kChannelNames.size(); ++ch) {
+  const ControllerConfig unset{};
+  std::string key;
+  for (std::size_t ch = 0; ch < kChannelNames.size() && key.empty(); ++ch) {
     const control::ChannelAdaptation& a = c.adaptation[ch];
-    const char* key = a.bias_rate > 0.0F ? "bias_rate" : a.k_rate > 0.0F ? "k_rate" : nullptr;
-    if (key != nullptr) {
-      throw ConfigError(where + ": field 'controller.variant': value \"robust\" is not allowed with gains." +
-                        std::string(kChannelNames[ch]) + "." + key +
-                        " set (expected variant = \"paper\" with rates "
-                        "of the file's own, or no rates: the variant's rule sets them)");
+    const control::ChannelAdaptation& d = unset.adaptation[ch];
+    const char* name = a.bias_rate != d.bias_rate ? "bias_rate"
+                       : a.k_rate != d.k_rate     ? "k_rate"
+                       : a.k_leak != d.k_leak     ? "k_leak"
+                                                  : nullptr;
+    if (name != nullptr) {
+      key = "gains." + std::string(kChannelNames[ch]) + "." + name;
     }
+  }
+  if (key.empty()) {
+    key = c.measured_heading != unset.measured_heading                   ? "controller.measured_heading"
+          : c.yaw_rebase_rad != unset.yaw_rebase_rad                     ? "controller.yaw_rebase_rad"
+          : c.limits.accel_from_thrust != unset.limits.accel_from_thrust ? "limits.accel_from_thrust"
+          : c.limits.thrust_reserve != unset.limits.thrust_reserve       ? "limits.thrust_reserve"
+                                                                         : "";
+  }
+  if (!key.empty()) {
+    throw ConfigError(where + ": field 'controller.variant': value \"robust\" is not allowed with " + key +
+                      " set (expected variant = \"paper\" with settings of the file's own, or none: the variant's "
+                      "rule sets them)");
   }
 }
 

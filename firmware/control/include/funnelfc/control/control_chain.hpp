@@ -44,7 +44,7 @@ struct ControllerConfig {
   /// Kinds PpcNftsmc and Nftsmc: the roll/pitch reference tilts the thrust toward the commanded acceleration
   /// about the measured heading ψ instead of the desired ψ_d (eqs. 8-9 use ψ_d). With ψ far from ψ_d (a yaw the
   /// torque limit cannot hold) the paper's tilt points the thrust the wrong way; the measured one does not.
-  /// Vehicle file: `[controller] measured_heading`; false (the paper's) by default.
+  /// Vehicle file: `[controller] measured_heading` (false, the paper's, unless set; the robust variant sets it).
   bool measured_heading = false;
   /// Kinds PpcNftsmc and Nftsmc, per channel: integral action and adaptive K (ChannelAdaptation). All zero, the
   /// default, is the paper's law. Vehicle file: `bias_rate`, `k_rate`, `k_leak` in [gains.<channel>].

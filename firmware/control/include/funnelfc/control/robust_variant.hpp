@@ -1,8 +1,8 @@
 #pragma once
 /// @file
 /// The robust variant of the paper's law (docs/design.md, "Robust variants"): its settings derived by rule from a
-/// configuration's gains, so that every place that flies it (the default campaign's `ppc_robust`, the scenario
-/// paper_robust.toml, the M4F benchmark) flies the same numbers; tests hold the files to this rule.
+/// configuration's gains, so that every place that flies it (`[controller] variant = "robust"`: the default
+/// campaign's `ppc_robust`, the scenario paper_robust.toml; the M4F benchmark) flies the same numbers.
 
 #include <array>
 #include <cstdint>
@@ -78,12 +78,18 @@ inline constexpr RobustRule kRobustRule{
 }
 
 /// Which law a vehicle file flies (`[controller] variant`): the paper's as written, or the robust variant, which
-/// the loaders turn into numbers with robustVariant() on the configuration as read.
+/// the loaders turn into numbers with robustVariant() on the configuration as read. Kind PpcNftsmc only: the
+/// variant is of the paper's law; the other kinds fly as configured whatever the variant.
 enum class LawVariant : std::uint8_t { Paper, Robust };
+
+/// Whether variant @p v changes @p config (kind PpcNftsmc with the robust variant).
+[[nodiscard]] constexpr bool variantApplies(const ControllerConfig& config, LawVariant v) {
+  return v == LawVariant::Robust && config.kind == ControllerKind::PpcNftsmc;
+}
 
 /// @p config as variant @p v flies it.
 [[nodiscard]] constexpr ControllerConfig withVariant(const ControllerConfig& config, LawVariant v) {
-  return v == LawVariant::Robust ? robustVariant(config) : config;
+  return variantApplies(config, v) ? robustVariant(config) : config;
 }
 
 }  // namespace funnelfc::control

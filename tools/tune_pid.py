@@ -101,10 +101,8 @@ def main(argv):
     p = tuning.parser(__doc__.splitlines()[0], "pid_tuning")
     p.add_argument("--thrust-limits", action="store_true",
                    help="tune with the acceleration limits from the thrust margin (the campaign's pid_thrust)")
-    a = p.parse_args(argv)
-    refused = tuning.refusal("tune_pid", a.build, a.seed)
-    if refused:
-        print(refused, file=sys.stderr)
+    a = tuning.arguments(p, argv, "tune_pid")
+    if a is None:
         return 2
     note = tuning.open_log(a.out)
     note(f"tuning campaign: seed {a.seed}, {a.runs} runs{', limits from the thrust margin' if a.thrust_limits else ''}; "

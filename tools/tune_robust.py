@@ -102,12 +102,10 @@ def gate(build, d, rule):
     and 10 mm, and every SPEC §4 criterion met (as the paper's law meets them). Returns the first failure, or None."""
     for name, bound in GATE:
         scenario = os.path.join(tuning.ROOT, "sim_host/scenarios", name)
-        with open(scenario, encoding="utf-8") as f:
-            text = re.sub(r'^vehicle = .*$', f'vehicle = "{tuning.VEHICLE}"', f.read(), flags=re.M)
         os.makedirs(d, exist_ok=True)
         path = os.path.join(d, "gate_" + name)
         with open(path, "w", encoding="utf-8") as f:
-            f.write(merged(text, rule_tables(rule, base_gains(scenario))))
+            f.write(merged(tuning.scenario_text(scenario), rule_tables(rule, base_gains(scenario))))
         out = os.path.join(d, "gate_" + name.removesuffix(".toml"))
         shutil.rmtree(out, ignore_errors=True)
         proc = subprocess.run([os.path.join(build, "sim_host/funnel-sim"), "--scenario", path, "--out", out, "--quiet",
@@ -129,11 +127,8 @@ def gate(build, d, rule):
 
 
 def main(argv):
-    p = tuning.parser(__doc__.splitlines()[0], "robust_tuning")
-    a = p.parse_args(argv)
-    refused = tuning.refusal("tune_robust", a.build, a.seed)
-    if refused:
-        print(refused, file=sys.stderr)
+    a = tuning.arguments(tuning.parser(__doc__.splitlines()[0], "robust_tuning"), argv, "tune_robust")
+    if a is None:
         return 2
     note = tuning.open_log(a.out)
     base = base_gains(tuning.SCENARIO)

@@ -16,6 +16,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 VEHICLE = os.path.join(ROOT, "board_configs/paper_quad/vehicle.toml")
@@ -38,6 +39,23 @@ def parser(description, out):
     return p
 
 
+def arguments(p, argv, tool):
+    """@p argv parsed by @p p (parser() and a tuner's own options), or None after the one-line refusal of a seed or
+    build a tuner may not use."""
+    a = p.parse_args(argv)
+    refused = refusal(tool, a.build, a.seed)
+    if refused:
+        print(refused, file=sys.stderr)
+        return None
+    return a
+
+
+def scenario_text(path):
+    """Scenario @p path's text with its vehicle named by absolute path, so that it can be written anywhere."""
+    with open(path, encoding="utf-8") as f:
+        return re.sub(r'^vehicle = .*$', f'vehicle = "{VEHICLE}"', f.read(), flags=re.M)
+
+
 def refusal(tool, build, seed):
     """The one-line refusal of a tuner's arguments, or None when they are good."""
     if seed == CAMPAIGN_SEED:
@@ -51,10 +69,8 @@ def write_candidate(d, tables, seed, runs, controller, name):
     """Writes @p d/scenario.toml (the paper scenario with @p tables appended) and @p d/campaign.toml (the default
     campaign with its seed, runs, scenario and controllers replaced)."""
     os.makedirs(d, exist_ok=True)
-    with open(SCENARIO, encoding="utf-8") as f:
-        scenario = re.sub(r'^vehicle = .*$', f'vehicle = "{VEHICLE}"', f.read(), flags=re.M)
     with open(os.path.join(d, "scenario.toml"), "w", encoding="utf-8") as f:
-        f.write(scenario + "\n" + tables)
+        f.write(scenario_text(SCENARIO) + "\n" + tables)
     with open(CAMPAIGN, encoding="utf-8") as f:
         campaign = f.read()
     for key, value in (("scenario", '"scenario.toml"'), ("seed", str(seed)), ("runs", str(runs)),

@@ -145,16 +145,31 @@ def figures(rows, order, folder):
     plt.close(fig)
 
 
+def lost_where_kept(summary, order, scope):
+    """The table of draws a row's controller lost where a column's kept the vehicle (none for a summary without it)."""
+    blocks = [summary["controllers"][kind][scope].get("lost_where_kept") for kind in order]
+    if len(order) < 2 or any(b is None for b in blocks):
+        return []
+    lines = [f"Lost where the column's controller keeps the vehicle ({scope} draws; lost = failed safe or a post-fault "
+             f"RMS above {summary.get('lost_rms_m', '?')} m):", "",
+             "| lost by \\ kept by | " + " | ".join(f"`{k}`" for k in order) + " |",
+             "|---" * (len(order) + 1) + "|"]
+    for kind, b in zip(order, blocks):
+        lines.append(f"| `{kind}` | " + " | ".join("" if k == kind else str(b.get(k, "?")) for k in order) + " |")
+    return lines + [""]
+
+
 def report(summary, order, folder):
     lines = [f"# Campaign {summary.get('campaign', '')}", "",
              f"{summary.get('runs', '?')} draws, master seed {summary.get('seed', '?')}; the vehicle file flies "
              f"`{summary.get('default_controller', '?')}` by default. Contained = completed, no failsafe, no funnel "
-             "event on x, y, z or yaw (docs/campaigns.md).", ""]
+             "event on x, y, z or yaw; lost = failed safe, or a post-fault RMS above "
+             f"{summary.get('lost_rms_m', '?')} m (docs/campaigns.md).", ""]
     for scope in ("feasible", "all"):
         lines += [f"## Over {'the feasible' if scope == 'feasible' else 'all'} draws", "",
                   "| controller | contained (95 % CI) | post-fault RMS p50 / p95 / p99 / max [mm] | max \\|e/δ\\| p50 / p95 "
-                  "| recovery p50 / p95 [s] | chattering p50 [N·m] | saturated p50 / p95 [s] | failed |",
-                  "|---|---|---|---|---|---|---|---|"]
+                  "| recovery p50 / p95 [s] | chattering p50 [N·m] | saturated p50 / p95 [s] | lost | failed |",
+                  "|---|---|---|---|---|---|---|---|---|"]
         for kind in order:
             b = summary["controllers"][kind][scope]
             r, m, rec = b["post_fault_rms_m"], b["max_funnel_ratio"], b["recovery_time_s"]
@@ -162,8 +177,10 @@ def report(summary, order, folder):
             lines.append(
                 f"| `{kind}` | {interval(b)} | {show(r['p50'], 1e3)} / {show(r['p95'], 1e3)} / {show(r['p99'], 1e3)} / "
                 f"{show(r['max'], 1e3)} | {show(m['p50'])} / {show(m['p95'])} | {show(rec['p50'])} / "
-                f"{show(rec['p95'])} | {show(ch['p50'])} | {show(sat['p50'])} / {show(sat['p95'])} | {b['failed']} |")
+                f"{show(rec['p95'])} | {show(ch['p50'])} | {show(sat['p50'])} / {show(sat['p95'])} | "
+                f"{b.get('lost', '—')} | {b['failed']} |")
         lines.append("")
+        lines += lost_where_kept(summary, order, scope)
     lines += ["![CDFs](cdf.png)", "", "![Containment against severity](severity.png)", "", "## Failing runs", ""]
     for kind in order:
         failing = summary["controllers"][kind].get("failing_runs", [])

@@ -4,7 +4,7 @@ of the law): one tuning campaign per candidate, one order of candidates, one coo
 The tuning campaign is the default campaign's dispersions with a seed of its own (never the default campaign's
 20261218) and fewer runs, flown by one controller kind on a scenario the tuner writes (the paper scenario with the
 candidate's tables appended). A candidate is better when it contains more runs (no funnel event on x, y, z, yaw, no
-failsafe), ties broken by fewer lost runs (post-fault RMS above 0.5 m), then by a p50 post-fault RMS lower by 1 % at
+failsafe), ties broken by fewer lost runs (the campaign's count: failed safe, or a post-fault RMS above 0.5 m), then by a p50 post-fault RMS lower by 1 % at
 least. The search moves one parameter at a time by a factor (times and divided by the step: 1.5 first); a move is
 kept when it is better; after a pass with no kept move the step shrinks (1.5, 1.25, 1.1) and the search ends after
 the last.
@@ -23,7 +23,6 @@ VEHICLE = os.path.join(ROOT, "board_configs/paper_quad/vehicle.toml")
 SCENARIO = os.path.join(ROOT, "sim_host/scenarios/paper.toml")
 CAMPAIGN = os.path.join(ROOT, "sim_host/campaigns/paper_faults.toml")
 CAMPAIGN_SEED = 20261218
-LOST_RMS_M = 0.5
 STEPS = (1.5, 1.25, 1.1)
 MIN_GAIN = 0.01
 FAILED = (-1, 0, float("inf"))  # a candidate the campaign refused (an invalid setting): worse than any flown one
@@ -96,16 +95,9 @@ def fly(build, d, tables, seed, runs, controller, name):
         return FAILED
     with open(os.path.join(result, "summary.json"), encoding="utf-8") as f:
         s = json.load(f)["controllers"][controller]
-    lost = 0
-    with open(os.path.join(result, "runs.csv"), encoding="utf-8") as f:
-        header = f.readline().rstrip("\n").split(",")
-        col = header.index("post_fault_rms_m")
-        for line in f:
-            v = line.rstrip("\n").split(",")[col]
-            lost += 1 if v == "" or float(v) > LOST_RMS_M else 0
     p50 = s["post_fault_rms_m"]["p50"]
     shutil.rmtree(result)
-    return (s["containment"]["contained"], lost, p50 if p50 is not None else float("inf"))
+    return (s["containment"]["contained"], s["lost"], p50 if p50 is not None else float("inf"))
 
 
 def better(a, b):

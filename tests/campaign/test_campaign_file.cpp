@@ -145,6 +145,14 @@ TEST_F(CampaignFile, TheDefaultCampaignsRobustVariantIsTheRuleOfTheFirmware) {
 
 TEST_F(CampaignFile, RunsOverrideTheFile) { EXPECT_EQ(load(campaignText(""), 17).runs, 17U); }
 
+TEST_F(CampaignFile, TheLostBoundDefaultsToHalfAMetreAndMustNotBeNegative) {
+  EXPECT_DOUBLE_EQ(load(campaignText("")).lost_rms_m, 0.5);
+  EXPECT_DOUBLE_EQ(load(campaignText("", 4, "lost_rms_m = 0.2")).lost_rms_m, 0.2);
+  EXPECT_THAT(refusal(campaignText("", 4, "lost_rms_m = -1.0")),
+              HasSubstr("field 'campaign.lost_rms_m': value -1 is not allowed"));
+  EXPECT_THAT(refusal(campaignText("", 4, "lost_rms_m = nan")), HasSubstr("field 'campaign.lost_rms_m'"));
+}
+
 TEST_F(CampaignFile, RefusesUnknownKeysZeroRunsAndUnknownControllers) {
   EXPECT_THAT(refusal(campaignText("", 4, "colour = 1")), HasSubstr("field 'campaign.colour': unknown key"));
   EXPECT_THAT(refusal(campaignText("[[dispersions]]\nfield = \"plant.mass_factor\"\nkind = \"uniform\"\nlow = 1.0\n"

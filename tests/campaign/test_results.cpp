@@ -4,7 +4,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <limits>
 
 #include "campaign_files.hpp"
 #include "funnelfc/sim/campaign/engine.hpp"
@@ -38,6 +40,7 @@ Row sampleRow() {
   r.recovery_time_s = sim::RunMetrics::kNone;
   r.chattering = 40.5;
   r.saturated_time_s = 0.155;
+  r.lost = true;
   r.control_output_hash = 0xb6d82ca4b643d2eeULL;
   return r;
 }
@@ -53,7 +56,8 @@ TEST(CampaignResults, ARowRoundTripsThroughItsCsvLineBitForBit) {
   EXPECT_TRUE(std::isnan(back->recovery_time_s));
   EXPECT_EQ(back->infeasible_reason, r.infeasible_reason);
   EXPECT_EQ(back->control_output_hash, r.control_output_hash);
-  EXPECT_THAT(line, HasSubstr("b6d82ca4b643d2ee"));
+  EXPECT_TRUE(back->lost);
+  EXPECT_THAT(line, HasSubstr(",0,1,b6d82ca4b643d2ee"));  // failsafe 0, lost 1, the hash
   EXPECT_THAT(line, HasSubstr(",0.30000000000000004,"));
 }
 
@@ -159,6 +163,73 @@ TEST(CampaignResults, TheSummaryGivesContainmentAndPercentilesOverAllAndFeasible
             "funnel-campaign --campaign small.toml --out replay-5-ppc_nftsmc --only 5 --controller ppc_nftsmc");
   EXPECT_EQ(s["default_controller"], "ppc_nftsmc");
   EXPECT_EQ(s["controller_order"], nlohmann::json::array({"ppc_nftsmc"}));
+}
+
+TEST(CampaignResults, AVehicleIsLostWhenItFailedSafeOrItsRmsIsAboveTheBoundOrUndefined) {
+  using sim::campaign::lostVehicle;
+  EXPECT_FALSE(lostVehicle(false, 0.0, 0.5));
+  EXPECT_FALSE(lostVehicle(false, 0.5, 0.5));  // at the bound: kept
+  EXPECT_TRUE(lostVehicle(false, 0.5000001, 0.5));
+  EXPECT_TRUE(lostVehicle(true, 0.01, 0.5));  // the motors stopped in flight: lost, however small the RMS before
+  EXPECT_TRUE(lostVehicle(false, sim::RunMetrics::kNone, 0.5));  // never reached its window
+  EXPECT_TRUE(lostVehicle(false, std::numeric_limits<double>::infinity(), 0.5));
+}
+
+TEST(CampaignResults, FillMetricsMarksARunThatFailedSafeAsLost) {
+  sim::RunMetrics m{};
+  m.ended = sim::RunEnd::Complete;
+  m.position_rms_post_fault_window = 0.03;  // what was flown before the failsafe
+  m.failsafe_steps = 12642;
+  m.control_rate_hz = 1000;
+  Row r;
+  sim::campaign::fillMetrics(r, m, 0.5);
+  EXPECT_TRUE(r.failsafe);
+  EXPECT_TRUE(r.lost);
+  EXPECT_FALSE(r.contained);
+  m.failsafe_steps = 0;
+  sim::campaign::fillMetrics(r, m, 0.5);
+  EXPECT_FALSE(r.lost);
+  sim::campaign::fillMetrics(r, m, 0.01);
+  EXPECT_TRUE(r.lost);
+}
+
+TEST(CampaignResults, TheSummaryCountsLossesAndTheDrawsLostWhereAnotherControllerKeptTheVehicle) {
+  const TempDir dir;
+  writeText(dir / "compare.toml", campaignText("", 4, "", "[\"ppc_nftsmc\", \"pid_cascade\"]"));
+  const sim::campaign::Campaign c = sim::campaign::loadCampaign(dir / "compare.toml");
+  ASSERT_EQ(c.controllers, (std::vector<std::string>{"ppc_nftsmc", "pid_cascade"}));
+  std::vector<Row> rows;
+  // run: ppc lost, cascade lost — 0: no, no; 1: yes, no; 2: yes, yes; 3: no, failed safe (lost), feasible 0..2.
+  const std::array<std::array<bool, 2>, 4> lost = {{{false, false}, {true, false}, {true, true}, {false, true}}};
+  for (std::uint64_t i = 0; i < 4; ++i) {
+    for (std::size_t k = 0; k < 2; ++k) {
+      Row r = sampleRow();
+      r.run = i;
+      r.controller = c.controllers[k];
+      r.feasible = i < 3;
+      r.lost = lost[i][k];
+      r.failsafe = i == 3 && k == 1;
+      r.post_fault_rms_m = r.lost ? 2.0 : 0.001;
+      if (r.failsafe) {
+        r.post_fault_rms_m = 0.0001;  // flown before the failsafe: smaller than every other row's
+      }
+      rows.push_back(r);
+    }
+  }
+  const nlohmann::json s = sim::campaign::summarize(c, rows, "compare.toml");
+  EXPECT_DOUBLE_EQ(s["lost_rms_m"].get<double>(), 0.5);
+  const nlohmann::json& ppc = s["controllers"]["ppc_nftsmc"];
+  const nlohmann::json& pid = s["controllers"]["pid_cascade"];
+  EXPECT_EQ(ppc["all"]["lost"], 2);
+  EXPECT_EQ(pid["all"]["lost"], 2);
+  EXPECT_EQ(ppc["feasible"]["lost"], 2);
+  EXPECT_EQ(pid["feasible"]["lost"], 1);
+  EXPECT_EQ(ppc["all"]["lost_where_kept"], nlohmann::json({{"pid_cascade", 1}}));  // run 1
+  EXPECT_EQ(pid["all"]["lost_where_kept"], nlohmann::json({{"ppc_nftsmc", 1}}));   // run 3
+  EXPECT_EQ(pid["feasible"]["lost_where_kept"]["ppc_nftsmc"], 0);
+  // The run that failed safe ranks above every value: its RMS is not its window's.
+  EXPECT_TRUE(pid["all"]["post_fault_rms_m"]["max"].is_null());
+  EXPECT_DOUBLE_EQ(pid["all"]["post_fault_rms_m"]["p50"].get<double>(), 0.001);
 }
 
 TEST(CampaignMetricsWindow, PostFaultRmsCoversTheWindowFromOnsetPlusItsOffsetToTheEnd) {

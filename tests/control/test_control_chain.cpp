@@ -463,6 +463,49 @@ TEST(YawGivenUp, PastPiTheErrorKeepsItsSignOnlyWithTheRebase) {
   }
 }
 
+TEST(YawGivenUp, TheYawTorqueYieldsWhileTheVerticalCommandIsAtItsLimitAndComesBackAfter) {
+  // A spin to brake (a yaw torque at its limit) while the vehicle is far below its reference (the vertical command at
+  // its limit): with yaw given up the yaw torque limit falls at 1/kYawYieldTimeS to kYawYieldFloor of torque_max,
+  // and once the vertical command is free again grows back at 1/kYawRegainTimeS; without it the yaw torque stays
+  // at its limit.
+  const Trajectory trajectory = hoverTrajectory();
+  constexpr float kLimit = 0.5F;  // specConfig()'s torque_max[yaw]
+  const float floor = kLimit * kYawYieldFloor;
+  for (const float rebase : {0.0F, 1.0F}) {
+    const bool yields = rebase > 0.0F;
+    ControlChain chain = yawRebasing(rebase);
+    VehicleState state = onHover();
+    state.position.z() -= 1.5F;
+    state.attitude_rate.z() = 3.0F;
+    ASSERT_EQ(chain.start(0.0F, state, trajectory).result, StartResult::Ok);
+    ChainOutput out{};
+    ChainStatus status{};
+    int k = 0;
+    auto fly = [&](float seconds) {
+      const auto steps = static_cast<int>(std::lround(seconds / kDt));
+      for (int i = 0; i < steps; ++i, ++k) {
+        chain.update(static_cast<float>(k) * kDt, kDt, state, trajectory, out, status);
+      }
+    };
+    fly(kDt);
+    EXPECT_NEAR(out.accel_cmd.z(), 3.0F, 1e-5F) << "the vertical command is at its limit";
+    const float first_step = yields ? kDt / kYawYieldTimeS : 0.0F;  // the limit falls from the first step
+    EXPECT_NEAR(out.wrench(3), -kLimit * (1.0F - first_step), 1e-6F) << "braking the spin at the yaw torque limit";
+    fly(0.25F * kYawYieldTimeS - kDt);
+    const float one_step = kLimit * kDt / kYawYieldTimeS;
+    EXPECT_NEAR(out.wrench(3), yields ? -0.75F * kLimit : -kLimit, one_step) << "a quarter of the way down";
+    fly(kYawYieldTimeS);
+    EXPECT_NEAR(out.wrench(3), yields ? -floor : -kLimit, 1e-6F) << "at the floor, and no lower";
+    EXPECT_TRUE(std::isfinite(out.wrench(0)));
+    state.position.z() += 1.5F;  // back on the reference: the vertical command is free again
+    fly(0.5F * kYawRegainTimeS);
+    EXPECT_NEAR(out.wrench(3), yields ? -(floor + 0.5F * kLimit) : -kLimit, 1e-3F)
+        << "half the whole limit back in half kYawRegainTimeS";
+    fly(kYawRegainTimeS);
+    EXPECT_NEAR(out.wrench(3), -kLimit, 1e-6F) << "the whole limit back";
+  }
+}
+
 TEST(ControlChainLearning, ASaturatedChannelLearnsNothing) {
   // z far below its reference: its command is clamped at accel_max every period, so d̂_z must stay 0.
   const Trajectory trajectory = hoverTrajectory();

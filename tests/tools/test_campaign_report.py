@@ -15,7 +15,7 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 COLUMNS = ["run", "controller", "seed", "status", "reason"] + [f"faults[0].efficiency[{i}]" for i in range(4)] + [
     "feasible", "infeasible_reason", "contained", "max_funnel_ratio", "funnel_events", "post_fault_rms_m",
     "position_max_error_after_fault_m", "recovery_time_s", "chattering", "saturated_time_s", "failsafe",
-    "control_output_hash"]
+    "lost", "control_output_hash"]
 KINDS = ("ppc_nftsmc", "nftsmc")
 
 
@@ -24,7 +24,7 @@ def block(contained, runs):
     return {"containment": {"contained": contained, "runs": runs, "rate": contained / runs, "lower95": 0.1,
                             "upper95": 0.9},
             "post_fault_rms_m": pct, "max_funnel_ratio": pct, "recovery_time_s": dict(pct, p95=None),
-            "chattering": pct, "saturated_time_s": pct, "failed": 0}
+            "chattering": pct, "saturated_time_s": pct, "failed": 0, "lost": 3}
 
 
 def write_campaign(folder, runs=8):
@@ -37,12 +37,15 @@ def write_campaign(folder, runs=8):
                 contained = "1" if run % 2 == 0 else "0"
                 w.writerow([run, kind, 1000 + run, "ok", ""] + eff + [
                     "1", "", contained, 0.3 + 0.05 * run, 0, 0.01 * (run + 1), 0.05, "", 12.5, 0.2 * run,
-                    "0", "00000000deadbeef"])
+                    "0", "0", "00000000deadbeef"])
     summary = {"campaign": "synthetic", "runs": runs, "seed": 7, "default_controller": "ppc_nftsmc",
                "controller_order": list(KINDS), "controllers": {}}
+    summary["lost_rms_m"] = 0.5
     for kind in KINDS:
+        other = [k for k in KINDS if k != kind][0]
+        kept = {"lost_where_kept": {other: 2 if kind == KINDS[0] else 1}}
         summary["controllers"][kind] = {
-            "all": block(runs // 2, runs), "feasible": block(runs // 2, runs),
+            "all": dict(block(runs // 2, runs), **kept), "feasible": dict(block(runs // 2, runs), **kept),
             "failing_runs": [{"run": r, "feasible": True, "command": f"funnel-campaign --only {r} --controller {kind}"}
                              for r in range(1, runs, 2)]}
     with open(os.path.join(folder, "summary.json"), "w", encoding="utf-8") as f:
@@ -65,6 +68,10 @@ class CampaignReport(unittest.TestCase):
             self.assertIn("`nftsmc`", text)
             self.assertIn("funnel-campaign --only 3 --controller ppc_nftsmc", text)  # failing runs, re-fly commands
             self.assertIn("10 / 20 / 30 / 40", text)  # post-fault RMS percentiles in mm
+            self.assertIn("| 3 | 0 |", text)  # lost, failed
+            self.assertIn("above 0.5 m", text)
+            self.assertIn("| `ppc_nftsmc` |  | 2 |", text)  # lost by the row where the column keeps the vehicle
+            self.assertIn("| `nftsmc` | 1 |  |", text)
             for name in ("cdf.png", "severity.png"):
                 with open(os.path.join(d, name), "rb") as f:
                     self.assertEqual(f.read(8), PNG_SIGNATURE, name)

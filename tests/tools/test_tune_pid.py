@@ -66,7 +66,7 @@ class TunePid(unittest.TestCase):
         self.assertIn("rate_p = [0.5, 0.5, 0.4]\n", tune_pid.pid_table(m))
 
     def test_ThrustLimitsGoIntoTheTuningScenarioOnlyWhenAsked(self):
-        # A stand-in for funnel-campaign: one contained row, so that fly() can read what it needs.
+        # A stand-in for funnel-campaign: a summary, so that fly() can read what it needs.
         with tempfile.TemporaryDirectory() as tmp:
             tool_dir = os.path.join(tmp, "build", "sim_host")
             os.makedirs(tool_dir)
@@ -74,14 +74,13 @@ class TunePid(unittest.TestCase):
             with open(tool, "w", encoding="utf-8") as f:
                 f.write("#!/bin/sh\nout=$4\nmkdir -p \"$out\"\n"
                         "echo '{\"controllers\": {\"pid_cascade\": {\"containment\": {\"contained\": 1}, "
-                        "\"post_fault_rms_m\": {\"p50\": 0.002}}}}' > \"$out/summary.json\"\n"
-                        "printf 'run,post_fault_rms_m\\n0,0.002\\n' > \"$out/runs.csv\"\n")
+                        "\"lost\": 2, \"post_fault_rms_m\": {\"p50\": 0.002}}}}' > \"$out/summary.json\"\n")
             os.chmod(tool, 0o755)
             for thrust, name in ((False, "plain"), (True, "thrust")):
                 args = argparse.Namespace(build=os.path.join(tmp, "build"), out=os.path.join(tmp, "out"),
                                                    runs=3, seed=7, thrust_limits=thrust)
                 score = tune_pid.fly(args, tune_pid.start_gains(), name)
-                self.assertEqual(score, (1, 0, 0.002))
+                self.assertEqual(score, (1, 2, 0.002))
                 with open(os.path.join(tmp, "out", name, "scenario.toml"), encoding="utf-8") as f:
                     scenario = f.read()
                 self.assertIn("[pid_cascade]", scenario)

@@ -119,6 +119,7 @@ ChainStartResult ControlChain::start(float t_s, const VehicleState& state, const
     mixer_saturated_ = false;
     if (how == FunnelStart::Arming) {
       yaw_offset_ = 0.0F;
+      yaw_authority_ = 1.0F;
     }
     filters_[0].reset(ta.roll_rad);
     filters_[1].reset(ta.pitch_rad);
@@ -187,7 +188,8 @@ Eigen::Vector3f ControlChain::attitudeLoop(float t_s, const VehicleState& state,
     const ChannelPlant plant{drift[u], inertia[u]};
     const float u_raw = laws_[channel].update(t_s, e, rate(axis) - ref[u].rate, ref[u].accel, plant,
                                               status.channels[channel], limited_[channel] || mixer_saturated_);
-    torque(axis) = limitChannel(static_cast<Channel>(channel), u_raw, limits_.torque_max[u], limited);
+    const float limit = axis == 2 ? limits_.torque_max[u] * yaw_authority_ : limits_.torque_max[u];
+    torque(axis) = limitChannel(static_cast<Channel>(channel), u_raw, limit, limited);
     status.reference[channel] = ref[u].value;
   }
   return torque;
@@ -208,6 +210,15 @@ AxisReference ControlChain::shiftedYaw(AxisReference yaw, const VehicleState& st
   return yaw;
 }
 
+void ControlChain::yieldYaw(bool lift_short, float dt_s) {
+  if (!(config_.yaw_rebase_rad > 0.0F) || !(dt_s > 0.0F)) {
+    return;
+  }
+  const float next =
+      lift_short ? yaw_authority_ - dt_s * (1.0F / kYawYieldTimeS) : yaw_authority_ + dt_s * (1.0F / kYawRegainTimeS);
+  yaw_authority_ = std::clamp(next, kYawYieldFloor, 1.0F);
+}
+
 float ControlChain::limitChannel(Channel c, float u, float limit, bool& limited) {
   bool clamped = false;
   const float out = clampAbs(u, limit, clamped);
@@ -225,6 +236,7 @@ void ControlChain::update(float t_s, float dt_s, const VehicleState& state, cons
       held_position_ = positionLoop(t_s, state, trajectory, status);
     }
     const PositionResult& position = held_position_;
+    yieldYaw(limited_[kZ] && position.accel_cmd.z() > 0.0F, dt_s);
     const AxisReference yaw = shiftedYaw(trajectory.evaluate(kAxisYaw, t_s), state, dt_s);
     const ThrustAttitude ta = thrustAttitude(position.accel_cmd, heading(state, yaw.value), config_.vehicle.mass_kg,
                                              config_.vehicle.gravity, tan_tilt_max_, limits_.min_vertical_accel);

@@ -383,6 +383,7 @@ Campaign loadCampaign(const std::filesystem::path& file, std::optional<std::uint
     }
   }
   c.post_fault_window_s = meta->number("post_fault_window_s", kNonNegative, 5.0);
+  c.lost_rms_m = meta->number("lost_rms_m", kNonNegative, 0.5);
   meta->finish();
   const std::vector<TableReader> entries = top.tables("dispersions");  // checks the type
   top.finish();

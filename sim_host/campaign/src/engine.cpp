@@ -191,7 +191,7 @@ Row flyRow(const Campaign& c, const Draw& draw, const std::string& controller, R
   options.post_fault_window_s = c.post_fault_window_s;
   try {
     const RunResult result = runScenario(*scenario, options);
-    fillMetrics(row, result.metrics);
+    fillMetrics(row, result.metrics, c.lost_rms_m);
   } catch (const RunInterrupted&) {
     throw;
   } catch (const RunError& e) {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <sstream>
 
 #include "funnelfc/sim/campaign/statistics.hpp"
@@ -16,7 +17,7 @@ namespace funnelfc::sim::campaign {
 namespace {
 
 constexpr std::array<const char*, 5> kLeadColumns = {"run", "controller", "seed", "status", "reason"};
-constexpr std::array<const char*, 12> kTailColumns = {"feasible",
+constexpr std::array<const char*, 13> kTailColumns = {"feasible",
                                                       "infeasible_reason",
                                                       "contained",
                                                       "max_funnel_ratio",
@@ -27,6 +28,7 @@ constexpr std::array<const char*, 12> kTailColumns = {"feasible",
                                                       "chattering",
                                                       "saturated_time_s",
                                                       "failsafe",
+                                                      "lost",
                                                       "control_output_hash"};
 
 std::string quoted(const std::string& cell) {
@@ -103,7 +105,11 @@ constexpr std::array<std::size_t, 4> kTrackingChannels = {0, 1, 2, 5};
 
 }  // namespace
 
-void fillMetrics(Row& row, const RunMetrics& m) {
+bool lostVehicle(bool failsafe, double post_fault_rms_m, double lost_rms_m) {
+  return failsafe || !(post_fault_rms_m <= lost_rms_m);
+}
+
+void fillMetrics(Row& row, const RunMetrics& m, double lost_rms_m) {
   row.ok = true;
   // Containment is judged on the channels that track the user's reference (x, y, z, yaw), the same for every
   // controller. Roll and pitch track each controller's own attitude setpoint (the paper's filtered, the cascade's
@@ -124,6 +130,7 @@ void fillMetrics(Row& row, const RunMetrics& m) {
   row.chattering = m.chattering_iadu[4] + m.chattering_iadu[5] + m.chattering_iadu[6];
   const double period_s = static_cast<double>(task::periodUs(m.control_rate_hz)) * 1e-6;
   row.saturated_time_s = static_cast<double>(m.saturated_steps) * period_s;
+  row.lost = lostVehicle(row.failsafe, row.post_fault_rms_m, lost_rms_m);
   row.control_output_hash = m.control_output_hash;
 }
 
@@ -159,9 +166,10 @@ std::string csvLine(const Row& r) {
     cells.push_back(formatNumber(r.chattering));
     cells.push_back(formatNumber(r.saturated_time_s));
     cells.push_back(r.failsafe ? "1" : "0");
+    cells.push_back(r.lost ? "1" : "0");
     cells.push_back(hex16(r.control_output_hash));
   } else {
-    cells.insert(cells.end(), 9, std::string());
+    cells.insert(cells.end(), 10, std::string());
   }
   std::string line;
   for (std::size_t i = 0; i < cells.size(); ++i) {
@@ -202,8 +210,8 @@ std::optional<Row> parseCsvLine(const std::string& line, std::size_t draw_count)
   if (!parseNumber(c[i], r.max_funnel_ratio) || !parseInteger(c[i + 1], r.funnel_events) ||
       !parseNumber(c[i + 2], r.post_fault_rms_m) || !parseNumber(c[i + 3], r.position_max_error_after_fault_m) ||
       !parseNumber(c[i + 4], r.recovery_time_s) || !parseNumber(c[i + 5], r.chattering) ||
-      !parseNumber(c[i + 6], r.saturated_time_s) || !parseFlag(c[i + 7], r.failsafe) || c[i + 8].size() != 16 ||
-      !parseInteger(c[i + 8], r.control_output_hash, 16)) {
+      !parseNumber(c[i + 6], r.saturated_time_s) || !parseFlag(c[i + 7], r.failsafe) || !parseFlag(c[i + 8], r.lost) ||
+      c[i + 9].size() != 16 || !parseInteger(c[i + 9], r.control_output_hash, 16)) {
     return std::nullopt;
   }
   return r;
@@ -300,13 +308,16 @@ nlohmann::json block(const std::vector<const Row*>& rows) {
   std::vector<double> saturated;
   // Not defined on an ok row: the run never reached its window, or never settled; worse than any value.
   auto worst = [](double v) { return std::isnan(v) ? std::numeric_limits<double>::infinity() : v; };
+  std::uint64_t lost = 0;
   for (const Row* r : rows) {
     contained += r->contained ? 1U : 0U;
     if (!r->ok) {
       ++failed;
       continue;
     }
-    rms.push_back(worst(r->post_fault_rms_m));
+    lost += r->lost ? 1U : 0U;
+    // A run that failed safe flew its window only up to the failsafe: its RMS is not the window's.
+    rms.push_back(r->failsafe ? std::numeric_limits<double>::infinity() : worst(r->post_fault_rms_m));
     ratio.push_back(worst(r->max_funnel_ratio));
     recovery.push_back(worst(r->recovery_time_s));
     chattering.push_back(worst(r->chattering));
@@ -327,6 +338,28 @@ nlohmann::json block(const std::vector<const Row*>& rows) {
   j["chattering"] = percentileBlock(chattering);
   j["saturated_time_s"] = percentileBlock(saturated);
   j["failed"] = failed;
+  j["lost"] = lost;
+  return j;
+}
+
+using RowsByRun = std::map<std::pair<std::uint64_t, std::string>, const Row*>;
+
+/// Per other controller, how many of @p mine (the rows of @p kind) lost the vehicle in a draw where that controller
+/// kept it (an ok row of the same run, not lost).
+nlohmann::json lostWhereKept(const std::string& kind, const std::vector<const Row*>& mine,
+                             const std::vector<std::string>& controllers, const RowsByRun& by_run) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const std::string& other : controllers) {
+    if (other == kind) {
+      continue;
+    }
+    std::uint64_t n = 0;
+    for (const Row* r : mine) {
+      const auto it = by_run.find({r->run, other});
+      n += r->ok && r->lost && it != by_run.end() && it->second->ok && !it->second->lost ? 1U : 0U;
+    }
+    j[other] = n;
+  }
   return j;
 }
 
@@ -349,6 +382,11 @@ nlohmann::json summarize(const Campaign& campaign, const std::vector<Row>& rows,
     }
   }
   j["feasible_runs"] = feasible_runs;
+  j["lost_rms_m"] = campaign.lost_rms_m;
+  RowsByRun by_run;
+  for (const Row& r : rows) {
+    by_run[{r.run, r.controller}] = &r;
+  }
   j["controllers"] = nlohmann::json::object();
   for (const std::string& kind : campaign.controllers) {
     std::vector<const Row*> all;
@@ -377,6 +415,8 @@ nlohmann::json summarize(const Campaign& campaign, const std::vector<Row>& rows,
     nlohmann::json c = block(all);  // the all-runs figures at the documented keys (docs/campaigns.md)
     c["all"] = block(all);
     c["feasible"] = block(feasible);
+    c["all"]["lost_where_kept"] = lostWhereKept(kind, all, campaign.controllers, by_run);
+    c["feasible"]["lost_where_kept"] = lostWhereKept(kind, feasible, campaign.controllers, by_run);
     c["failing_runs"] = std::move(failing);
     j["controllers"][kind] = std::move(c);
   }

@@ -51,11 +51,22 @@ struct ControllerConfig {
   std::array<ChannelAdaptation, kChannelCount> adaptation{};
   /// Kinds PpcNftsmc and Nftsmc: yaw given up. A yaw error beyond this [rad] moves the yaw reference to the measured
   /// heading, so that the law brakes the spin instead of chasing ψ_d round the circle (past ±π the wrapped error
-  /// changes sign and the torque with it); the reference then returns to ψ_d at yaw_return_rad_s. 0 (the default,
-  /// the paper's) is off. Vehicle file: `[controller] yaw_rebase_rad`, `yaw_return_rad_s`.
+  /// changes sign and the torque with it); the reference then returns to ψ_d at yaw_return_rad_s. And yaw yields to
+  /// lift: while the vertical command is held at its upper limit, the yaw torque limit shrinks to kYawYieldFloor of
+  /// torque_max and grows back once it is not (kYawYieldTimeS, kYawRegainTimeS), because a yaw torque moves thrust
+  /// between rotors whose real efficiencies the mixer does not know. 0 (the default, the paper's) is off for both.
+  /// Vehicle file: `[controller] yaw_rebase_rad`, `yaw_return_rad_s`.
   float yaw_rebase_rad = 0.0F;
   float yaw_return_rad_s = 0.1F;
 };
+
+/// Yaw given up (ControllerConfig::yaw_rebase_rad), yielding to lift: the share of torque_max[yaw] the yaw torque
+/// limit falls to while the vertical command is held at its upper limit (a yaw left with no torque at all spins up
+/// under the disturbance until roll and pitch are lost: docs/design.md), the time in which it falls from torque_max
+/// to nothing at that rate, and the time in which it grows back [s].
+inline constexpr float kYawYieldFloor = 0.5F;
+inline constexpr float kYawYieldTimeS = 0.25F;
+inline constexpr float kYawRegainTimeS = 2.0F;
 
 /// The limits the chain flies with: @p config's limits, or with ControlLimits::accel_from_thrust the vertical one
 /// (1 − reserve)·T̂/m − g and the horizontal ones at most √(((1 − reserve)·T̂/m)² − g²), T̂ = Σ ρ̂ᵢ·b·Ω_max² the
@@ -125,6 +136,8 @@ class ControlChain {
                  ChainStatus& status, bool position_due);
   /// @p yaw with the yaw reference's shift (ControllerConfig::yaw_rebase_rad) applied and advanced by @p dt_s.
   [[nodiscard]] AxisReference shiftedYaw(AxisReference yaw, const VehicleState& state, float dt_s);
+  /// Advances the share of the yaw torque limit flown by @p dt_s: down while @p lift_short, up otherwise.
+  void yieldYaw(bool lift_short, float dt_s);
   /// The heading the thrust is tilted about: the measured ψ (ControllerConfig::measured_heading) or @p yaw_ref.
   [[nodiscard]] float heading(const VehicleState& state, float yaw_ref) const {
     return config_.measured_heading ? state.attitude.z() : yaw_ref;
@@ -141,6 +154,7 @@ class ControlChain {
   std::array<bool, kChannelCount> limited_{};  // the channel's last command was clamped: it learns nothing
   ControlLimits limits_{};                     // flownLimits(config_)
   float yaw_offset_ = 0.0F;                    // the yaw reference's shift from ψ_d after yaw was given up [rad]
+  float yaw_authority_ = 1.0F;                 // the share of torque_max[yaw] flown (yaw yielding to lift)
   PositionResult held_position_{Eigen::Vector3f::Zero(), false};  // last position-loop result
   // Ratios of the model that every period uses, computed by configure().
   float tan_tilt_max_ = 0.5F;

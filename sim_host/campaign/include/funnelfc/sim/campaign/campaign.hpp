@@ -58,6 +58,7 @@ struct Campaign {
   std::vector<std::string> controllers;  ///< kinds and variant names, in the file's order
   std::vector<Variant> variants;         ///< the variants the file defines (each flown only if named above)
   double post_fault_window_s = 5.0;
+  double lost_rms_m = 0.5;  ///< a run whose post-fault RMS is above this (or that failed safe) lost the vehicle
   std::vector<Dispersion> dispersions;
   std::string default_controller =
       control::controllerKindName(control::ControllerConfig{}.kind);  ///< the kind the base scenario flies by default

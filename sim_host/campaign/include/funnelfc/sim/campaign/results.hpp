@@ -36,11 +36,18 @@ struct Row {
   double chattering = RunMetrics::kNone;       ///< Σ torque IADU [N·m]
   double saturated_time_s = RunMetrics::kNone;
   bool failsafe = false;
+  bool lost = false;  ///< the vehicle lost (lostVehicle())
   std::uint64_t control_output_hash = 0;
 };
 
-/// The metrics of a run into @p row: contained = complete, no failsafe, no non-finite step, no funnel event.
-void fillMetrics(Row& row, const RunMetrics& m);
+/// The metrics of a run into @p row: contained = complete, no failsafe, no non-finite step, no funnel event;
+/// lost as lostVehicle() with @p lost_rms_m.
+void fillMetrics(Row& row, const RunMetrics& m, double lost_rms_m);
+
+/// Whether an ok row lost the vehicle: it failed safe (the motors stopped in flight: the metrics stop at the first
+/// failsafe step, so its post-fault RMS covers only what was flown before), or its post-fault RMS is above
+/// @p lost_rms_m or not defined (the run never reached the window).
+[[nodiscard]] bool lostVehicle(bool failsafe, double post_fault_rms_m, double lost_rms_m);
 
 /// runs.csv's header for a campaign whose draw columns are @p draw_columns.
 [[nodiscard]] std::string csvHeader(const std::vector<std::string>& draw_columns);

@@ -109,7 +109,8 @@ def figures(rows, order, folder):
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.5))
     for kind in order:
         mine = [r for r in rows if r["controller"] == kind and r["feasible"] == "1"]
-        cdf(axes[0], [number(r["post_fault_rms_m"]) for r in mine], kind)
+        # A run that failed safe flew its window only up to the failsafe (as summary.json ranks it: above all).
+        cdf(axes[0], [math.inf if r.get("failsafe") == "1" else number(r["post_fault_rms_m"]) for r in mine], kind)
         cdf(axes[1], [number(r["max_funnel_ratio"]) for r in mine], kind)
         cdf(axes[2], [number(r["saturated_time_s"]) for r in mine], kind)
     axes[0].set_xscale("log")
@@ -120,7 +121,7 @@ def figures(rows, order, folder):
         ax.set_ylabel("fraction of feasible draws")
         ax.grid(True, alpha=0.3)
         ax.legend()
-    fig.suptitle("Feasible draws; a run without a value (failsafe first) never reaches 1")
+    fig.suptitle("Feasible draws; a run without a value, or one that failed safe (RMS), never reaches 1")
     fig.tight_layout()
     write_beside(os.path.join(folder, "cdf.png"), lambda p: fig.savefig(p, format="png", dpi=90))
     plt.close(fig)
@@ -150,8 +151,8 @@ def lost_where_kept(summary, order, scope):
     blocks = [summary["controllers"][kind][scope].get("lost_where_kept") for kind in order]
     if len(order) < 2 or any(b is None for b in blocks):
         return []
-    lines = [f"Lost where the column's controller keeps the vehicle ({scope} draws; lost = failed safe or a post-fault "
-             f"RMS above {summary.get('lost_rms_m', '?')} m):", "",
+    lines = [f"Lost where the column's controller keeps the vehicle ({scope} draws; lost = failed safe or a "
+             f"post-fault RMS above {summary.get('lost_rms_m', '?')} m):", "",
              "| lost by \\ kept by | " + " | ".join(f"`{k}`" for k in order) + " |",
              "|---" * (len(order) + 1) + "|"]
     for kind, b in zip(order, blocks):

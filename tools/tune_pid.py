@@ -12,11 +12,15 @@ With --thrust-limits the tuning campaign flies the cascade with the acceleration
 (`[limits] accel_from_thrust = true`, thrust_reserve 0.25: the default campaign's `pid_thrust`), so that the
 cascade the robust variant is judged against is tuned for the limits it flies with.
 
+With --start current the search starts from what flies today (the default campaign's pid_thrust_tuned with
+--thrust-limits, else the vehicle file's [pid_cascade]); --steps sets the factors (a finer last step: --steps 1.05).
+
 Usage: /usr/bin/python3 tools/tune_pid.py [--build build/host] [--out runs/pid_tuning] [--runs 60] [--seed 7]
-                                          [--thrust-limits]
+                                          [--thrust-limits] [--start first|current] [--steps 1.5,1.25,1.1]
 """
 
 import os
+import tomllib
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -58,6 +62,21 @@ def start_gains():
     searched = {key for key, _ in SEARCH.values() if not isinstance(key, tuple)} | {"roll_p", "pitch_p"}
     gains = {k: (list(v) if isinstance(v, list) else v) for k, v in px4.items() if k in searched}
     gains.update({k: (list(v) if isinstance(v, list) else v) for k, v in HAND_TUNED.items()})
+    return gains
+
+
+def current_gains(thrust_limits):
+    """What flies today, over start_gains(): the default campaign's pid_thrust_tuned (its search with the limits
+    from the thrust margin) with @p thrust_limits, else the vehicle file's [pid_cascade] (the first search's)."""
+    gains = start_gains()
+    if thrust_limits:
+        with open(tuning.CAMPAIGN, "rb") as f:
+            pairs = tomllib.load(f)["variants"]["pid_thrust_tuned"]["set"].items()
+        found = {k.split(".", 1)[1]: v for k, v in pairs if k.startswith("pid_cascade.")}
+    else:
+        with open(tuning.VEHICLE, "rb") as f:
+            found = tomllib.load(f)["pid_cascade"]
+    gains.update({k: (list(v) if isinstance(v, list) else v) for k, v in found.items() if k in gains})
     return gains
 
 
@@ -107,7 +126,8 @@ def main(argv):
     note = tuning.open_log(a.out)
     note(f"tuning campaign: seed {a.seed}, {a.runs} runs{', limits from the thrust margin' if a.thrust_limits else ''}; "
          "candidate, move, contained, lost, p50 post-fault RMS (m)")
-    best, score, count = tuning.search(start_gains(), SEARCH, get, moved, BOUNDS, lambda g, n: fly(a, g, n), note)
+    start = current_gains(a.thrust_limits) if a.start == "current" else start_gains()
+    best, score, count = tuning.search(start, SEARCH, get, moved, BOUNDS, lambda g, n: fly(a, g, n), note, a.steps)
     note(f"best after {count} candidates: contained {score[0]} of {a.runs}, lost {score[1]}, p50 {score[2]:.5g} m")
     note(pid_table(best))
     return 0

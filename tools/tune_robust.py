@@ -20,7 +20,11 @@ containment leaves roll and pitch out, and its draws fly ideal sensors: without 
 attitude funnels at the start and the realistic run (its nominal RMS, through noise-driven torque) for RMS.
 A candidate the gate refuses scores below every flown one.
 
+With --start current the search starts from the rule that flies today (read from robust_variant.hpp); --steps sets
+the factors (a finer last step: --steps 1.05).
+
 Usage: /usr/bin/python3 tools/tune_robust.py [--build build/host] [--out runs/robust_tuning] [--runs 60] [--seed 7]
+                                             [--start first|current] [--steps 1.5,1.25,1.1]
 """
 
 import json
@@ -45,6 +49,37 @@ GATE = (("paper.toml", 0.005), ("paper_realistic.toml", 0.010))
 START = {**{f"bias_share_{g}": 1.0 / 16.0 for g in GROUPS}, **{f"k_share_{g}": 0.2 for g in GROUPS},
          **{f"{p}_{g}": 1.0 for g in GROUPS for p in ("k_s", "k_robust", "boundary")},
          "leak": 0.5, "rebase": 1.0, "reserve": 0.25}
+
+
+RULE_HEADER = os.path.join(tuning.ROOT, "firmware/control/include/funnelfc/control/robust_variant.hpp")
+HEADER_GROUPS = {"Xy": "xy", "Z": "z", "RollPitch": "rp", "Yaw": "yaw"}
+
+
+def constant(text):
+    """A float constant of the rule's header, a literal or literals multiplied and divided ("1.0F / 16.0F")."""
+    parts = re.split(r"\s*([*/])\s*", text.strip())
+    try:
+        value = float(parts[0].rstrip("fF"))
+        for op, literal in zip(parts[1::2], parts[2::2]):
+            value = value * float(literal.rstrip("fF")) if op == "*" else value / float(literal.rstrip("fF"))
+    except (ValueError, ZeroDivisionError):
+        raise ValueError(f"{RULE_HEADER}: '{text.strip()}' is not a float constant") from None
+    return value
+
+
+def current_rule(header=RULE_HEADER):
+    """The rule that flies today: kRobustXy .. kRobustYaw and kRobustRule's leak, rebase and reserve, read from
+    robust_variant.hpp (the one place they are written), by the names of START."""
+    with open(header, encoding="utf-8") as f:
+        text = f.read()
+    rule = {}
+    for name, group in HEADER_GROUPS.items():
+        m = re.search(r"inline constexpr RobustChannelRule kRobust" + name + r"\{([^}]*)\};", text)
+        values = [constant(v) for v in m.group(1).split(",")]
+        rule.update({f"{p}_{group}": v for p, v in zip(PER_GROUP, values, strict=True)})
+    m = re.search(r"inline constexpr RobustRule kRobustRule\{\s*\{[^}]*\},([^}]*)\};", text)
+    rule.update(zip(("leak", "rebase", "reserve"), (constant(v) for v in m.group(1).split(",")), strict=True))
+    return rule
 
 
 def base_gains(scenario):
@@ -144,8 +179,9 @@ def main(argv):
 
     note(f"tuning campaign: seed {a.seed}, {a.runs} runs, the robust variant; "
          "candidate, move, contained, lost, p50 post-fault RMS (m)")
-    best, score, count = tuning.search(dict(START), SEARCH, lambda r, n: r[n], lambda r, n, v: {**r, n: v}, BOUNDS,
-                                       fly, note)
+    start = current_rule() if a.start == "current" else dict(START)
+    best, score, count = tuning.search(start, SEARCH, lambda r, n: r[n], lambda r, n, v: {**r, n: v}, BOUNDS, fly,
+                                       note, a.steps)
     note(f"best after {count} candidates: contained {score[0]} of {a.runs}, lost {score[1]}, p50 {score[2]:.5g} m")
     note("rule: " + ", ".join(f"{n} = {best[n]:.6g}" for n in SEARCH))
     note(render(rule_tables(best, base)))

@@ -4,7 +4,8 @@ of the law): one tuning campaign per candidate, one order of candidates, one coo
 The tuning campaign is the default campaign's dispersions with a seed of its own (never the default campaign's
 20261218) and fewer runs, flown by one controller kind on a scenario the tuner writes (the paper scenario with the
 candidate's tables appended). A candidate is better when it contains more runs (no funnel event on x, y, z, yaw, no
-failsafe), ties broken by fewer lost runs (the campaign's count: failed safe, or a post-fault RMS above 0.5 m), then by a p50 post-fault RMS lower by 1 % at
+failsafe), ties broken by fewer lost runs (the campaign's count: failed safe, or a post-fault RMS above its
+lost_rms_m; and a row that did not fly), then by a p50 post-fault RMS lower by 1 % at
 least. The search moves one parameter at a time by a factor (times and divided by the step: 1.5 first); a move is
 kept when it is better; after a pass with no kept move the step shrinks (1.5, 1.25, 1.1) and the search ends after
 the last.
@@ -29,13 +30,29 @@ FAILED = (-1, 0, float("inf"))  # a candidate the campaign refused (an invalid s
 
 
 def parser(description, out):
-    """The arguments both tuners take (--build, --out with default runs/@p out, --runs, --seed)."""
+    """The arguments both tuners take (--build, --out with default runs/@p out, --runs, --seed, --start, --steps)."""
     p = argparse.ArgumentParser(description=description)
     p.add_argument("--build", default=os.path.join(ROOT, "build/host"))
     p.add_argument("--out", default=os.path.join(ROOT, "runs", out))
     p.add_argument("--runs", type=int, default=60)
     p.add_argument("--seed", type=int, default=7)
+    p.add_argument("--start", choices=("first", "current"), default="first",
+                   help="first: the search's documented starting point; current: what flies today (its result)")
+    p.add_argument("--steps", type=steps_list, default=STEPS,
+                   help="the factors, largest first, comma-separated (default 1.5,1.25,1.1)")
     return p
+
+
+def steps_list(text):
+    """--steps: factors above 1, largest first."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if not values or any(not v > 1.0 for v in values) or list(values) != sorted(values, reverse=True):
+        raise argparse.ArgumentTypeError(f"value '{text}' is not allowed (expected factors above 1, largest first, "
+                                         "comma-separated)")
+    return values
 
 
 def arguments(p, argv, tool):
@@ -97,7 +114,7 @@ def fly(build, d, tables, seed, runs, controller, name):
         s = json.load(f)["controllers"][controller]
     p50 = s["post_fault_rms_m"]["p50"]
     shutil.rmtree(result)
-    return (s["containment"]["contained"], s["lost"], p50 if p50 is not None else float("inf"))
+    return (s["containment"]["contained"], s["lost"] + s["failed"], p50 if p50 is not None else float("inf"))
 
 
 def better(a, b):
@@ -110,15 +127,15 @@ def better(a, b):
     return a[2] < b[2] * (1.0 - MIN_GAIN)
 
 
-def search(start, names, get, moved, bounds, fly_candidate, note):
+def search(start, names, get, moved, bounds, fly_candidate, note, steps=STEPS):
     """Coordinate search from @p start over @p names: get(p, name) reads a parameter, moved(p, name, v) copies p
     with it set, bounds[name] = (low, high) limits a move, fly_candidate(p, label) scores a candidate and
-    note(line) logs one. Returns (best, its score, candidates flown)."""
+    note(line) logs one; @p steps the factors, in turn. Returns (best, its score, candidates flown)."""
     best = start
     score = fly_candidate(best, "c0")
     count = 1
     note(f"c0 start {score[0]} {score[1]} {score[2]:.5g}")
-    for step in STEPS:
+    for step in steps:
         improved = True
         while improved:
             improved = False

@@ -227,6 +227,7 @@ TEST(CampaignResults, TheSummaryCountsLossesAndTheDrawsLostWhereAnotherControlle
   EXPECT_EQ(ppc["all"]["lost_where_kept"], nlohmann::json({{"pid_cascade", 1}}));  // run 1
   EXPECT_EQ(pid["all"]["lost_where_kept"], nlohmann::json({{"ppc_nftsmc", 1}}));   // run 3
   EXPECT_EQ(pid["feasible"]["lost_where_kept"]["ppc_nftsmc"], 0);
+  EXPECT_EQ(ppc["lost_where_kept"], ppc["all"]["lost_where_kept"]);  // the all-runs figures at the top level too
   // The run that failed safe ranks above every value: its RMS is not its window's.
   EXPECT_TRUE(pid["all"]["post_fault_rms_m"]["max"].is_null());
   EXPECT_DOUBLE_EQ(pid["all"]["post_fault_rms_m"]["p50"].get<double>(), 0.001);

@@ -469,7 +469,7 @@ TEST(YawGivenUp, TheYawTorqueYieldsWhileTheVerticalCommandIsAtItsLimitAndComesBa
   // and once the vertical command is free again grows back at 1/kYawRegainTimeS; without it the yaw torque stays
   // at its limit.
   const Trajectory trajectory = hoverTrajectory();
-  constexpr float kLimit = 0.5F;  // specConfig()'s torque_max[yaw]
+  const float kLimit = specConfig().limits.torque_max[2];
   const float floor = kLimit * kYawYieldFloor;
   for (const float rebase : {0.0F, 1.0F}) {
     const bool yields = rebase > 0.0F;
@@ -498,12 +498,29 @@ TEST(YawGivenUp, TheYawTorqueYieldsWhileTheVerticalCommandIsAtItsLimitAndComesBa
     EXPECT_NEAR(out.wrench(3), yields ? -floor : -kLimit, 1e-6F) << "at the floor, and no lower";
     EXPECT_TRUE(std::isfinite(out.wrench(0)));
     state.position.z() += 1.5F;  // back on the reference: the vertical command is free again
-    fly(0.5F * kYawRegainTimeS);
-    EXPECT_NEAR(out.wrench(3), yields ? -(floor + 0.5F * kLimit) : -kLimit, 1e-3F)
-        << "half the whole limit back in half kYawRegainTimeS";
+    fly(0.25F * kYawRegainTimeS);
+    EXPECT_NEAR(out.wrench(3), yields ? -(floor + 0.25F * kLimit) : -kLimit, 1e-3F)
+        << "a quarter of the whole limit back in a quarter of kYawRegainTimeS";
     fly(kYawRegainTimeS);
     EXPECT_NEAR(out.wrench(3), -kLimit, 1e-6F) << "the whole limit back";
   }
+}
+
+TEST(YawGivenUp, AVerticalCommandClampedDownwardLeavesYawItsTorque) {
+  // Far above the reference the vertical command is clamped too, at −accel_max: lift is not short, yaw keeps all.
+  const Trajectory trajectory = hoverTrajectory();
+  ControlChain chain = yawRebasing(1.0F);
+  VehicleState state = onHover();
+  state.position.z() += 1.5F;
+  state.attitude_rate.z() = 3.0F;
+  ASSERT_EQ(chain.start(0.0F, state, trajectory).result, StartResult::Ok);
+  ChainOutput out{};
+  ChainStatus status{};
+  for (int k = 0; k < static_cast<int>(std::lround(2.0F * kYawYieldTimeS / kDt)); ++k) {
+    chain.update(static_cast<float>(k) * kDt, kDt, state, trajectory, out, status);
+  }
+  EXPECT_NEAR(out.accel_cmd.z(), -3.0F, 1e-5F) << "the vertical command is at its lower limit";
+  EXPECT_NEAR(out.wrench(3), -specConfig().limits.torque_max[2], 1e-6F) << "yaw keeps its whole torque limit";
 }
 
 TEST(ControlChainLearning, ASaturatedChannelLearnsNothing) {

@@ -48,6 +48,20 @@ class TunePid(unittest.TestCase):
         for name in tune_pid.SEARCH:
             self.assertGreater(tune_pid.get(g, name), 0.0, name)
 
+    def test_TheCurrentGainsAreTheCampaignsSearchedSetOrTheVehicleFiles(self):
+        with open(os.path.join(ROOT, "sim_host/campaigns/paper_faults.toml"), "rb") as f:
+            tuned = tomllib.load(f)["variants"]["pid_thrust_tuned"]["set"]
+        with open(os.path.join(ROOT, "board_configs/paper_quad/vehicle.toml"), "rb") as f:
+            vehicle = tomllib.load(f)["pid_cascade"]
+        thrust = tune_pid.current_gains(True)
+        plain = tune_pid.current_gains(False)
+        self.assertEqual(set(thrust), set(tune_pid.start_gains()))
+        self.assertEqual(thrust["z_vel_p"], tuned["pid_cascade.z_vel_p"])
+        self.assertEqual(thrust["rate_p"], tuned["pid_cascade.rate_p"])
+        self.assertEqual(plain["z_vel_p"], vehicle["z_vel_p"])
+        self.assertEqual(plain["torque_scale_nm"], vehicle["torque_scale_nm"])
+        self.assertNotEqual(thrust["z_vel_p"], plain["z_vel_p"])
+
     def test_CandidatesAreOrderedByContainedThenLostThenAClearlyLowerP50(self):
         better = tune_pid.better
         self.assertTrue(better((5, 9, 1.0), (4, 0, 0.001)))
@@ -74,13 +88,14 @@ class TunePid(unittest.TestCase):
             with open(tool, "w", encoding="utf-8") as f:
                 f.write("#!/bin/sh\nout=$4\nmkdir -p \"$out\"\n"
                         "echo '{\"controllers\": {\"pid_cascade\": {\"containment\": {\"contained\": 1}, "
-                        "\"lost\": 2, \"post_fault_rms_m\": {\"p50\": 0.002}}}}' > \"$out/summary.json\"\n")
+                        "\"lost\": 2, \"failed\": 1, \"post_fault_rms_m\": {\"p50\": 0.002}}}}' "
+                        "> \"$out/summary.json\"\n")
             os.chmod(tool, 0o755)
             for thrust, name in ((False, "plain"), (True, "thrust")):
                 args = argparse.Namespace(build=os.path.join(tmp, "build"), out=os.path.join(tmp, "out"),
                                                    runs=3, seed=7, thrust_limits=thrust)
                 score = tune_pid.fly(args, tune_pid.start_gains(), name)
-                self.assertEqual(score, (1, 2, 0.002))
+                self.assertEqual(score, (1, 3, 0.002))  # lost: 2 lost + 1 that did not fly
                 with open(os.path.join(tmp, "out", name, "scenario.toml"), encoding="utf-8") as f:
                     scenario = f.read()
                 self.assertIn("[pid_cascade]", scenario)

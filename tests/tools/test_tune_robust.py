@@ -71,6 +71,43 @@ class TuneRobust(unittest.TestCase):
         low, high = tune_robust.BOUNDS["rebase"]
         self.assertLess(high, 3.1416, "beyond pi the wrapped yaw error flips")
 
+    def test_TheCurrentRuleIsReadFromTheHeaderThatFliesIt(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            header = os.path.join(tmp, "robust_variant.hpp")
+            with open(header, "w", encoding="utf-8") as f:
+                for i, name in enumerate(("Xy", "Z", "RollPitch", "Yaw")):
+                    f.write(f"inline constexpr RobustChannelRule kRobust{name}{{1.0F / {2 ** (i + 1)}.0F, 0.{i + 1}F, "
+                            f"{i + 1}.5F, 2.0F * 3.0F, 2.0F / 3.0F}};\n")
+                f.write("inline constexpr RobustRule kRobustRule{\n    {kRobustXy, kRobustXy, kRobustZ, "
+                        "kRobustRollPitch, kRobustRollPitch, kRobustYaw}, 0.75F, 1.25F, 0.125F};\n")
+            rule = tune_robust.current_rule(header)
+            self.assertEqual(set(rule), set(tune_robust.START))
+            self.assertEqual(rule["bias_share_xy"], 0.5)
+            self.assertEqual(rule["bias_share_yaw"], 1.0 / 16.0)
+            self.assertEqual(rule["k_share_z"], 0.2)
+            self.assertEqual(rule["k_s_rp"], 3.5)
+            self.assertEqual(rule["k_robust_yaw"], 6.0)
+            self.assertAlmostEqual(rule["boundary_xy"], 2.0 / 3.0)
+            self.assertEqual((rule["leak"], rule["rebase"], rule["reserve"]), (0.75, 1.25, 0.125))
+            with open(header, "w", encoding="utf-8") as f:
+                f.write("inline constexpr RobustChannelRule kRobustXy{0.1F, two, 1.0F, 1.0F, 1.0F};\n")
+            with self.assertRaises(ValueError):
+                tune_robust.current_rule(header)
+        today = tune_robust.current_rule()  # the repository's header: every constant found, each a positive number
+        self.assertEqual(set(today), set(tune_robust.START))
+        self.assertTrue(all(v > 0.0 for v in today.values()), today)
+
+    def test_StepsMustBeFactorsAboveOneLargestFirst(self):
+        for bad in ("0.9", "1.1,1.5", "1.5,x", "", "1.0"):
+            proc = run("--steps", bad, "--out", os.path.join(tempfile.gettempdir(), "never_written"))
+            self.assertEqual(proc.returncode, 2, bad)
+            self.assertIn("--steps", proc.stderr)
+            self.assertIn("is not allowed", proc.stderr)
+        p = tune_robust.tuning.parser("x", "y")
+        self.assertEqual(p.parse_args(["--steps", "1.05"]).steps, (1.05,))
+        self.assertEqual(p.parse_args([]).steps, (1.5, 1.25, 1.1))
+        self.assertEqual(p.parse_args([]).start, "first")
+
     def test_ACandidatesRatesAreDerivedFromItsScaledGains(self):
         base = tune_robust.base_gains(tune_robust.tuning.SCENARIO)
         rule = dict(tune_robust.START, k_s_rp=1.5, boundary_rp=0.5, bias_share_rp=0.25, k_share_rp=0.1)

@@ -417,6 +417,7 @@ nlohmann::json summarize(const Campaign& campaign, const std::vector<Row>& rows,
     c["feasible"] = block(feasible);
     c["all"]["lost_where_kept"] = lostWhereKept(kind, all, campaign.controllers, by_run);
     c["feasible"]["lost_where_kept"] = lostWhereKept(kind, feasible, campaign.controllers, by_run);
+    c["lost_where_kept"] = c["all"]["lost_where_kept"];
     c["failing_runs"] = std::move(failing);
     j["controllers"][kind] = std::move(c);
   }

@@ -62,8 +62,8 @@ struct ControllerConfig {
 
 /// Yaw given up (ControllerConfig::yaw_rebase_rad), yielding to lift: the share of torque_max[yaw] the yaw torque
 /// limit falls to while the vertical command is held at its upper limit (a yaw left with no torque at all spins up
-/// under the disturbance until roll and pitch are lost: docs/design.md), the time in which it falls from torque_max
-/// to nothing at that rate, and the time in which it grows back [s].
+/// under the disturbance until roll and pitch are lost: docs/design.md), and its rates of change: it falls at
+/// 1/kYawYieldTimeS (torque_max to nothing in that time) and grows back at 1/kYawRegainTimeS [1/s].
 inline constexpr float kYawYieldFloor = 0.5F;
 inline constexpr float kYawYieldTimeS = 0.25F;
 inline constexpr float kYawRegainTimeS = 2.0F;

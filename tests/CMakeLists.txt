@@ -101,6 +101,11 @@ set_tests_properties(tools.tune_pid PROPERTIES LABELS "tools")
 # runs against a stand-in funnel-sim.
 add_test(NAME tools.tune_robust COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_tune_robust.py)
 set_tests_properties(tools.tune_robust PROPERTIES LABELS "tools")
+# The DDS Security material (tools/dds_security_setup.sh): identities that verify (or, as meant, do not), signed
+# documents that verify and stop verifying when touched, subjects taken from the certificates, and its refusals.
+add_test(NAME tools.dds_security_setup
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_dds_security_setup.py)
+set_tests_properties(tools.dds_security_setup PROPERTIES LABELS "tools")
 # The realism ladder (tools/realism_ladder.sh, ladder_table.py) flown with the built funnel-sim, and
 # tools/plot_estimation.py on the realistic run; about 20 s.
 add_test(NAME tools.realism_ladder

@@ -19,6 +19,8 @@ packages=(
   # .ubsan and .fuzzer, the libFuzzer engine) and llvm-symbolizer for the reports' stacks (package llvm puts it
   # in PATH under the name the sanitizers look for).
   clang-14 libclang-rt-14-dev llvm-14 llvm
+  # DDS Security material (tools/dds_security_setup.sh): the openssl command.
+  openssl
 )
 
 missing=()

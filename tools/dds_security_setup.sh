@@ -1,0 +1,184 @@
+#!/usr/bin/env bash
+# DDS Security material for funnelfc (OMG DDS Security 1.1 as Fast DDS 2.9's builtin plugins read it), made with
+# openssl: one CA that signs the identities and the documents, the identities, and the signed governance and
+# permissions documents for one vehicle namespace and DDS domain.
+#
+#   tools/dds_security_setup.sh OUT [--namespace quad0] [--domain 0] [--days 365]
+#
+# OUT (must not exist; written beside as OUT.partial and renamed into place when complete) holds:
+#   ca.pem, ca.key                    the CA (ECDSA P-256), identity CA and permissions CA at once
+#   vehicle/, ground/, observer/      cert.pem and key.pem of each identity (CN=funnelfc-<role>)
+#   stranger/                         an identity from a CA of its own (stranger/ca.pem): trusted by nobody here
+#   expired/                          an identity of this CA whose certificate has expired
+#   governance.xml, governance.p7s    discovery and liveliness protected, rt/<ns>/command encrypted and signed,
+#                                     telemetry and status signed; access control on all three topics
+#   permissions.xml, permissions.p7s  vehicle: writes telemetry and status, reads command; ground: writes
+#                                     command, reads telemetry and status; observer: reads telemetry and status;
+#                                     everything else denied. Subjects are read from the certificates (RFC 2253).
+# Certificates are made when needed (tests, a user's set-up), never committed.
+set -euo pipefail
+
+fail() {
+  echo "dds_security_setup: $*" >&2
+  exit 2
+}
+
+out=""
+ns="quad0"
+domain=0
+days=365
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --namespace) ns="${2:-}"; shift 2 || fail "--namespace: value missing" ;;
+    --domain) domain="${2:-}"; shift 2 || fail "--domain: value missing" ;;
+    --days) days="${2:-}"; shift 2 || fail "--days: value missing" ;;
+    -h | --help) sed -n '2,20p' "$0"; exit 0 ;;
+    -*) fail "$1: unknown option (expected --namespace, --domain, --days)" ;;
+    *) [[ -z "$out" ]] || fail "$1: one output folder only (already $out)"; out="$1"; shift ;;
+  esac
+done
+[[ -n "$out" ]] || fail "OUT: missing (usage: tools/dds_security_setup.sh OUT [--namespace NS] [--domain N])"
+[[ ! -e "$out" ]] || fail "$out: exists (expected a new folder; nothing was changed)"
+# The namespace's rule is the DDS tools' (funnelfc::dds::namespaceError): ROS 2 name tokens joined by '/'.
+[[ "$ns" =~ ^[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$ && "$ns" != *__* && ${#ns} -le 64 ]] ||
+  fail "--namespace: value '$ns' is not allowed (expected ROS 2 name tokens joined by '/', at most 64 characters)"
+[[ "$domain" =~ ^[0-9]+$ ]] && ((domain <= 232)) || fail "--domain: value '$domain' is not allowed (expected 0..232)"
+[[ "$days" =~ ^[0-9]+$ ]] && ((days >= 1 && days <= 36500)) ||
+  fail "--days: value '$days' is not allowed (expected 1..36500)"
+command -v openssl > /dev/null || fail "openssl: not found (bash tools/setup.sh installs it)"
+
+out="$(realpath -m "$out")"
+work="$out.partial"
+rm -rf "$work"
+mkdir -p "$work"
+trap 'rm -rf "$work"' EXIT
+cd "$work"
+
+quiet() { "$@" > /dev/null 2>&1 || fail "openssl failed: $*"; }
+
+# A CA: ECDSA P-256, self-signed. Its keyUsage names digitalSignature: it signs the documents (S/MIME) too.
+make_ca() { # dir cn
+  mkdir -p "$1"
+  quiet openssl ecparam -name prime256v1 -genkey -noout -out "$1/ca.key"
+  quiet openssl req -x509 -new -key "$1/ca.key" -sha256 -days "$days" -subj "/O=funnelfc/CN=$2" -out "$1/ca.pem" \
+    -addext "basicConstraints=critical,CA:TRUE" -addext "keyUsage=critical,keyCertSign,cRLSign,digitalSignature"
+}
+
+# An identity of the CA in @p ca: key.pem and cert.pem in @p dir, valid for @p valid_days (-1: already expired).
+make_identity() { # dir ca cn valid_days
+  mkdir -p "$1"
+  quiet openssl ecparam -name prime256v1 -genkey -noout -out "$1/key.pem"
+  quiet openssl req -new -key "$1/key.pem" -subj "/O=funnelfc/CN=$3" -out "$1/req.csr"
+  quiet openssl x509 -req -in "$1/req.csr" -CA "$2/ca.pem" -CAkey "$2/ca.key" -CAcreateserial -sha256 \
+    -days "$4" -out "$1/cert.pem"
+  rm -f "$1/req.csr"
+}
+
+subject() { openssl x509 -noout -subject -nameopt RFC2253 -in "$1" | sed 's/^subject=//'; }
+
+make_ca . funnelfc-ca
+make_identity vehicle . funnelfc-vehicle "$days"
+make_identity ground . funnelfc-ground "$days"
+make_identity observer . funnelfc-observer "$days"
+make_identity expired . funnelfc-expired -1
+make_ca stranger funnelfc-stranger-ca
+make_identity stranger stranger funnelfc-stranger "$days"
+rm -f ./*.srl stranger/*.srl stranger/ca.key
+
+telemetry="rt/$ns/telemetry"
+status="rt/$ns/status"
+cmd="rt/$ns/command"
+not_before="$(date -u -d "-1 day" +%Y-%m-%dT%H:%M:%S)"  # a day back: clocks differ
+not_after="$(date -u -d "+$days days" +%Y-%m-%dT%H:%M:%S)"
+
+topic_rule() { # topic data_protection
+  cat << EOF
+        <topic_rule>
+          <topic_expression>$1</topic_expression>
+          <enable_discovery_protection>true</enable_discovery_protection>
+          <enable_liveliness_protection>true</enable_liveliness_protection>
+          <enable_read_access_control>true</enable_read_access_control>
+          <enable_write_access_control>true</enable_write_access_control>
+          <metadata_protection_kind>$2</metadata_protection_kind>
+          <data_protection_kind>$2</data_protection_kind>
+        </topic_rule>
+EOF
+}
+
+cat > governance.xml << EOF
+<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd">
+  <domain_access_rules>
+    <domain_rule>
+      <domains>
+        <id>$domain</id>
+      </domains>
+      <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
+      <enable_join_access_control>true</enable_join_access_control>
+      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
+      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
+      <rtps_protection_kind>SIGN</rtps_protection_kind>
+      <topic_access_rules>
+$(topic_rule "$cmd" ENCRYPT)
+$(topic_rule "$telemetry" SIGN)
+$(topic_rule "$status" SIGN)
+      </topic_access_rules>
+    </domain_rule>
+  </domain_access_rules>
+</dds>
+EOF
+
+grant() { # name subject publish_topics subscribe_topics
+  local pub="" sub="" t
+  for t in $3; do pub+="              <topic>$t</topic>"$'\n'; done
+  for t in $4; do sub+="              <topic>$t</topic>"$'\n'; done
+  cat << EOF
+    <grant name="$1">
+      <subject_name>$2</subject_name>
+      <validity>
+        <not_before>$not_before</not_before>
+        <not_after>$not_after</not_after>
+      </validity>
+      <allow_rule>
+        <domains>
+          <id>$domain</id>
+        </domains>
+EOF
+  if [[ -n "$pub" ]]; then
+    printf '        <publish>\n          <topics>\n%s          </topics>\n        </publish>\n' "$pub"
+  fi
+  if [[ -n "$sub" ]]; then
+    printf '        <subscribe>\n          <topics>\n%s          </topics>\n        </subscribe>\n' "$sub"
+  fi
+  cat << EOF
+      </allow_rule>
+      <default>DENY</default>
+    </grant>
+EOF
+}
+
+cat > permissions.xml << EOF
+<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
+  <permissions>
+$(grant vehicle "$(subject vehicle/cert.pem)" "$telemetry $status" "$cmd")
+$(grant ground "$(subject ground/cert.pem)" "$cmd" "$telemetry $status")
+$(grant observer "$(subject observer/cert.pem)" "" "$telemetry $status")
+  </permissions>
+</dds>
+EOF
+
+# S/MIME with the text header (-text): what the builtin Access-Permissions plugin verifies against the CA.
+for doc in governance permissions; do
+  quiet openssl smime -sign -text -in "$doc.xml" -out "$doc.p7s" -signer ca.pem -inkey ca.key
+  quiet openssl smime -verify -text -in "$doc.p7s" -CAfile ca.pem -out /dev/null
+done
+chmod 600 ca.key ./*/key.pem
+
+cd - > /dev/null
+mv "$work" "$out"
+trap - EXIT
+echo "dds_security_setup: $out (CA, identities vehicle ground observer stranger expired, signed governance and" \
+  "permissions for rt/$ns/*, domain $domain)"

@@ -5,17 +5,21 @@
 #
 #   tools/dds_security_setup.sh OUT [--namespace quad0] [--domain 0] [--days 365]
 #
-# OUT (must not exist; written beside as OUT.partial and renamed into place when complete) holds:
-#   ca.pem, ca.key                    the CA (ECDSA P-256), identity CA and permissions CA at once
-#   vehicle/, ground/, observer/      cert.pem and key.pem of each identity (CN=funnelfc-<role>)
-#   stranger/                         an identity from a CA of its own (stranger/ca.pem): trusted by nobody here
-#   expired/                          an identity of this CA whose certificate has expired
-#   governance.xml, governance.p7s    discovery and liveliness protected, rt/<ns>/command encrypted and signed,
-#                                     telemetry and status signed; access control on all three topics
-#   permissions.xml, permissions.p7s  vehicle: writes telemetry and status, reads command; ground: writes
-#                                     command, reads telemetry and status; observer: reads telemetry and status;
-#                                     everything else denied. Subjects are read from the certificates (RFC 2253).
-# Certificates are made when needed (tests, a user's set-up), never committed.
+# OUT (must not exist; written beside as OUT.partial and renamed into place when complete) holds one enclave per
+# participant with the file names of a ROS 2 (SROS 2) enclave, so that a participant takes one folder:
+# identity_ca.cert.pem, cert.pem, key.pem, permissions_ca.cert.pem, governance.p7s, permissions.p7s.
+#   ca/ca.pem, ca/ca.key                  the CA (ECDSA P-256), identity CA and permissions CA at once; its key stays
+#                                         here, to enrol another identity or sign new permissions
+#   governance.xml, permissions.xml       the documents as signed (each enclave's .p7s carries them)
+#   enclaves/vehicle, ground, observer    identities CN=funnelfc-<name> of the CA, the documents signed by it
+#   enclaves/expired                      an identity of the CA whose certificate has expired
+#   enclaves/stranger                     an identity, a CA and documents of its own (everything allowed to itself):
+#                                         trusted by nobody else
+# The governance protects discovery and liveliness, encrypts rt/<ns>/command and signs telemetry and status, with
+# access control on all three topics. The permissions: vehicle writes telemetry and status and reads command;
+# ground writes command and reads telemetry and status; observer reads telemetry and status; everything else is
+# denied. Subjects are read from the certificates (RFC 2253), never typed. Certificates are made when needed
+# (tests, a user's set-up), never committed.
 set -euo pipefail
 
 fail() {
@@ -32,7 +36,7 @@ while [[ $# -gt 0 ]]; do
     --namespace) ns="${2:-}"; shift 2 || fail "--namespace: value missing" ;;
     --domain) domain="${2:-}"; shift 2 || fail "--domain: value missing" ;;
     --days) days="${2:-}"; shift 2 || fail "--days: value missing" ;;
-    -h | --help) sed -n '2,20p' "$0"; exit 0 ;;
+    -h | --help) sed -n '2,22p' "$0"; exit 0 ;;
     -*) fail "$1: unknown option (expected --namespace, --domain, --days)" ;;
     *) [[ -z "$out" ]] || fail "$1: one output folder only (already $out)"; out="$1"; shift ;;
   esac
@@ -76,15 +80,14 @@ make_identity() { # dir ca cn valid_days
 
 subject() { openssl x509 -noout -subject -nameopt RFC2253 -in "$1" | sed 's/^subject=//'; }
 
-make_ca . funnelfc-ca
-make_identity vehicle . funnelfc-vehicle "$days"
-make_identity ground . funnelfc-ground "$days"
-make_identity observer . funnelfc-observer "$days"
-make_identity expired . funnelfc-expired -1
-make_ca stranger funnelfc-stranger-ca
-make_identity stranger stranger funnelfc-stranger "$days"
-rm -f ./*.srl stranger/*.srl stranger/ca.key
-
+make_ca ca funnelfc-ca
+for name in vehicle ground observer; do
+  make_identity "enclaves/$name" ca "funnelfc-$name" "$days"
+done
+make_identity enclaves/expired ca funnelfc-expired -1
+make_ca stranger_ca funnelfc-stranger-ca
+make_identity enclaves/stranger stranger_ca funnelfc-stranger "$days"
+rm -f ca/*.srl stranger_ca/*.srl
 telemetry="rt/$ns/telemetry"
 status="rt/$ns/status"
 cmd="rt/$ns/command"
@@ -163,22 +166,47 @@ cat > permissions.xml << EOF
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
   <permissions>
-$(grant vehicle "$(subject vehicle/cert.pem)" "$telemetry $status" "$cmd")
-$(grant ground "$(subject ground/cert.pem)" "$cmd" "$telemetry $status")
-$(grant observer "$(subject observer/cert.pem)" "" "$telemetry $status")
+$(grant vehicle "$(subject enclaves/vehicle/cert.pem)" "$telemetry $status" "$cmd")
+$(grant ground "$(subject enclaves/ground/cert.pem)" "$cmd" "$telemetry $status")
+$(grant observer "$(subject enclaves/observer/cert.pem)" "" "$telemetry $status")
   </permissions>
 </dds>
 EOF
 
-# S/MIME with the text header (-text): what the builtin Access-Permissions plugin verifies against the CA.
-for doc in governance permissions; do
-  quiet openssl smime -sign -text -in "$doc.xml" -out "$doc.p7s" -signer ca.pem -inkey ca.key
-  quiet openssl smime -verify -text -in "$doc.p7s" -CAfile ca.pem -out /dev/null
+# The stranger's own permissions: itself, everything on this namespace (what a stranger would grant itself).
+cat > stranger_permissions.xml << EOF
+<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
+  <permissions>
+$(grant stranger "$(subject enclaves/stranger/cert.pem)" "$telemetry $status $cmd" "$telemetry $status $cmd")
+  </permissions>
+</dds>
+EOF
+
+# S/MIME with the text header (-text): what the builtin Access-Permissions plugin verifies against its CA.
+sign() { # document.xml ca_dir out.p7s
+  quiet openssl smime -sign -text -in "$1" -out "$3" -signer "$2/ca.pem" -inkey "$2/ca.key"
+  quiet openssl smime -verify -text -in "$3" -CAfile "$2/ca.pem" -out /dev/null
+}
+for name in vehicle ground observer expired stranger; do
+  ca_dir=ca
+  permissions=permissions.xml
+  if [[ "$name" == stranger ]]; then
+    ca_dir=stranger_ca
+    permissions=stranger_permissions.xml
+  fi
+  e="enclaves/$name"
+  cp "$ca_dir/ca.pem" "$e/identity_ca.cert.pem"
+  cp "$ca_dir/ca.pem" "$e/permissions_ca.cert.pem"
+  sign governance.xml "$ca_dir" "$e/governance.p7s"
+  sign "$permissions" "$ca_dir" "$e/permissions.p7s"
 done
-chmod 600 ca.key ./*/key.pem
+rm -rf stranger_ca stranger_permissions.xml
+chmod 600 ca/ca.key enclaves/*/key.pem
 
 cd - > /dev/null
 mv "$work" "$out"
 trap - EXIT
-echo "dds_security_setup: $out (CA, identities vehicle ground observer stranger expired, signed governance and" \
-  "permissions for rt/$ns/*, domain $domain)"
+echo "dds_security_setup: $out (enclaves vehicle ground observer expired stranger; governance and permissions" \
+  "for rt/$ns/*, domain $domain)"

@@ -1,9 +1,10 @@
 #!/usr/bin/python3
-"""tools/dds_security_setup.sh: the CA and the identities (vehicle, ground and observer verify against the CA; the
-stranger only against its own; the expired one not at all), governance and permissions signed so that openssl's
-S/MIME check (the builtin Access-Permissions plugin's) passes and fails once a byte is changed, the permissions'
-subjects taken from the certificates with the grants the roles need, the documents' element order as Fast DDS 2.9
-parses it; and its refusals: an existing folder (left untouched), a bad namespace or domain, one line and exit 2."""
+"""tools/dds_security_setup.sh: one SROS 2-style enclave per participant; the identities (vehicle, ground and
+observer verify against the CA; the stranger only against its own; the expired one not at all), each key matching its
+certificate; governance and permissions signed so that openssl's S/MIME check (the builtin Access-Permissions
+plugin's) passes against the enclave's permissions CA and fails once a byte is changed or against another CA; the
+permissions' subjects taken from the certificates with the grants the roles need; the documents' element order as
+Fast DDS 2.9 parses it; and its refusals: an existing folder (left untouched), bad arguments, one line and exit 2."""
 
 import os
 import subprocess
@@ -14,6 +15,8 @@ import xml.etree.ElementTree as ET
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 TOOL = os.path.join(ROOT, "tools", "dds_security_setup.sh")
 ROLES = ("vehicle", "ground", "observer")
+ENCLAVE = ["cert.pem", "governance.p7s", "identity_ca.cert.pem", "key.pem", "permissions.p7s",
+           "permissions_ca.cert.pem"]
 DOMAIN_RULE = ["domains", "allow_unauthenticated_participants", "enable_join_access_control",
                "discovery_protection_kind", "liveliness_protection_kind", "rtps_protection_kind", "topic_access_rules"]
 TOPIC_RULE = ["topic_expression", "enable_discovery_protection", "enable_liveliness_protection",
@@ -52,55 +55,72 @@ class DdsSecuritySetup(unittest.TestCase):
     def path(self, *parts):
         return os.path.join(self.out, *parts)
 
-    def test_MakesTheFolderWholeWithNothingLeftBeside(self):
+    def enclave(self, name, *parts):
+        return os.path.join(self.out, "enclaves", name, *parts)
+
+    def test_MakesTheFolderWholeWithOneEnclavePerParticipant(self):
         self.assertEqual(self.proc.returncode, 0, self.proc.stderr)
         self.assertEqual(sorted(os.listdir(self.tmp.name)), ["sec"])  # no .partial left
-        for f in ("ca.pem", "ca.key", "governance.xml", "governance.p7s", "permissions.xml", "permissions.p7s"):
-            self.assertTrue(os.path.isfile(self.path(f)), f)
-        for role in ROLES + ("stranger", "expired"):
-            for f in ("cert.pem", "key.pem"):
-                self.assertTrue(os.path.isfile(self.path(role, f)), f"{role}/{f}")
-        self.assertEqual(os.stat(self.path("vehicle", "key.pem")).st_mode & 0o077, 0, "keys readable by the owner only")
+        self.assertEqual(sorted(os.listdir(self.out)), ["ca", "enclaves", "governance.xml", "permissions.xml"])
+        self.assertEqual(sorted(os.listdir(self.path("ca"))), ["ca.key", "ca.pem"])
+        self.assertEqual(sorted(os.listdir(self.path("enclaves"))), sorted(ROLES + ("expired", "stranger")))
+        for name in ROLES + ("expired", "stranger"):
+            self.assertEqual(sorted(os.listdir(self.enclave(name))), ENCLAVE, name)
+            self.assertEqual(os.stat(self.enclave(name, "key.pem")).st_mode & 0o077, 0, "keys: the owner's only")
+        self.assertEqual(os.stat(self.path("ca", "ca.key")).st_mode & 0o077, 0)
 
     def test_IdentitiesVerifyAgainstTheirCaAndOnlyTheirs(self):
-        ca = self.path("ca.pem")
-        for role in ROLES:
-            r = openssl("verify", "-CAfile", ca, self.path(role, "cert.pem"))
-            self.assertEqual(r.returncode, 0, role + r.stdout + r.stderr)
-        self.assertNotEqual(openssl("verify", "-CAfile", ca, self.path("stranger", "cert.pem")).returncode, 0)
-        own = openssl("verify", "-CAfile", self.path("stranger", "ca.pem"), self.path("stranger", "cert.pem"))
+        ca = self.path("ca", "ca.pem")
+        for name in ROLES:
+            with open(self.enclave(name, "identity_ca.cert.pem"), encoding="utf-8") as f, \
+                    open(ca, encoding="utf-8") as g:
+                self.assertEqual(f.read(), g.read(), name)
+            r = openssl("verify", "-CAfile", self.enclave(name, "identity_ca.cert.pem"), self.enclave(name, "cert.pem"))
+            self.assertEqual(r.returncode, 0, name + r.stdout + r.stderr)
+        stranger = self.enclave("stranger", "cert.pem")
+        self.assertNotEqual(openssl("verify", "-CAfile", ca, stranger).returncode, 0)
+        own = openssl("verify", "-CAfile", self.enclave("stranger", "identity_ca.cert.pem"), stranger)
         self.assertEqual(own.returncode, 0, own.stderr)
-        self.assertFalse(os.path.exists(self.path("stranger", "ca.key")), "the stranger's CA key is not kept")
-        expired = openssl("verify", "-CAfile", ca, self.path("expired", "cert.pem"))
+        expired = openssl("verify", "-CAfile", ca, self.enclave("expired", "cert.pem"))
         self.assertNotEqual(expired.returncode, 0)
         self.assertIn("expired", expired.stdout + expired.stderr)
 
     def test_EachKeyMatchesItsCertificate(self):
-        for role in ROLES:
-            cert_pub = openssl("x509", "-noout", "-pubkey", "-in", self.path(role, "cert.pem")).stdout
-            key_pub = openssl("pkey", "-pubout", "-in", self.path(role, "key.pem")).stdout
-            self.assertTrue(cert_pub.startswith("-----BEGIN PUBLIC KEY-----"), role)
-            self.assertEqual(cert_pub, key_pub, role)
+        for name in ROLES + ("stranger",):
+            cert_pub = openssl("x509", "-noout", "-pubkey", "-in", self.enclave(name, "cert.pem")).stdout
+            key_pub = openssl("pkey", "-pubout", "-in", self.enclave(name, "key.pem")).stdout
+            self.assertTrue(cert_pub.startswith("-----BEGIN PUBLIC KEY-----"), name)
+            self.assertEqual(cert_pub, key_pub, name)
 
-    def test_TheDocumentsAreSignedByTheCaAndATouchedOneFails(self):
+    def verify(self, signed, ca):
+        return openssl("smime", "-verify", "-text", "-in", signed, "-CAfile", ca)
+
+    def test_TheDocumentsAreSignedByTheEnclavesCaAndATouchedOneFails(self):
+        for name in ROLES + ("expired",):
+            for doc in ("governance", "permissions"):
+                r = self.verify(self.enclave(name, f"{doc}.p7s"), self.enclave(name, "permissions_ca.cert.pem"))
+                self.assertEqual(r.returncode, 0, r.stderr)
+                with open(self.path(f"{doc}.xml"), encoding="utf-8") as f:
+                    self.assertEqual(r.stdout.replace("\r\n", "\n").strip(), f.read().strip(), f"{name}/{doc}")
         for doc in ("governance", "permissions"):
-            signed = self.path(f"{doc}.p7s")
-            r = openssl("smime", "-verify", "-text", "-in", signed, "-CAfile", self.path("ca.pem"))
-            self.assertEqual(r.returncode, 0, r.stderr)
-            with open(self.path(f"{doc}.xml"), encoding="utf-8") as f:
-                self.assertEqual(r.stdout.replace("\r\n", "\n").strip(), f.read().strip())
+            signed = self.enclave("vehicle", f"{doc}.p7s")
             with open(signed, encoding="utf-8") as f:
                 text = f.read()
             self.assertIn("<id>42</id>", text, f"{doc}: the signed text is the document")
             touched = os.path.join(self.tmp.name, f"{doc}_touched.p7s")
             with open(touched, "w", encoding="utf-8") as f:
                 f.write(text.replace("<id>42</id>", "<id>43</id>", 1))
-            r = openssl("smime", "-verify", "-text", "-in", touched, "-CAfile", self.path("ca.pem"), "-out", os.devnull)
-            self.assertNotEqual(r.returncode, 0, f"{doc}: a changed document must not verify")
+            self.assertNotEqual(self.verify(touched, self.path("ca", "ca.pem")).returncode, 0,
+                                f"{doc}: a changed document must not verify")
             os.remove(touched)
-            other = openssl("smime", "-verify", "-text", "-in", signed, "-CAfile", self.path("stranger", "ca.pem"),
-                            "-out", os.devnull)
+            other = self.verify(signed, self.enclave("stranger", "permissions_ca.cert.pem"))
             self.assertNotEqual(other.returncode, 0, f"{doc}: signed by this CA, not the stranger's")
+        theirs = self.enclave("stranger", "permissions.p7s")
+        mine = self.verify(theirs, self.enclave("stranger", "permissions_ca.cert.pem"))
+        self.assertEqual(mine.returncode, 0, mine.stderr)
+        self.assertIn("CN=funnelfc-stranger", mine.stdout)
+        self.assertNotEqual(self.verify(theirs, self.path("ca", "ca.pem")).returncode, 0,
+                            "the stranger's permissions are not this CA's")
 
     def test_TheGovernanceProtectsDiscoveryAndEncryptsTheCommandInTheOrderFastDdsReads(self):
         root = ET.parse(self.path("governance.xml")).getroot()
@@ -134,7 +154,7 @@ class DdsSecuritySetup(unittest.TestCase):
                 "observer": ([], [ns + "status", ns + "telemetry"])}
         for role, g in grants.items():
             self.assertEqual([c.tag for c in g], ["subject_name", "validity", "allow_rule", "default"], role)
-            self.assertEqual(g.findtext("subject_name"), subject(self.path(role, "cert.pem")), role)
+            self.assertEqual(g.findtext("subject_name"), subject(self.enclave(role, "cert.pem")), role)
             self.assertIn(f"CN=funnelfc-{role}", g.findtext("subject_name"))
             self.assertEqual(g.findtext("default"), "DENY")
             self.assertLess(g.findtext("validity/not_before"), g.findtext("validity/not_after"))
@@ -144,13 +164,13 @@ class DdsSecuritySetup(unittest.TestCase):
 
     def test_AnExistingFolderIsRefusedAndLeftAsItWas(self):
         self.assertEqual(self.proc.returncode, 0, self.proc.stderr)
-        with open(self.path("ca.pem"), encoding="utf-8") as f:
+        with open(self.path("ca", "ca.pem"), encoding="utf-8") as f:
             before = f.read()
         r = run(self.out)
         self.assertEqual(r.returncode, 2)
         self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
         self.assertIn("exists", r.stderr)
-        with open(self.path("ca.pem"), encoding="utf-8") as f:
+        with open(self.path("ca", "ca.pem"), encoding="utf-8") as f:
             self.assertEqual(f.read(), before)
 
     def test_BadArgumentsAreOneLineAndExit2WithNothingWritten(self):

@@ -19,8 +19,9 @@ packages=(
   # .ubsan and .fuzzer, the libFuzzer engine) and llvm-symbolizer for the reports' stacks (package llvm puts it
   # in PATH under the name the sanitizers look for).
   clang-14 libclang-rt-14-dev llvm-14 llvm
-  # DDS Security material (tools/dds_security_setup.sh): the openssl command.
-  openssl
+  # DDS Security material: made by the openssl command (tools/dds_security_setup.sh), checked with libcrypto
+  # (sim_host/dds/src/security.cpp).
+  openssl libssl-dev
 )
 
 missing=()

@@ -31,12 +31,14 @@ add_library(funnelfc_dds STATIC
   src/dds_internal.cpp
   src/dds_publisher.cpp
   src/ground_link.cpp
+  src/security.cpp
   src/topics.cpp
   src/types.cpp)
 target_include_directories(funnelfc_dds PUBLIC include)
+find_package(OpenSSL REQUIRED)  # DDS Security material checked before Fast DDS loads it (src/security.cpp)
 target_link_libraries(funnelfc_dds
   PUBLIC funnelfc_ground funnelfc_plant funnelfc_hal_host funnelfc_text Threads::Threads
-  PRIVATE funnelfc_dds_types funnelfc_host_flags)
+  PRIVATE funnelfc_dds_types funnelfc_host_flags OpenSSL::Crypto)
 
 # The run's DDS link: the publisher as the run core's observer and command source (funnel-sim --dds).
 add_library(funnelfc_dds_run STATIC src/run_link.cpp)

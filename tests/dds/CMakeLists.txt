@@ -12,6 +12,9 @@ target_compile_definitions(test_dds PRIVATE FUNNEL_TELEMETRY_EXE="$<TARGET_FILE:
                                             FAKE_VEHICLE_EXE="$<TARGET_FILE:dds_fake_vehicle>")
 add_dependencies(test_dds funnel-telemetry dds_fake_vehicle funnel-sim)
 
+# DDS Security material checked before Fast DDS loads it, on enclaves of tools/dds_security_setup.sh.
+funnelfc_add_gtest(test_security_material SOURCES test_security_material.cpp LIBS funnelfc_dds LABELS unit)
+
 find_package(CLI11 REQUIRED)
 add_executable(dds_fake_vehicle fake_vehicle.cpp)
 target_link_libraries(dds_fake_vehicle PRIVATE funnelfc_dds funnelfc_sim CLI11::CLI11 funnelfc_host_flags)

@@ -139,8 +139,7 @@ TEST_F(SecurityMaterial, AnUnsignedATouchedOrAWronglySignedDocumentIsRefused) {
   }
   {
     const fs::path d = copyOf("vehicle", "wrongly_signed");
-    fs::copy_file(enclave("stranger") / "permissions.p7s", d / "permissions.p7s",
-                  fs::copy_options::overwrite_existing);
+    fs::copy_file(enclave("stranger") / "permissions.p7s", d / "permissions.p7s", fs::copy_options::overwrite_existing);
     EXPECT_THAT(refusal(d), HasSubstr("permissions.p7s: its signature does not verify"));
   }
   {

@@ -90,8 +90,8 @@ void checkIdentity(const fs::path& cert_file, X509* cert, const fs::path& ca_fil
                           " (expected a valid one: enrol this participant again)");
   }
   if (error == X509_V_ERR_CERT_NOT_YET_VALID) {
-    refuse(cert_file, "the certificate is valid only from " + asText(X509_get0_notBefore(cert)) +
-                          " (is the clock right?)");
+    refuse(cert_file,
+           "the certificate is valid only from " + asText(X509_get0_notBefore(cert)) + " (is the clock right?)");
   }
   refuse(cert_file, std::string("not a certificate of ") + ca_file.filename().string() + " (" +
                         X509_verify_cert_error_string(error) + ")");

@@ -15,9 +15,8 @@
 namespace funnelfc::dds {
 
 /// The files of an enclave.
-inline constexpr std::array<const char*, 6> kEnclaveFiles = {"identity_ca.cert.pem", "cert.pem",       "key.pem",
-                                                             "permissions_ca.cert.pem", "governance.p7s",
-                                                             "permissions.p7s"};
+inline constexpr std::array<const char*, 6> kEnclaveFiles = {
+    "identity_ca.cert.pem", "cert.pem", "key.pem", "permissions_ca.cert.pem", "governance.p7s", "permissions.p7s"};
 
 /// An enclave that passed every check.
 struct SecurityMaterial {

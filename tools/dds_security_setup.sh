@@ -161,28 +161,26 @@ EOF
 EOF
 }
 
-cat > permissions.xml << EOF
+# A permissions document around the grants given as arguments.
+permissions_document() {
+  cat << EOF
 <?xml version="1.0" encoding="UTF-8"?>
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
   <permissions>
-$(grant vehicle "$(subject enclaves/vehicle/cert.pem)" "$telemetry $status" "$cmd")
-$(grant ground "$(subject enclaves/ground/cert.pem)" "$cmd" "$telemetry $status")
-$(grant observer "$(subject enclaves/observer/cert.pem)" "" "$telemetry $status")
-  </permissions>
-</dds>
 EOF
+  printf '%s\n' "$@"
+  printf '  </permissions>\n</dds>\n'
+}
 
+permissions_document \
+  "$(grant vehicle "$(subject enclaves/vehicle/cert.pem)" "$telemetry $status" "$cmd")" \
+  "$(grant ground "$(subject enclaves/ground/cert.pem)" "$cmd" "$telemetry $status")" \
+  "$(grant observer "$(subject enclaves/observer/cert.pem)" "" "$telemetry $status")" > permissions.xml
 # The stranger's own permissions: itself, everything on this namespace (what a stranger would grant itself).
-cat > stranger_permissions.xml << EOF
-<?xml version="1.0" encoding="UTF-8"?>
-<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
-     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
-  <permissions>
-$(grant stranger "$(subject enclaves/stranger/cert.pem)" "$telemetry $status $cmd" "$telemetry $status $cmd")
-  </permissions>
-</dds>
-EOF
+permissions_document \
+  "$(grant stranger "$(subject enclaves/stranger/cert.pem)" "$telemetry $status $cmd" "$telemetry $status $cmd")" \
+  > stranger_permissions.xml
 
 # S/MIME with the text header (-text): what the builtin Access-Permissions plugin verifies against its CA.
 sign() { # document.xml ca_dir out.p7s

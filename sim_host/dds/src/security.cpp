@@ -53,20 +53,24 @@ Cert readCertificate(const fs::path& file) {
   return cert;
 }
 
+/// What memory BIO @p mem holds.
+std::string textOf(BIO* mem) {
+  char* data = nullptr;
+  const long n = BIO_get_mem_data(mem, &data);
+  return n > 0 ? std::string(data, static_cast<std::size_t>(n)) : std::string();
+}
+
 std::string asText(const ASN1_TIME* t) {
   Bio mem(BIO_new(BIO_s_mem()));
   ASN1_TIME_print(mem.get(), t);
-  char* data = nullptr;
-  const long n = BIO_get_mem_data(mem.get(), &data);
-  return n > 0 ? std::string(data, static_cast<std::size_t>(n)) : std::string("?");
+  const std::string text = textOf(mem.get());
+  return text.empty() ? std::string("?") : text;
 }
 
 std::string subjectOf(const X509* cert) {
   Bio mem(BIO_new(BIO_s_mem()));
   X509_NAME_print_ex(mem.get(), X509_get_subject_name(cert), 0, XN_FLAG_RFC2253);
-  char* data = nullptr;
-  const long n = BIO_get_mem_data(mem.get(), &data);
-  return n > 0 ? std::string(data, static_cast<std::size_t>(n)) : std::string();
+  return textOf(mem.get());
 }
 
 /// A store that trusts @p ca alone.
@@ -114,9 +118,7 @@ std::string verifiedDocument(const fs::path& file, const fs::path& ca_file, X509
     refuse(file, "its signature does not verify against " + ca_file.filename().string() +
                      " (expected the document as signed by the permissions CA, with -text, unchanged)");
   }
-  char* data = nullptr;
-  const long n = BIO_get_mem_data(out.get(), &data);
-  return n > 0 ? std::string(data, static_cast<std::size_t>(n)) : std::string();
+  return textOf(out.get());
 }
 
 std::string fileUri(const fs::path& file) { return "file://" + file.string(); }

@@ -11,7 +11,8 @@ one instruction. The image checks this itself: a block of 1000 NOPs must read 10
 overhead is subtracted), or the run fails. These are instruction counts, not cycles: on a real Cortex-M4F, loads,
 branches and VDIV take more than one cycle each.
 
-The image runs the closed loop once per controller kind (ppc_nftsmc, the vehicle's, then nftsmc and pid_cascade),
+The image runs the closed loop once per controller kind or variant (ppc_nftsmc, the vehicle's, then nftsmc,
+pid_cascade, the robust variant ppc_robust and its two learning laws alone, ppc_integral and ppc_adaptive),
 restarted from rest at the same phase of the clock, so every kind's chain is fed the same inputs (checked: a
 fingerprint of them per pass, input_mismatch=0); the parts named <part>_<kind> are the other kinds'.
 
@@ -65,14 +66,22 @@ PARTS_DOC = {
     "chain_ppc_robust": "control::ControlChain::update of the robust variant (control::robustVariant() of the "
                         "vehicle's controller: integral action, adaptive K, measured heading, yaw given up, limits "
                         "from the thrust margin), fed the task's inputs; the whole chain only",
+    "chain_ppc_integral": "control::ControlChain::update of the robust variant's gains with integral action alone "
+                          "(control::robustPart(IntegralOnly), the campaign's ppc_integral), fed the task's inputs; "
+                          "the whole chain only",
+    "chain_ppc_adaptive": "control::ControlChain::update of the robust variant's gains with adaptive K alone "
+                          "(control::robustPart(AdaptiveOnly), the campaign's ppc_adaptive), fed the task's inputs; "
+                          "the whole chain only",
 }
 # The chain and its parts of each controller kind other than the vehicle's (ppc_nftsmc: chain and the parts above),
-# and of the robust variant (its chain only).
+# and of the robust variant and its two learning laws alone (their chains only).
 KIND_PARTS = {
     "nftsmc": ("chain_nftsmc", "position_loop_nftsmc", "attitude_reference_nftsmc", "attitude_loop_nftsmc",
                "mixer_nftsmc"),
     "pid_cascade": ("chain_pid_cascade", "cascade_pid_cascade", "funnel_monitor_pid_cascade", "mixer_pid_cascade"),
     "ppc_robust": ("chain_ppc_robust",),
+    "ppc_integral": ("chain_ppc_integral",),
+    "ppc_adaptive": ("chain_ppc_adaptive",),
 }
 # The parts the benchmark must report (the targets are the image's, chain_target and estimator_target, on the
 # vehicle's kind; the other kinds' chains have none).

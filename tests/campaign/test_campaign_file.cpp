@@ -112,7 +112,12 @@ void expectRuleGains(const control::ControllerConfig& flown, const control::Cont
     EXPECT_FLOAT_EQ(flown.adaptation[ch].k_rate, k_rate ? rule.adaptation[ch].k_rate : 0.0F)
         << variant << " channel " << ch;
     EXPECT_FLOAT_EQ(flown.adaptation[ch].k_leak, rule.adaptation[ch].k_leak) << variant << " channel " << ch;
-    EXPECT_GT(rule.adaptation[ch].bias_rate, 0.0F);
+    if (bias) {
+      EXPECT_GT(rule.adaptation[ch].bias_rate, 0.0F) << variant << " channel " << ch;
+    }
+    if (k_rate) {
+      EXPECT_GT(rule.adaptation[ch].k_rate, 0.0F) << variant << " channel " << ch;
+    }
   }
 }
 
@@ -133,14 +138,25 @@ TEST_F(CampaignFile, TheDefaultCampaignsRobustVariantIsTheRuleOfTheFirmware) {
   EXPECT_EQ(flown.yaw_return_rad_s, rule.yaw_return_rad_s);
   EXPECT_EQ(flown.limits.accel_from_thrust, rule.limits.accel_from_thrust);
   EXPECT_FLOAT_EQ(flown.limits.thrust_reserve, rule.limits.thrust_reserve);
-  // (a) and (b) alone are its parts: the variant's gains with one of its learning laws, nothing else.
+  // (a) and (b) alone are its parts: the variant's gains with one of its learning laws, nothing else, as
+  // control::robustPart() builds them for the M4F benchmark.
   const control::ControllerConfig integral = controller("ppc_integral");
   const control::ControllerConfig adaptive = controller("ppc_adaptive");
   expectRuleGains(integral, rule, true, false, "ppc_integral");
   expectRuleGains(adaptive, rule, false, true, "ppc_adaptive");
-  EXPECT_FALSE(integral.measured_heading);
-  EXPECT_FALSE(integral.limits.accel_from_thrust);
-  EXPECT_FALSE(adaptive.measured_heading);
+  const control::ControllerConfig integral_rule = control::robustPart(paper, control::RobustPart::IntegralOnly);
+  const control::ControllerConfig adaptive_rule = control::robustPart(paper, control::RobustPart::AdaptiveOnly);
+  expectRuleGains(integral, integral_rule, true, false, "ppc_integral");
+  expectRuleGains(adaptive, adaptive_rule, false, true, "ppc_adaptive");
+  for (unsigned ch = 0; ch < control::kChannelCount; ++ch) {
+    EXPECT_EQ(integral_rule.adaptation[ch].k_rate, 0.0F);
+    EXPECT_EQ(adaptive_rule.adaptation[ch].bias_rate, 0.0F);
+  }
+  for (const control::ControllerConfig* part : {&integral, &adaptive, &integral_rule, &adaptive_rule}) {
+    EXPECT_FALSE(part->measured_heading);
+    EXPECT_FALSE(part->limits.accel_from_thrust);
+    EXPECT_FLOAT_EQ(part->yaw_rebase_rad, paper.yaw_rebase_rad);
+  }
 }
 
 TEST_F(CampaignFile, RunsOverrideTheFile) { EXPECT_EQ(load(campaignText(""), 17).runs, 17U); }

@@ -22,6 +22,8 @@ KIND_PARTS = {
                "mixer_nftsmc"),
     "pid_cascade": ("chain_pid_cascade", "cascade_pid_cascade", "funnel_monitor_pid_cascade", "mixer_pid_cascade"),
     "ppc_robust": ("chain_ppc_robust",),  # the robust variant: its whole chain only
+    "ppc_integral": ("chain_ppc_integral",),  # its gains with integral action alone
+    "ppc_adaptive": ("chain_ppc_adaptive",),  # its gains with adaptive K alone
 }
 KINDS_PARTS = tuple(name for names in KIND_PARTS.values() for name in names)
 FIX_EVERY_STEPS = 10  # the on-board model's fix: 100 Hz at the 1 kHz control rate
@@ -91,6 +93,11 @@ class FwCostJson(unittest.TestCase):
         # per step than the paper's law as written, on the same inputs.
         self.assertEqual(self.report["kinds"]["ppc_robust"], ["chain_ppc_robust"])
         self.assertGreater(self.parts["chain_ppc_robust"]["mean"], self.parts["chain"]["mean"])
+        # Each learning law alone adds work to the paper's chain, and the whole variant does both and more.
+        for part in ("chain_ppc_integral", "chain_ppc_adaptive"):
+            with self.subTest(part=part):
+                self.assertGreater(self.parts[part]["mean"], self.parts["chain"]["mean"])
+                self.assertGreater(self.parts["chain_ppc_robust"]["mean"], self.parts[part]["mean"])
 
     def test_each_kind_s_parts_add_up_to_its_chain(self):
         # The parts are the chain's work split into sections (their outputs equal the chain's every step): their

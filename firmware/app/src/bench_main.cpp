@@ -1,8 +1,8 @@
 /// @file
 /// The benchmark image: the cost of one control step, counted on the target. It runs the flight image's closed
 /// loop (the control task from the control timer's interrupt against the on-board model, flying on its estimator
-/// with the vehicle's controller, ppc_nftsmc) three times, one pass per controller kind, and in the same interrupt
-/// and on the same inputs measures with the board's cycle counter (a free-running 32-bit timer):
+/// with the vehicle's controller, ppc_nftsmc) six times, one pass per controller kind or variant, and in the same
+/// interrupt and on the same inputs measures with the board's cycle counter (a free-running 32-bit timer):
 ///  - pass 1, ppc_nftsmc (the task's own kind):
 ///    - task_step: task::ControlTask::step (HAL reads and writes, checks, the estimator, the chain, telemetry
 ///      snapshot);
@@ -21,19 +21,23 @@
 ///    attitude_loop_nftsmc, mixer_nftsmc (the same parts on the error itself, LawInput::Raw);
 ///  - pass 3, pid_cascade: chain_pid_cascade, likewise (its gains the vehicle file's [pid_cascade]), and its parts
 ///    cascade_pid_cascade (PidCascade::update), funnel_monitor_pid_cascade (6 × ChannelLaw::monitor on the
-///    cascade's errors), mixer_pid_cascade (Mixer::mix of the cascade's wrench).
+///    cascade's errors), mixer_pid_cascade (Mixer::mix of the cascade's wrench);
+///  - passes 4 to 6, the robust variant and its two learning laws alone (the default campaign's ppc_robust,
+///    ppc_integral and ppc_adaptive: control::robustVariant() and control::robustPart() of the vehicle's
+///    controller): chain_ppc_robust, chain_ppc_integral, chain_ppc_adaptive, the whole chain only (their parts are
+///    the paper's, with the learning inside ChannelLaw).
 /// In every pass the parts' mixer output and funnel statuses must equal the chain's bit for bit, checked every
 /// step, so the parts measure what the chain does. The other kinds do not fly the vehicle: like the default chain,
 /// they are fed what the task's ppc_nftsmc chain flies on. Every pass restarts the closed loop from rest at the
 /// same phase of the clock, so the task flies the same run in each; a fingerprint of the chain's inputs (time,
 /// period, state) over each pass must equal the first pass's. Each measured section runs with interrupts masked;
 /// the counter's read overhead is calibrated and subtracted, and a block of 1000 NOPs checks the
-/// tick-to-instruction conversion. One chain and one set of parts serve all three passes (configured and started
-/// again for each kind): with two filters, static RAM has no room for three chains.
+/// tick-to-instruction conversion. One chain and one set of parts serve all six passes (configured and started
+/// again for each pass): with two filters, static RAM has no room for more chains.
 ///
 /// Under QEMU (`-icount shift=0`) the netduinoplus2 timers count at 1 GHz of virtual time and virtual time moves
 /// 1 ns per instruction, so one tick is one instruction. Output, one line per part, then the result:
-///   FUNNELFC COST part=chain min=... mean=... max=... samples=2000 unit=ticks
+///   FUNNELFC COST part=chain min=... mean=... max=... samples=800 unit=ticks
 ///   FUNNELFC RESULT PASS ... (tools/fw_cost.py turns these into fw_cost.json)
 
 #include <array>
@@ -57,7 +61,7 @@
 namespace funnelfc::app {
 namespace {
 
-constexpr std::uint32_t kSteps = 1200;
+constexpr std::uint32_t kSteps = 800;
 constexpr std::uint32_t kFaultStep = kSteps / 2;
 constexpr float kPeriodS = 1.0F / static_cast<float>(bsp::kControlRateHz);
 constexpr std::uint32_t kNopBlock = 1000;
@@ -291,6 +295,8 @@ enum Part : std::uint8_t {
   kFunnelMonitorPidCascade,
   kMixerPidCascade,
   kChainPpcRobust,
+  kChainPpcIntegral,
+  kChainPpcAdaptive,
   kPartCount
 };
 constexpr std::array<const char*, kPartCount> kPartNames = {"task_step",
@@ -311,20 +317,15 @@ constexpr std::array<const char*, kPartCount> kPartNames = {"task_step",
                                                             "cascade_pid_cascade",
                                                             "funnel_monitor_pid_cascade",
                                                             "mixer_pid_cascade",
-                                                            "chain_ppc_robust"};
+                                                            "chain_ppc_robust",
+                                                            "chain_ppc_integral",
+                                                            "chain_ppc_adaptive"};
 
 /// The vehicle's controller (the image's, generated from its file) with only its kind changed.
 consteval control::ControllerConfig controllerOfKind(control::ControllerKind kind) {
   control::ControllerConfig c = kFlightConfig.controller;
   c.kind = kind;
   return c;
-}
-
-/// The image's whole configuration with only the controller's kind changed passes the firmware's rules.
-consteval bool acceptedWithKind(control::ControllerKind kind) {
-  task::TaskConfig c = kFlightConfig;
-  c.controller.kind = kind;
-  return task::validateConfig(c).ok();
 }
 
 /// One pass of the closed loop: the kind the second chain and the parts run, and where their counts go (the
@@ -336,7 +337,7 @@ struct Pass {
   Part chain;
   std::array<Part, 4> parts;
 };
-constexpr std::array<Pass, 4> kPasses = {{
+constexpr std::array<Pass, 6> kPasses = {{
     {controllerOfKind(control::ControllerKind::PpcNftsmc),
      kChain,
      {kPositionLoop, kAttitudeReference, kAttitudeLoop, kMixer}},
@@ -349,11 +350,17 @@ constexpr std::array<Pass, 4> kPasses = {{
     {control::robustVariant(kFlightConfig.controller),
      kChainPpcRobust,
      {kPartCount, kPartCount, kPartCount, kPartCount}},
+    {control::robustPart(kFlightConfig.controller, control::RobustPart::IntegralOnly),
+     kChainPpcIntegral,
+     {kPartCount, kPartCount, kPartCount, kPartCount}},
+    {control::robustPart(kFlightConfig.controller, control::RobustPart::AdaptiveOnly),
+     kChainPpcAdaptive,
+     {kPartCount, kPartCount, kPartCount, kPartCount}},
 }};
 constexpr std::uint32_t kPassCount = kPasses.size();
 // QEMU's STM32 timer model keeps its count's origin in 32 bits of ticks of its 1 GHz clock: a control timer
 // (re)started after 2^32 ns (4.29 s) of virtual time fires at the wrong times (the pass then fails safe on a lost
-// fix). Every pass restarts the timer, so every pass must start before then: with 4 passes, 1,200 steps each.
+// fix). Every pass restarts the timer, so every pass must start before then: with 6 passes, 800 steps each.
 static_assert(static_cast<std::uint64_t>(kPassCount - 1U) * kSteps * 1'000'000'000ULL / bsp::kControlRateHz <=
                   4'000'000'000ULL,
               "the last pass would start after 4 s of virtual time (QEMU's timer origin; see above)");
@@ -364,9 +371,6 @@ static_assert(vehicle::kLawVariant == control::LawVariant::Paper,
 static_assert(
     kFlightConfig.controller.kind == control::ControllerKind::PpcNftsmc,
     "the benchmark's first pass is the task's own kind, ppc_nftsmc, whose chain it checks against the task's");
-static_assert(acceptedWithKind(control::ControllerKind::Nftsmc) &&
-                  acceptedWithKind(control::ControllerKind::PidCascade),
-              "the vehicle's configuration with kind nftsmc or pid_cascade breaks a rule of task::validateConfig");
 // The cascade's gains come from the vehicle file's [pid_cascade] table (tools/vehicle_gen.py): none is zero.
 constexpr bool pidGainsSet(const control::PidCascadeGains& g) {
   bool set = g.xy_p > 0.0F && g.z_p > 0.0F && g.xy_vel_p > 0.0F && g.xy_vel_i > 0.0F && g.z_vel_p > 0.0F &&
@@ -377,32 +381,42 @@ constexpr bool pidGainsSet(const control::PidCascadeGains& g) {
   return set;
 }
 static_assert(pidGainsSet(kPasses[2].controller.pid), "the pid_cascade pass has a zero gain");
-consteval bool robustAccepted() {
+/// The configuration with @p controller passes the firmware's rules.
+consteval bool acceptedWith(const control::ControllerConfig& controller) {
   task::TaskConfig c = kFlightConfig;
-  c.controller = control::robustVariant(kFlightConfig.controller);
+  c.controller = controller;
   return task::validateConfig(c).ok();
 }
-static_assert(robustAccepted(),
-              "the vehicle's configuration as the robust variant breaks a rule of task::validateConfig");
+static_assert(acceptedWith(kPasses[1].controller) && acceptedWith(kPasses[2].controller),
+              "the vehicle's configuration with kind nftsmc or pid_cascade breaks a rule of task::validateConfig");
+static_assert(acceptedWith(kPasses[3].controller) && acceptedWith(kPasses[4].controller) &&
+                  acceptedWith(kPasses[5].controller),
+              "the vehicle's configuration as the robust variant or one of its parts breaks a rule of "
+              "task::validateConfig");
 constexpr bool sameBits(float a, float b) { return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b); }
-/// The robust pass was built as the rule says, channel by channel (GCC 12 constant evaluation).
-consteval bool robustPassBuilt() {
-  const control::ControllerConfig& c = kPasses[3].controller;
+/// Pass @p p was built as the robust rule says, channel by channel (GCC 12 constant evaluation): the rule's gains,
+/// its integral rate if @p integral (else 0), its K̂ rate if @p adaptive (else 0), and the rule's heading and limits
+/// only for the whole variant (both).
+consteval bool robustPassBuilt(std::uint32_t p, bool integral, bool adaptive) {
+  const control::ControllerConfig& c = kPasses[p].controller;
   const control::RobustRule& rule = control::kRobustRule;
   bool built = true;
   for (unsigned ch = 0; ch < control::kChannelCount; ++ch) {
     const control::ChannelGains gains = control::robustGains(kFlightConfig.controller.gains[ch], rule.channels[ch]);
     const control::ChannelAdaptation want = control::robustAdaptation(gains, rule.channels[ch], rule.k_leak);
-    built = built && sameBits(c.adaptation[ch].bias_rate, want.bias_rate) &&
-            sameBits(c.adaptation[ch].k_rate, want.k_rate) && sameBits(c.adaptation[ch].k_leak, want.k_leak) &&
-            sameBits(c.gains[ch].k_s, gains.k_s) && sameBits(c.gains[ch].k_robust, gains.k_robust) &&
-            sameBits(c.gains[ch].boundary, gains.boundary) &&
+    built = built && sameBits(c.adaptation[ch].bias_rate, integral ? want.bias_rate : 0.0F) &&
+            sameBits(c.adaptation[ch].k_rate, adaptive ? want.k_rate : 0.0F) &&
+            sameBits(c.adaptation[ch].k_leak, want.k_leak) && sameBits(c.gains[ch].k_s, gains.k_s) &&
+            sameBits(c.gains[ch].k_robust, gains.k_robust) && sameBits(c.gains[ch].boundary, gains.boundary) &&
             sameBits(c.gains[ch].funnel.delta0, kFlightConfig.controller.gains[ch].funnel.delta0) &&
-            c.adaptation[ch].bias_rate > 0.0F;
+            want.bias_rate > 0.0F && want.k_rate > 0.0F;
   }
-  return built && c.measured_heading && c.limits.accel_from_thrust;
+  const bool whole = integral && adaptive;
+  return built && c.measured_heading == whole && c.limits.accel_from_thrust == whole;
 }
-static_assert(robustPassBuilt(), "the robust pass's settings differ from control::robustVariant()'s rule");
+static_assert(robustPassBuilt(3, true, true), "the robust pass's settings differ from control::robustVariant()'s rule");
+static_assert(robustPassBuilt(4, true, false) && robustPassBuilt(5, false, true),
+              "the passes of one learning law differ from control::robustPart()'s rule");
 
 /// The model's rotor efficiencies before the fault (OnboardModel's own at start).
 constexpr std::array<float, 4> kHealthyEfficiency = {1.0F, 1.0F, 1.0F, 1.0F};

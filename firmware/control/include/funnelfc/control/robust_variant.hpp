@@ -77,6 +77,28 @@ inline constexpr RobustRule kRobustRule{
   return paper;
 }
 
+/// One learning law of the robust variant alone (the default campaign's `ppc_integral` and `ppc_adaptive`).
+enum class RobustPart : std::uint8_t { IntegralOnly, AdaptiveOnly };
+
+/// A channel's learning rates of the variant with only @p part's rate kept.
+[[nodiscard]] constexpr ChannelAdaptation partAdaptation(const ChannelAdaptation& a, RobustPart part) {
+  return ChannelAdaptation{part == RobustPart::IntegralOnly ? a.bias_rate : 0.0F,
+                           part == RobustPart::AdaptiveOnly ? a.k_rate : 0.0F, a.k_leak};
+}
+
+/// @p paper with the robust variant's gains and one of its learning laws, nothing else: the paper's heading, yaw
+/// kept, the fixed acceleration limits. Built without assigning to array elements (see robustVariant()).
+[[nodiscard]] constexpr ControllerConfig robustPart(ControllerConfig paper, RobustPart part,
+                                                    const RobustRule& rule = kRobustRule) {
+  const ControllerConfig robust = robustVariant(paper, rule);
+  const std::array<ChannelAdaptation, kChannelCount>& a = robust.adaptation;
+  paper.gains = robust.gains;
+  paper.adaptation = std::array<ChannelAdaptation, kChannelCount>{
+      partAdaptation(a[kX], part),    partAdaptation(a[kY], part),     partAdaptation(a[kZ], part),
+      partAdaptation(a[kRoll], part), partAdaptation(a[kPitch], part), partAdaptation(a[kYaw], part)};
+  return paper;
+}
+
 /// Which law a vehicle file flies (`[controller] variant`): the paper's as written, or the robust variant, which
 /// the loaders turn into numbers with robustVariant() on the configuration as read. Kind PpcNftsmc only: the
 /// variant is of the paper's law; the other kinds fly as configured whatever the variant.

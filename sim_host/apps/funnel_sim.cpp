@@ -162,6 +162,9 @@ int main(int argc, char** argv) {
   app.add_option("--dds-domain", dds_options.domain_id, "DDS domain id (default 0)");
   app.add_option("--dds-namespace", dds_options.ns, "vehicle namespace of the topics (default quad0)");
   app.add_option("--dds-profile", dds_options.profile_file, "Fast DDS XML profile file overriding the QoS");
+  app.add_option("--dds-security", dds_options.enclave,
+                 "DDS Security: the vehicle's enclave folder (identity, CA, signed governance and permissions; "
+                 "tools/dds_security_setup.sh makes one)");
   app.add_option("--dds-decimation", dds_options.decimation, "publish every N-th control step (default 1)");
   app.add_option("--dds-wait-reader", dds_options.wait_reader_s,
                  "before arming, wait up to this many seconds for a telemetry subscriber (default 0: do not wait)");
@@ -218,6 +221,10 @@ int main(int argc, char** argv) {
       throw funnelfc::sim::ConfigError("--dds-wait-reader: value " +
                                        funnelfc::sim::showNumber(dds_options.wait_reader_s) +
                                        " is not allowed (expected a time in [0, 3600] s)");
+    }
+    if (app.count("--dds-security") > 0 && (!dds || dds_options.enclave.empty())) {
+      throw funnelfc::sim::ConfigError(dds ? "--dds-security: value \"\" is not allowed (expected an enclave folder)"
+                                           : "--dds-security: only with --dds");
     }
     if (await_arm && !dds) {
       throw funnelfc::sim::RunError("--await-arm: needs --dds (the ARM command arrives on DDS)");

@@ -26,6 +26,7 @@
 
 #include "cli.hpp"
 #include "funnelfc/dds/ground_link.hpp"
+#include "funnelfc/dds/security.hpp"
 #include "funnelfc/dds/topics.hpp"
 #include "funnelfc/output/staged_output.hpp"
 #include "funnelfc/sim/config_reader.hpp"
@@ -64,12 +65,15 @@ struct Common {
   std::int64_t domain = 0;
   std::string ns{dds::kDefaultNamespace};
   std::string profile;
+  std::optional<std::string> enclave;  ///< DDS Security enclave; empty: none
 };
 
 void addCommon(CLI::App* app, Common& c) {
   app->add_option("--domain", c.domain, "DDS domain id, 0..232 (default 0)");
   app->add_option("--namespace", c.ns, "vehicle namespace: topics rt/<namespace>/... (default quad0)");
   app->add_option("--profile", c.profile, "Fast DDS XML profile file (see sim_host/dds/README.md)");
+  app->add_option("--dds-security", c.enclave,
+                  "DDS Security: this station's enclave folder (tools/dds_security_setup.sh makes one)");
 }
 
 void checkCommon(const Common& c) {
@@ -81,6 +85,9 @@ void checkCommon(const Common& c) {
   }
   if (!c.profile.empty() && !std::filesystem::is_regular_file(c.profile)) {
     throw UsageError("--profile: value \"" + printable(c.profile) + "\" is not allowed (no such file)");
+  }
+  if (c.enclave && c.enclave->empty()) {
+    throw UsageError("--dds-security: value \"\" is not allowed (expected an enclave folder)");
   }
 }
 
@@ -141,6 +148,7 @@ int record(const RecordOptions& o) {
   dds::GroundLink link(dds::GroundConfig{.domain_id = static_cast<std::uint32_t>(o.common.domain),
                                          .ns = o.common.ns,
                                          .profile_file = o.common.profile,
+                                         .enclave = o.common.enclave.value_or(""),
                                          .telemetry = true,
                                          .status = true});
 
@@ -362,6 +370,7 @@ int command(const CommandOptions& o) {
   dds::GroundLink link(dds::GroundConfig{.domain_id = static_cast<std::uint32_t>(o.common.domain),
                                          .ns = o.common.ns,
                                          .profile_file = o.common.profile,
+                                         .enclave = o.common.enclave.value_or(""),
                                          .telemetry = false,
                                          .status = true,
                                          .commands = true});
@@ -474,6 +483,9 @@ int main(int argc, char** argv) {
   try {
     return record_app->parsed() ? record(rec) : command(cmd);
   } catch (const UsageError& e) {
+    std::cerr << "funnel-telemetry: " << printable(e.what()) << '\n';
+    return kBadArguments;
+  } catch (const dds::SecurityError& e) {  // refused security material or permissions: bad input, one line
     std::cerr << "funnel-telemetry: " << printable(e.what()) << '\n';
     return kBadArguments;
   } catch (const std::exception& e) {  // DDS setup failures

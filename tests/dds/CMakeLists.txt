@@ -14,6 +14,17 @@ add_dependencies(test_dds funnel-telemetry dds_fake_vehicle funnel-sim)
 
 # DDS Security material checked before Fast DDS loads it, on enclaves of tools/dds_security_setup.sh.
 funnelfc_add_gtest(test_security_material SOURCES test_security_material.cpp LIBS funnelfc_dds LABELS unit)
+# DDS Security over loopback: the vehicle, an authorized ground station, an observer, a stranger of another CA and
+# a participant without security; the tools' refusals of bad material.
+funnelfc_add_gtest(test_dds_security
+  SOURCES test_dds_security.cpp
+  LIBS funnelfc_dds_run funnelfc_sim funnelfc_replay
+  LABELS dds
+  THREADS "."
+  SERIAL)
+target_compile_definitions(test_dds_security PRIVATE FUNNEL_TELEMETRY_EXE="$<TARGET_FILE:funnel-telemetry>"
+                                                     FUNNEL_SIM_EXE="$<TARGET_FILE:funnel-sim>")
+add_dependencies(test_dds_security funnel-telemetry funnel-sim)
 
 find_package(CLI11 REQUIRED)
 add_executable(dds_fake_vehicle fake_vehicle.cpp)
@@ -28,7 +39,8 @@ endif()
 find_package(benchmark REQUIRED)
 add_executable(bench_dds bench_dds.cpp)
 target_link_libraries(bench_dds PRIVATE funnelfc_dds fastrtps benchmark::benchmark funnelfc_host_flags)
+target_compile_definitions(bench_dds PRIVATE FUNNELFC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The benchmarks must keep running; this smoke test asserts nothing about time (EndToEnd/1000 paces 3 s).
 add_test(NAME bench_dds.smoke
-         COMMAND bench_dds --benchmark_filter=PublishEnqueue|EndToEnd/1000 --benchmark_min_time=0.01)
+         COMMAND bench_dds --benchmark_filter=PublishEnqueue|EndToEnd/1000|EndToEndSecure/1000 --benchmark_min_time=0.01)
 set_tests_properties(bench_dds.smoke PROPERTIES LABELS dds)

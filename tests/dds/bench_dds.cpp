@@ -4,17 +4,25 @@
 //  - PublishPaced/<rate>: the same call timed one by one at a paced 1 kHz / 8 kHz (p50, p99, max);
 //  - EndToEnd/<rate>/<ms>: publish() → DDS → GroundLink::takeTelemetry() latency p50/p99/max, throughput and
 //    loss, paced at 1 kHz and 8 kHz. Intraprocess delivery is switched off, so the samples take the path they
-//    take between two processes on one host (shared-memory transport).
+//    take between two processes on one host (shared-memory transport);
+//  - EndToEndSecure/<rate>/<ms>: the same with DDS Security on both sides (the vehicle's and a ground station's
+//    enclave of tools/dds_security_setup.sh, made for this process's namespace and domain when it starts):
+//    authentication, access control, telemetry signed.
 // Domain and namespace come from the process id, so that parallel runs stay apart.
 
 #include <benchmark/benchmark.h>
 #include <time.h>
 
 #include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -112,14 +120,41 @@ void PublishPaced(benchmark::State& state) {
 }
 BENCHMARK(PublishPaced)->Arg(1000)->Arg(8000)->Iterations(1)->Unit(benchmark::kMillisecond);
 
-void EndToEnd(benchmark::State& state) {
+/// Enclaves of tools/dds_security_setup.sh for namespace @p ns and this process's domain, made once; empty when the
+/// set-up failed.
+std::filesystem::path enclaves(const std::string& ns) {
+  static const std::filesystem::path dir = [&] {
+    const std::filesystem::path out =
+        std::filesystem::temp_directory_path() / ("funnelfc_bench_sec_" + std::to_string(getpid()));
+    std::filesystem::remove_all(out);
+    const std::string cmd = "bash " + std::string(FUNNELFC_SOURCE_DIR) + "/tools/dds_security_setup.sh " +
+                            out.string() + " --namespace " + ns + " --domain " + std::to_string(testDomain()) +
+                            " > /dev/null";
+    return std::system(cmd.c_str()) == 0 ? out / "enclaves" : std::filesystem::path();
+  }();
+  return dir;
+}
+
+/// Paced telemetry from a publisher to a ground link over loopback; with @p secure, both on DDS Security.
+void endToEnd(benchmark::State& state, bool secure) {
   const auto rate_hz = static_cast<double>(state.range(0));
   const double seconds = static_cast<double>(state.range(1)) * 1e-3;
   const long period_ns = static_cast<long>(1e9 / rate_hz);
   const auto samples = static_cast<std::size_t>(rate_hz * seconds);
-  const std::string ns = testNamespace();
-  dds::DdsPublisher pub(publisherConfig(ns));
-  dds::GroundLink link(dds::GroundConfig{.domain_id = testDomain(), .ns = ns, .status = false});
+  const std::string ns = secure ? "bench_sec" + std::to_string(getpid()) : testNamespace();
+  dds::PublisherConfig vehicle = publisherConfig(ns);
+  dds::GroundConfig ground{.domain_id = testDomain(), .ns = ns, .status = false};
+  if (secure) {
+    const std::filesystem::path dir = enclaves(ns);
+    if (dir.empty()) {
+      state.SkipWithError("tools/dds_security_setup.sh failed");
+      return;
+    }
+    vehicle.enclave = dir / "vehicle";
+    ground.enclave = dir / "ground";
+  }
+  dds::DdsPublisher pub(vehicle);
+  dds::GroundLink link(ground);
   if (!waitUntil([&] { return pub.telemetryReaders() > 0 && link.telemetryWriters() > 0; })) {
     state.SkipWithError("reader and writer did not match");
     return;
@@ -169,7 +204,10 @@ void EndToEnd(benchmark::State& state) {
   state.counters["rx_per_s"] =
       last_ns > first_ns ? static_cast<double>(received - 1) / (static_cast<double>(last_ns - first_ns) * 1e-9) : 0.0;
 }
+void EndToEnd(benchmark::State& state) { endToEnd(state, false); }
+void EndToEndSecure(benchmark::State& state) { endToEnd(state, true); }
 BENCHMARK(EndToEnd)->Args({1000, 3000})->Args({8000, 3000})->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(EndToEndSecure)->Args({1000, 3000})->Args({8000, 3000})->Iterations(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -59,7 +59,8 @@ class CommandedRun : public ::testing::Test {
     options_.realtime = true;
     options_.duration_s = duration_s;
     options_.out_dir = dir_ / "run";
-    link_ = std::make_unique<dds::RunLink>(dds::RunLinkOptions{ground_config_.domain_id, ground_config_.ns, {}, 1});
+    link_ = std::make_unique<dds::RunLink>(
+        dds::RunLinkOptions{.domain_id = ground_config_.domain_id, .ns = ground_config_.ns});
     link_->attach(options_);
     if (configure) {
       configure(options_);

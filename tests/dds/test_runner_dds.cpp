@@ -27,7 +27,8 @@ RunOptions shortRun() {
 
 TEST(RunnerDds, ControlOutputsAreBitIdenticalWithDdsOnAndOff) {
   RunOptions with_dds = shortRun();
-  dds::RunLink dds_link(dds::RunLinkOptions{test::dds::testDomain(), "quad_bits_" + std::to_string(getpid()), {}, 1});
+  dds::RunLink dds_link(
+      dds::RunLinkOptions{.domain_id = test::dds::testDomain(), .ns = "quad_bits_" + std::to_string(getpid())});
   dds_link.attach(with_dds);
   const RunResult on = runScenario(loadScenario(kPaper), with_dds);
   dds_link.shutdown();
@@ -47,7 +48,7 @@ TEST(RunnerDds, GroundSubscriberReceivesTheRunsTelemetryInStepOrder) {
   RunOptions options = shortRun();
   options.realtime = true;  // paced: a best-effort stream that the reader can follow
   options.duration_s = 0.5;
-  dds::RunLink dds_link(dds::RunLinkOptions{ground.domain_id, ground.ns, {}, 1});
+  dds::RunLink dds_link(dds::RunLinkOptions{.domain_id = ground.domain_id, .ns = ground.ns});
   dds_link.attach(options);
   (void)runScenario(loadScenario(kPaper), options);
   dds_link.shutdown();

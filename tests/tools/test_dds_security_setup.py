@@ -4,7 +4,9 @@ observer verify against the CA; the stranger only against its own; the expired o
 certificate; governance and permissions signed so that openssl's S/MIME check (the builtin Access-Permissions
 plugin's) passes against the enclave's permissions CA and fails once a byte is changed or against another CA; the
 permissions' subjects taken from the certificates with the grants the roles need; the documents' element order as
-Fast DDS 2.9 parses it; and its refusals: an existing folder (left untouched), bad arguments, one line and exit 2."""
+Fast DDS 2.9 parses it; enrolling a station (a grant of its role under its certificate's subject, the documents signed
+anew) and revoking one (its grant gone, the documents signed by a new CA that the old documents fail against); and
+its refusals: an existing folder (left untouched), bad arguments, one line and exit 2."""
 
 import os
 import subprocess
@@ -61,7 +63,8 @@ class DdsSecuritySetup(unittest.TestCase):
     def test_MakesTheFolderWholeWithOneEnclavePerParticipant(self):
         self.assertEqual(self.proc.returncode, 0, self.proc.stderr)
         self.assertEqual(sorted(os.listdir(self.tmp.name)), ["sec"])  # no .partial left
-        self.assertEqual(sorted(os.listdir(self.out)), ["ca", "enclaves", "governance.xml", "permissions.xml"])
+        self.assertEqual(sorted(os.listdir(self.out)),
+                         ["ca", "enclaves", "governance.xml", "permissions.xml", "roster", "settings"])
         self.assertEqual(sorted(os.listdir(self.path("ca"))), ["ca.key", "ca.pem"])
         self.assertEqual(sorted(os.listdir(self.path("enclaves"))), sorted(ROLES + ("expired", "stranger")))
         for name in ROLES + ("expired", "stranger"):
@@ -137,10 +140,16 @@ class DdsSecuritySetup(unittest.TestCase):
         for t in rule.findall("topic_access_rules/topic_rule"):
             self.assertEqual([c.tag for c in t], TOPIC_RULE)
             by_topic[t.findtext("topic_expression")] = t
-        self.assertEqual(sorted(by_topic), ["rt/fleet/quad7/command", "rt/fleet/quad7/status",
-                                            "rt/fleet/quad7/telemetry"])
-        self.assertEqual(by_topic["rt/fleet/quad7/command"].findtext("data_protection_kind"), "ENCRYPT")
+        self.assertEqual(list(by_topic), ["rt/fleet/quad7/command", "rt/fleet/quad7/telemetry",
+                                          "rt/fleet/quad7/status", "*"])  # the first match wins: "*" last
+        # The DATA submessage, payload included, is encrypted (command) or signed (telemetry, status); payload
+        # protection on top is off (Fast DDS 2.9 cannot decode the reliable topics' protected payloads).
+        self.assertEqual(by_topic["rt/fleet/quad7/command"].findtext("metadata_protection_kind"), "ENCRYPT")
+        self.assertEqual(by_topic["rt/fleet/quad7/telemetry"].findtext("metadata_protection_kind"), "SIGN")
+        self.assertEqual(by_topic["rt/fleet/quad7/status"].findtext("metadata_protection_kind"), "SIGN")
+        self.assertEqual(rule.findtext("rtps_protection_kind"), "SIGN")
         for t in by_topic.values():
+            self.assertEqual(t.findtext("data_protection_kind"), "NONE")
             self.assertEqual(t.findtext("enable_read_access_control"), "true")
             self.assertEqual(t.findtext("enable_write_access_control"), "true")
 
@@ -188,6 +197,118 @@ class DdsSecuritySetup(unittest.TestCase):
                 self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
                 self.assertIn(field, r.stderr)
             self.assertEqual(os.listdir(tmp), [])
+
+
+
+def verifies(document, ca):
+    return openssl("smime", "-verify", "-text", "-in", document, "-CAfile", ca, "-out", os.devnull).returncode == 0
+
+
+class EnrolAndRevoke(unittest.TestCase):
+    """Each test changes a set of its own."""
+
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.out = os.path.join(self.tmp.name, "sec")
+        self.assertEqual(run(self.out, "--namespace", "quad3", "--domain", "5").returncode, 0)
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def path(self, *parts):
+        return os.path.join(self.out, *parts)
+
+    def grants(self):
+        root = ET.parse(self.path("permissions.xml")).getroot()
+        return {g.get("name"): g for g in root.findall("permissions/grant")}
+
+    def test_AnEnrolledStationGetsItsRolesGrantAndEveryEnclaveTheNewDocument(self):
+        r = run(self.out, "--enrol", "ground2", "--role", "ground")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        r = run(self.out, "--enrol", "tablet", "--role", "observer", "--days", "30")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(sorted(os.listdir(self.tmp.name)), ["sec"])  # no .partial or .old left
+        self.assertEqual(sorted(os.listdir(self.path("enclaves", "ground2"))), ENCLAVE)
+        grants = self.grants()
+        self.assertEqual(sorted(grants), ["ground", "ground2", "observer", "tablet", "vehicle"])
+        self.assertEqual(grants["ground2"].findtext("subject_name"),
+                         subject(self.path("enclaves", "ground2", "cert.pem")))
+        self.assertEqual(topics(grants["ground2"], "allow_rule/publish"), ["rt/quad3/command"])
+        self.assertEqual(topics(grants["ground2"], "allow_rule/subscribe"), ["rt/quad3/status", "rt/quad3/telemetry"])
+        self.assertEqual(topics(grants["tablet"], "allow_rule/publish"), [])
+        # a ROS 2 node: an observer with the topics rcl creates for itself, wildcards kept as written
+        self.assertEqual(run(self.out, "--enrol", "rviz", "--role", "ros2").returncode, 0)
+        ros2 = self.grants()["rviz"]
+        self.assertEqual(topics(ros2, "allow_rule/publish"),
+                         ["ros_discovery_info", "rr/*", "rt/parameter_events", "rt/rosout"])
+        self.assertEqual(topics(ros2, "allow_rule/subscribe"),
+                         ["ros_discovery_info", "rq/*", "rt/parameter_events", "rt/quad3/status",
+                          "rt/quad3/telemetry"])
+        self.assertEqual(grants["tablet"].findtext("allow_rule/domains/id"), "5")
+        ca = self.path("ca", "ca.pem")
+        self.assertEqual(openssl("verify", "-CAfile", ca, self.path("enclaves", "ground2", "cert.pem")).returncode, 0)
+        with open(self.path("permissions.xml"), encoding="utf-8") as f:
+            document = f.read()
+        for name in ("vehicle", "ground", "observer", "ground2", "tablet", "rviz"):
+            p7s = self.path("enclaves", name, "permissions.p7s")
+            self.assertTrue(verifies(p7s, ca), name)
+            signed = openssl("smime", "-verify", "-text", "-in", p7s, "-CAfile", ca, "-noverify").stdout
+            self.assertEqual(signed.replace("\r\n", "\n"), document, name)
+
+    def test_ARevokedStationsDocumentsFailAgainstTheNewDocumentCa(self):
+        old = self.path("enclaves", "ground", "permissions.p7s")
+        with open(old, encoding="utf-8") as f:
+            old_document = f.read()
+        r = run(self.out, "--revoke", "ground")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(sorted(self.grants()), ["observer", "vehicle"])
+        self.assertFalse(os.path.exists(self.path("enclaves", "ground")))
+        self.assertTrue(os.path.isfile(self.path("revoked", "ground", "cert.pem")))
+        new_ca = self.path("permissions_ca", "ca.pem")
+        self.assertEqual(os.stat(self.path("permissions_ca", "ca.key")).st_mode & 0o077, 0)
+        for name in ("vehicle", "observer", "expired"):
+            with open(self.path("enclaves", name, "permissions_ca.cert.pem"), encoding="utf-8") as f, \
+                    open(new_ca, encoding="utf-8") as g:
+                self.assertEqual(f.read(), g.read(), name)
+            self.assertTrue(verifies(self.path("enclaves", name, "governance.p7s"), new_ca), name)
+            self.assertTrue(verifies(self.path("enclaves", name, "permissions.p7s"), new_ca), name)
+        # what the revoked station still holds is signed by the old CA: the remaining ones refuse it
+        with open(self.path("revoked", "ground", "permissions.p7s"), encoding="utf-8") as f:
+            self.assertEqual(f.read(), old_document)
+        self.assertFalse(verifies(self.path("revoked", "ground", "permissions.p7s"), new_ca))
+        # enrolling after a revocation signs with the new CA; identities still come from the first one
+        self.assertEqual(run(self.out, "--enrol", "ground3", "--role", "ground").returncode, 0)
+        self.assertTrue(verifies(self.path("enclaves", "ground3", "permissions.p7s"), new_ca))
+        self.assertEqual(openssl("verify", "-CAfile", self.path("ca", "ca.pem"),
+                                 self.path("enclaves", "ground3", "cert.pem")).returncode, 0)
+
+    def test_BadChangesAreOneLineAndExit2WithNothingChanged(self):
+        before = {}
+        for root, _, files in os.walk(self.out):
+            for name in files:
+                with open(os.path.join(root, name), "rb") as f:
+                    before[os.path.join(root, name)] = f.read()
+        for args, field in (((self.out, "--enrol", "ground", "--role", "ground"), "--enrol"),
+                            ((self.out, "--enrol", "Bad Name", "--role", "ground"), "--enrol"),
+                            ((self.out, "--enrol", "g2", "--role", "vehicle"), "--role"),
+                            ((self.out, "--enrol", "g2"), "--role"),
+                            ((self.out, "--enrol", "g2", "--role", "ground", "--namespace", "x"), "--namespace"),
+                            ((self.out, "--revoke", "nobody"), "--revoke"),
+                            ((self.out, "--revoke", "vehicle"), "--revoke"),
+                            ((self.out, "--revoke", "ground", "--role", "ground"), "--role"),
+                            ((self.out, "--revoke", "ground", "--enrol", "g2"), "--enrol"),
+                            ((os.path.join(self.tmp.name, "none"), "--revoke", "ground"), "roster")):
+            r = run(*args)
+            self.assertEqual(r.returncode, 2, args)
+            self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+            self.assertIn(field, r.stderr)
+        after = {}
+        for root, _, files in os.walk(self.out):
+            for name in files:
+                with open(os.path.join(root, name), "rb") as f:
+                    after[os.path.join(root, name)] = f.read()
+        self.assertEqual(after, before)
+        self.assertEqual(sorted(os.listdir(self.tmp.name)), ["sec"])
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "funnelfc/dds/security.hpp"
 #include "funnelfc/dds/topics.hpp"
 #include "funnelfc/hal/telemetry_schema.hpp"
 #include "funnelfc/sim/plant_truth.hpp"
@@ -177,26 +178,65 @@ fdds::DomainParticipantQos participantQos(bool use_profiles, const std::string& 
   return q;
 }
 
-fdds::DataWriterQos writerQos(fdds::Publisher& publisher, bool use_profiles, const char* profile,
-                              const fdds::DataWriterQos& coded) {
+fdds::DataWriterQos writerQos(Participant& p, const char* profile, const fdds::DataWriterQos& coded) {
   fdds::DataWriterQos q;
-  if (use_profiles && publisher.get_datawriter_qos_from_profile(profile, q) == ReturnCode_t::RETCODE_OK) {
-    return q;
+  if (!p.use_profiles || p.publisher->get_datawriter_qos_from_profile(profile, q) != ReturnCode_t::RETCODE_OK) {
+    q = coded;
   }
-  return coded;
+  if (!p.enclave.empty()) {
+    q.data_sharing().off();
+  }
+  return q;
 }
 
-fdds::DataReaderQos readerQos(fdds::Subscriber& subscriber, bool use_profiles, const char* profile,
-                              const fdds::DataReaderQos& coded) {
+fdds::DataReaderQos readerQos(Participant& p, const char* profile, const fdds::DataReaderQos& coded) {
   fdds::DataReaderQos q;
-  if (use_profiles && subscriber.get_datareader_qos_from_profile(profile, q) == ReturnCode_t::RETCODE_OK) {
-    return q;
+  if (!p.use_profiles || p.subscriber->get_datareader_qos_from_profile(profile, q) != ReturnCode_t::RETCODE_OK) {
+    q = coded;
   }
-  return coded;
+  if (!p.enclave.empty()) {
+    q.data_sharing().off();
+  }
+  return q;
+}
+
+namespace {
+
+/// Why an endpoint on @p topic could not be created: with DDS Security, the permissions (Fast DDS refuses an
+/// endpoint they do not allow); without, the QoS.
+[[noreturn]] void refuseEndpoint(const Participant& p, fdds::Topic* topic, bool writer) {
+  const std::string& name = topic->get_name();
+  if (!p.enclave.empty()) {
+    throw SecurityError("--dds-security: " + (p.enclave / "permissions.p7s").string() + ": the grant of \"" +
+                        p.subject + "\" does not allow " + (writer ? "publishing " : "subscribing to ") + name);
+  }
+  throw std::runtime_error("cannot create the DDS " + std::string(writer ? "writer" : "reader") + " of " + name +
+                           " (inconsistent QoS in the profile file?)");
+}
+
+}  // namespace
+
+fdds::DataWriter* createWriter(Participant& p, fdds::Topic* topic, const char* profile,
+                               const fdds::DataWriterQos& coded) {
+  fdds::DataWriter* w = p.publisher->create_datawriter(topic, writerQos(p, profile, coded));
+  if (w == nullptr) {
+    refuseEndpoint(p, topic, true);
+  }
+  return w;
+}
+
+fdds::DataReader* createReader(Participant& p, fdds::Topic* topic, const char* profile,
+                               const fdds::DataReaderQos& coded, fdds::DataReaderListener* listener,
+                               const fdds::StatusMask& mask) {
+  fdds::DataReader* r = p.subscriber->create_datareader(topic, readerQos(p, profile, coded), listener, mask);
+  if (r == nullptr) {
+    refuseEndpoint(p, topic, false);
+  }
+  return r;
 }
 
 Participant createParticipant(std::uint32_t domain_id, const std::string& ns, const std::filesystem::path& profile_file,
-                              const std::string& name) {
+                              const std::string& name, const std::filesystem::path& enclave) {
   if (auto e = domainError(domain_id)) {
     throw std::runtime_error(*e);
   }
@@ -204,11 +244,26 @@ Participant createParticipant(std::uint32_t domain_id, const std::string& ns, co
     throw std::runtime_error(*e);
   }
   loadProfiles(profile_file);
-  const bool use_profiles = !profile_file.empty();
-  auto* factory = fdds::DomainParticipantFactory::get_instance();
   Participant p;
-  p.participant = factory->create_participant(domain_id, participantQos(use_profiles, name));
+  p.use_profiles = !profile_file.empty();
+  fdds::DomainParticipantQos qos = participantQos(p.use_profiles, name);
+  if (!enclave.empty()) {
+    const SecurityMaterial material = loadSecurityMaterial(enclave);
+    p.enclave = material.dir;
+    p.subject = material.subject;
+    for (const auto& [key, value] : material.properties) {
+      qos.properties().properties().emplace_back(key, value);
+    }
+  }
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  p.participant = factory->create_participant(domain_id, qos);
   if (p.participant == nullptr) {
+    if (!p.enclave.empty()) {
+      throw SecurityError("--dds-security: " + p.enclave.string() +
+                          ": Fast DDS's security plugins refused the enclave (its files passed the checks: is the "
+                          "governance for domain " +
+                          std::to_string(domain_id) + "?)");
+    }
     throw std::runtime_error("cannot create a DDS participant on domain " + std::to_string(domain_id));
   }
   try {

@@ -10,13 +10,18 @@
 
 #include <fastcdr/exceptions/Exception.h>
 #include <funnelfc_msgs/funnelfcPubSubTypes.h>
+#include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 
+#include "funnelfc/dds/security.hpp"
 #include "funnelfc/dds/types.hpp"
 
 namespace funnelfc::dds::detail {
@@ -65,12 +70,8 @@ fdds::DataReaderQos commandReaderQos();
 
 /// @p profile's QoS when profiles were loaded and the file defines it; @p coded otherwise.
 fdds::DomainParticipantQos participantQos(bool use_profiles, const std::string& name);
-fdds::DataWriterQos writerQos(fdds::Publisher& publisher, bool use_profiles, const char* profile,
-                              const fdds::DataWriterQos& coded);
-fdds::DataReaderQos readerQos(fdds::Subscriber& subscriber, bool use_profiles, const char* profile,
-                              const fdds::DataReaderQos& coded);
 
-/// Creates a participant on @p domain_id with a publisher and a subscriber; throws std::runtime_error.
+/// A participant with a publisher, a subscriber and the three topics of one namespace.
 struct Participant {
   fdds::DomainParticipant* participant = nullptr;
   fdds::Publisher* publisher = nullptr;
@@ -78,9 +79,27 @@ struct Participant {
   fdds::Topic* telemetry = nullptr;
   fdds::Topic* status = nullptr;
   fdds::Topic* command = nullptr;
+  bool use_profiles = false;      ///< a profile file was given
+  std::filesystem::path enclave;  ///< DDS Security: the enclave the participant authenticates with; empty: none
+  std::string subject;            ///< DDS Security: its identity's subject
 };
+/// Creates a participant on @p domain_id (with DDS Security when @p enclave is not empty: the enclave's material,
+/// checked by loadSecurityMaterial(), loaded by the builtin plugins); throws std::runtime_error, SecurityError for
+/// refused material.
 Participant createParticipant(std::uint32_t domain_id, const std::string& ns, const std::filesystem::path& profile_file,
-                              const std::string& name);
+                              const std::string& name, const std::filesystem::path& enclave = {});
+
+/// A writer (reader) on @p topic with @p profile's QoS when profiles were loaded and the file defines it, @p coded
+/// otherwise; with DDS Security never by data sharing (which would bypass the crypto plugin). Throws SecurityError
+/// when the participant's permissions do not allow it, std::runtime_error when Fast DDS refuses the QoS.
+fdds::DataWriter* createWriter(Participant& p, fdds::Topic* topic, const char* profile,
+                               const fdds::DataWriterQos& coded);
+fdds::DataReader* createReader(Participant& p, fdds::Topic* topic, const char* profile,
+                               const fdds::DataReaderQos& coded, fdds::DataReaderListener* listener = nullptr,
+                               const fdds::StatusMask& mask = fdds::StatusMask::none());
+/// The QoS createWriter() (createReader()) gives an entity on @p p.
+fdds::DataWriterQos writerQos(Participant& p, const char* profile, const fdds::DataWriterQos& coded);
+fdds::DataReaderQos readerQos(Participant& p, const char* profile, const fdds::DataReaderQos& coded);
 /// Deletes everything the participant holds, then the participant; safe on a default Participant.
 void destroyParticipant(Participant& p);
 

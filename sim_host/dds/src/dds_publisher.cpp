@@ -188,20 +188,16 @@ DdsPublisher::DdsPublisher(PublisherConfig config) : config_(std::move(config)) 
   impl_ = std::make_unique<Impl>(config_);
   Impl& m = *impl_;
   m.dds = detail::createParticipant(config_.domain_id, config_.ns, config_.profile_file,
-                                    "funnelfc/" + config_.ns + "/vehicle");
-  const bool profiles = !config_.profile_file.empty();
-  m.telemetry_writer = m.dds.publisher->create_datawriter(
-      m.dds.telemetry,
-      detail::writerQos(*m.dds.publisher, profiles, kProfileTelemetryWriter, detail::telemetryWriterQos()));
-  m.status_writer = m.dds.publisher->create_datawriter(
-      m.dds.status, detail::writerQos(*m.dds.publisher, profiles, kProfileStatusWriter, detail::statusWriterQos()));
-  m.command_reader = m.dds.subscriber->create_datareader(
-      m.dds.command, detail::readerQos(*m.dds.subscriber, profiles, kProfileCommandReader, detail::commandReaderQos()),
-      &m, fdds::StatusMask::data_available());
-  if (m.telemetry_writer == nullptr || m.status_writer == nullptr || m.command_reader == nullptr) {
+                                    "funnelfc/" + config_.ns + "/vehicle", config_.enclave);
+  try {
+    m.telemetry_writer =
+        detail::createWriter(m.dds, m.dds.telemetry, kProfileTelemetryWriter, detail::telemetryWriterQos());
+    m.status_writer = detail::createWriter(m.dds, m.dds.status, kProfileStatusWriter, detail::statusWriterQos());
+    m.command_reader = detail::createReader(m.dds, m.dds.command, kProfileCommandReader, detail::commandReaderQos(), &m,
+                                            fdds::StatusMask::data_available());
+  } catch (...) {
     detail::destroyParticipant(m.dds);
-    throw std::runtime_error("cannot create the DDS writers and reader of namespace " + config_.ns +
-                             " (inconsistent QoS in the profile file?)");
+    throw;
   }
   if (config_.start_thread) {
     start();

@@ -42,30 +42,21 @@ GroundLink::GroundLink(GroundConfig config) : config_(std::move(config)), impl_(
   }
   Impl& m = *impl_;
   m.dds = detail::createParticipant(config_.domain_id, config_.ns, config_.profile_file,
-                                    "funnelfc/" + config_.ns + "/ground");
-  const bool profiles = !config_.profile_file.empty();
-  bool ok = true;
-  if (config_.telemetry) {
-    m.telemetry_reader = m.dds.subscriber->create_datareader(
-        m.dds.telemetry, detail::readerQos(*m.dds.subscriber, profiles, kProfileTelemetryReader,
-                                           detail::telemetryReaderQos(config_.telemetry_depth)));
-    ok = ok && m.telemetry_reader != nullptr;
-  }
-  if (config_.status) {
-    m.status_reader = m.dds.subscriber->create_datareader(
-        m.dds.status, detail::readerQos(*m.dds.subscriber, profiles, kProfileStatusReader, detail::statusReaderQos()));
-    ok = ok && m.status_reader != nullptr;
-  }
-  if (config_.commands) {
-    m.command_writer = m.dds.publisher->create_datawriter(
-        m.dds.command,
-        detail::writerQos(*m.dds.publisher, profiles, kProfileCommandWriter, detail::commandWriterQos()));
-    ok = ok && m.command_writer != nullptr;
-  }
-  if (!ok) {
+                                    "funnelfc/" + config_.ns + "/ground", config_.enclave);
+  try {
+    if (config_.telemetry) {
+      m.telemetry_reader = detail::createReader(m.dds, m.dds.telemetry, kProfileTelemetryReader,
+                                                detail::telemetryReaderQos(config_.telemetry_depth));
+    }
+    if (config_.status) {
+      m.status_reader = detail::createReader(m.dds, m.dds.status, kProfileStatusReader, detail::statusReaderQos());
+    }
+    if (config_.commands) {
+      m.command_writer = detail::createWriter(m.dds, m.dds.command, kProfileCommandWriter, detail::commandWriterQos());
+    }
+  } catch (...) {
     detail::destroyParticipant(m.dds);
-    throw std::runtime_error("cannot create the DDS readers and writer of namespace " + config_.ns +
-                             " (inconsistent QoS in the profile file?)");
+    throw;
   }
 }
 

@@ -9,7 +9,13 @@ namespace {
 
 DdsPublisher makePublisher(const RunLinkOptions& o) {
   try {
-    return DdsPublisher(o.domain_id, o.ns, o.profile_file, o.decimation);
+    return DdsPublisher(PublisherConfig{.domain_id = o.domain_id,
+                                        .ns = o.ns,
+                                        .profile_file = o.profile_file,
+                                        .enclave = o.enclave,
+                                        .telemetry_decimation = o.decimation});
+  } catch (const SecurityError&) {
+    throw;  // its line names the flag already: --dds-security
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(std::string("--dds: ") + e.what());
   }

@@ -33,7 +33,7 @@ using Pkcs7 = std::unique_ptr<PKCS7, Deleter<PKCS7_free>>;
 
 [[noreturn]] void refuse(const fs::path& file, const std::string& what) {
   ERR_clear_error();
-  throw std::runtime_error("--dds-security: " + file.string() + ": " + what);
+  throw SecurityError("--dds-security: " + file.string() + ": " + what);
 }
 
 Bio openFile(const fs::path& file) {
@@ -129,8 +129,8 @@ SecurityMaterial loadSecurityMaterial(const fs::path& dir, std::time_t now) {
   std::error_code ec;
   const fs::path abs = fs::absolute(dir, ec);
   if (ec || !fs::is_directory(abs, ec)) {
-    throw std::runtime_error("--dds-security: value \"" + dir.string() +
-                             "\" is not allowed (expected an enclave folder of tools/dds_security_setup.sh)");
+    throw SecurityError("--dds-security: value \"" + dir.string() +
+                        "\" is not allowed (expected an enclave folder of tools/dds_security_setup.sh)");
   }
   for (const char* name : kEnclaveFiles) {
     if (!fs::is_regular_file(abs / name, ec)) {

@@ -35,6 +35,7 @@ struct PublisherConfig {
   std::uint32_t domain_id = 0;             ///< 0..kMaxDomainId
   std::string ns{kDefaultNamespace};       ///< vehicle namespace: topics rt/<ns>/...
   std::filesystem::path profile_file{};    ///< Fast DDS XML profiles; empty: the coded QoS
+  std::filesystem::path enclave{};         ///< DDS Security: the vehicle's enclave (security.hpp); empty: none
   std::uint32_t telemetry_decimation = 1;  ///< publish every N-th snapshot, 1..1000
   CommandLimits limits{};                  ///< bounds of SET_SETPOINT
   std::uint32_t status_period_ms = 100;    ///< status heartbeat [ms] (10 Hz), besides every change
@@ -51,7 +52,7 @@ class DdsPublisher {
 
   /// Creates the participant, the writers of telemetry and status and the reader of commands, and starts the
   /// publisher thread. Throws std::runtime_error with one line (bad domain, namespace or decimation, profile file
-  /// not loadable, participant not created).
+  /// not loadable, participant not created), SecurityError when the enclave or its permissions refuse.
   DdsPublisher(std::uint32_t domain_id, std::string ns = std::string(kDefaultNamespace),
                std::filesystem::path profile_file = {}, std::uint32_t telemetry_decimation = 1);
   explicit DdsPublisher(PublisherConfig config);

@@ -18,6 +18,7 @@ struct GroundConfig {
   std::uint32_t domain_id = 0;
   std::string ns{kDefaultNamespace};
   std::filesystem::path profile_file{};                  ///< Fast DDS XML profiles; empty: the coded QoS
+  std::filesystem::path enclave{};                       ///< DDS Security: this station's enclave; empty: none
   bool telemetry = true;                                 ///< subscribe to rt/<ns>/telemetry
   bool status = true;                                    ///< subscribe to rt/<ns>/status
   bool commands = false;                                 ///< create a writer on rt/<ns>/command
@@ -26,7 +27,9 @@ struct GroundConfig {
 
 class GroundLink {
  public:
-  /// Throws std::runtime_error with one line (bad domain or namespace, profile file, participant).
+  /// Throws std::runtime_error with one line (bad domain or namespace, profile file, participant), SecurityError
+  /// when the enclave is refused or its permissions do not allow an entity asked for (an observer's command
+  /// writer).
   explicit GroundLink(GroundConfig config);
   ~GroundLink();
   GroundLink(const GroundLink&) = delete;

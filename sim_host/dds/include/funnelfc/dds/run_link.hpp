@@ -9,6 +9,7 @@
 #include <string>
 
 #include "funnelfc/dds/dds_publisher.hpp"
+#include "funnelfc/dds/security.hpp"
 #include "funnelfc/sim/run_links.hpp"
 #include "funnelfc/sim/runner.hpp"
 
@@ -18,8 +19,9 @@ namespace funnelfc::dds {
 struct RunLinkOptions {
   std::uint32_t domain_id = 0;
   std::string ns{kDefaultNamespace};
-  std::filesystem::path profile_file;  ///< Fast DDS XML profiles; empty: the coded QoS
-  std::uint32_t decimation = 1;        ///< publish every N-th control step
+  std::filesystem::path profile_file{};  ///< Fast DDS XML profiles; empty: the coded QoS
+  std::uint32_t decimation = 1;          ///< publish every N-th control step
+  std::filesystem::path enclave{};       ///< DDS Security: the vehicle's enclave (--dds-security); empty: none
   /// Before the run, wait up to this long for a telemetry reader to match [s] (0: do not wait). Samples written
   /// before a reader matches are lost to it; discovery takes tens to hundreds of milliseconds.
   double wait_reader_s = 0.0;
@@ -27,7 +29,8 @@ struct RunLinkOptions {
 
 class RunLink final : public sim::RunObserver, public sim::CommandSource {
  public:
-  /// Creates the publisher; throws std::runtime_error with one line starting "--dds: ".
+  /// Creates the publisher; throws std::runtime_error with one line starting "--dds: ", SecurityError with one
+  /// starting "--dds-security: ".
   explicit RunLink(const RunLinkOptions& options);
 
   /// Makes this link the observer and command source of @p options.

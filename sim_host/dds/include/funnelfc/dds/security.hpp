@@ -8,11 +8,19 @@
 #include <array>
 #include <ctime>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
 
 namespace funnelfc::dds {
+
+/// Security material refused, or an endpoint the permissions do not allow: one line naming the file or the topic.
+/// The tools exit 2 on it (bad input), not 1 (a DDS failure).
+class SecurityError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 /// The files of an enclave.
 inline constexpr std::array<const char*, 6> kEnclaveFiles = {
@@ -29,8 +37,8 @@ struct SecurityMaterial {
 
 /// Checks enclave @p dir at time @p now: every file present; the identity certificate issued by the identity CA
 /// and valid at @p now; the key the certificate's; governance and permissions S/MIME documents signed by the
-/// permissions CA; a grant in the permissions for the certificate's subject. Throws std::runtime_error with one
-/// line naming the file, what is wrong and what is expected.
+/// permissions CA; a grant in the permissions for the certificate's subject. Throws SecurityError with one line
+/// naming the file, what is wrong and what is expected.
 [[nodiscard]] SecurityMaterial loadSecurityMaterial(const std::filesystem::path& dir,
                                                     std::time_t now = std::time(nullptr));
 

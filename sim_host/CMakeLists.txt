@@ -62,11 +62,17 @@ target_include_directories(funnelfc_config PUBLIC config/include)
 target_link_libraries(funnelfc_config PUBLIC funnelfc_plant funnelfc_sensors funnelfc_task funnelfc_text funnelfc_toml
                       PRIVATE funnelfc_host_flags)
 
+# PX4's ULog format: writer and reader (funnel-log), no funnelfc types.
+add_library(funnelfc_ulog STATIC ulog/src/ulog_writer.cpp ulog/src/reader.cpp)
+target_include_directories(funnelfc_ulog PUBLIC ulog/include)
+target_link_libraries(funnelfc_ulog PRIVATE funnelfc_host_flags)
+
 add_library(funnelfc_recording STATIC recording/src/recorder.cpp recording/src/flight_log_format.cpp
-                                      recording/src/flight_log_writer.cpp)
+                                      recording/src/flight_log_writer.cpp recording/src/flight_ulog.cpp)
 target_include_directories(funnelfc_recording PUBLIC recording/include)
-target_link_libraries(funnelfc_recording PUBLIC funnelfc_config funnelfc_task funnelfc_hal_host Threads::Threads
-                      PRIVATE funnelfc_protocol funnelfc_host_flags)
+target_link_libraries(funnelfc_recording PUBLIC funnelfc_config funnelfc_task funnelfc_hal_host funnelfc_ulog
+                      Threads::Threads PRIVATE funnelfc_protocol funnelfc_host_flags)
+target_compile_definitions(funnelfc_recording PRIVATE FUNNELFC_VERSION="${PROJECT_VERSION}")
 
 # A flight log replayed through a fresh control task, compared bit for bit.
 add_library(funnelfc_replay STATIC replay/src/replay.cpp)
@@ -110,5 +116,9 @@ add_executable(funnel-telemetry apps/funnel_telemetry.cpp)
 target_link_libraries(funnel-telemetry PRIVATE funnelfc_dds funnelfc_sim CLI11::CLI11 funnelfc_host_flags)
 
 # A firmware→host PIL capture (MOTOR and TELEMETRY frames) decoded into telemetry.csv.
+add_executable(funnel-log apps/funnel_log.cpp)
+target_link_libraries(funnel-log PRIVATE funnelfc_ulog funnelfc_output funnelfc_config funnelfc_text CLI11::CLI11
+                      funnelfc_host_flags)
+
 add_executable(funnel-pil-decode apps/funnel_pil_decode.cpp)
 target_link_libraries(funnel-pil-decode PRIVATE funnelfc_recording funnelfc_output funnelfc_protocol CLI11::CLI11 funnelfc_host_flags)

@@ -83,6 +83,7 @@ if(FUNNELFC_FIRMWARE_IMAGE_TESTS)
 endif()
 add_subdirectory(output)
 add_subdirectory(campaign)
+add_subdirectory(ulog)
 if(FUNNELFC_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
@@ -101,6 +102,9 @@ set_tests_properties(tools.tune_pid PROPERTIES LABELS "tools")
 # runs against a stand-in funnel-sim.
 add_test(NAME tools.tune_robust COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_tune_robust.py)
 set_tests_properties(tools.tune_robust PROPERTIES LABELS "tools")
+# The ROS 2 interface package against the IDL, parsed and translated by Debian's rosidl tools.
+add_test(NAME tools.funnelfc_msgs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/ros2/test_funnelfc_msgs.py)
+set_tests_properties(tools.funnelfc_msgs PROPERTIES LABELS tools)
 # The DDS Security material (tools/dds_security_setup.sh): identities that verify (or, as meant, do not), signed
 # documents that verify and stop verifying when touched, subjects taken from the certificates, and its refusals.
 add_test(NAME tools.dds_security_setup

@@ -12,7 +12,7 @@ cd "$(dirname "$0")/.."
 asan_targets=(test_control test_plant test_config test_mission test_protocol test_fast_powf test_scenario test_output
               test_closed_loop test_replay bench_sitl funnel-sim funnel-replay funnel-pil-decode
               test_campaign test_campaign_flights bench_campaign funnel-campaign
-              funnelfc_dds_run funnelfc_pil_run test_security_material
+              funnelfc_dds_run funnelfc_pil_run test_security_material test_ulog
               fuzz_scenario fuzz_vehicle fuzz_flight_log fuzz_pil_frames fuzz_dds_command)
 tsan_targets=(test_scenario test_closed_loop test_replay test_dds funnel-sim funnel-replay
               funnel-telemetry dds_fake_vehicle test_campaign funnel-campaign)

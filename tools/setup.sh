@@ -22,6 +22,9 @@ packages=(
   # DDS Security material: made by the openssl command (tools/dds_security_setup.sh), checked with libcrypto
   # (sim_host/dds/src/security.cpp).
   openssl libssl-dev
+  # ROS 2's interface tools, to parse and translate ros2/funnelfc_msgs (tests/ros2): Debian's python3-rosidl
+  # does not pull in what its translators import (catkin_pkg, em), so those are named too.
+  rosidl-tools python3-rosidl python3-catkin-pkg python3-empy
 )
 
 missing=()

@@ -23,6 +23,7 @@
 #include "funnelfc/sim/config_reader.hpp"
 #include "funnelfc/sim/runner.hpp"
 #include "funnelfc/text/printable.hpp"
+#include "progress.hpp"
 
 namespace {
 
@@ -32,32 +33,11 @@ using funnelfc::sim::RunError;
 
 using funnelfc::apps::g_stop;
 using funnelfc::apps::installStopHandlers;
+using funnelfc::apps::ProgressLine;
 
 constexpr int kExitInterrupted = 130;
 constexpr int kExitIncomplete = 1;
 constexpr double kReferenceFlightS = 80.0;  ///< the throughput is reported in runs of the paper's 80 s
-
-std::string duration(double s) {
-  char buf[48];
-  if (s >= 3600.0) {
-    std::snprintf(buf, sizeof buf, "%.0f h %02.0f min", std::floor(s / 3600.0),
-                  std::floor(std::fmod(s, 3600.0) / 60.0));
-  } else if (s >= 60.0) {
-    std::snprintf(buf, sizeof buf, "%.0f min %02.0f s", std::floor(s / 60.0), std::floor(std::fmod(s, 60.0)));
-  } else {
-    std::snprintf(buf, sizeof buf, "%.0f s", s);
-  }
-  return buf;
-}
-
-void printProgress(std::uint64_t done, std::uint64_t total, double elapsed_s) {
-  const double rate = elapsed_s > 0.0 ? static_cast<double>(done) / elapsed_s : 0.0;
-  const std::string left = rate > 0.0 ? "about " + duration(static_cast<double>(total - done) / rate) + " left" : "";
-  std::fprintf(stderr, "funnel-campaign: %llu/%llu rows (%.1f %%), %.1f runs/s%s%s\n",
-               static_cast<unsigned long long>(done), static_cast<unsigned long long>(total),
-               total > 0 ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 100.0, rate,
-               left.empty() ? "" : ", ", left.c_str());
-}
 
 void printThroughput(std::uint64_t rows, double elapsed_s, double run_duration_s, const std::string& how) {
   const double rate = elapsed_s > 0.0 ? static_cast<double>(rows) / elapsed_s : 0.0;
@@ -104,18 +84,17 @@ int runChild(const std::vector<std::string>& words, const cmp::Campaign& c, cons
   }
   const std::uint64_t total = c.runs * c.controllers.size();
   const std::uint64_t before = cmp::rowsHeld(c, out);
-  const auto t0 = std::chrono::steady_clock::now();
-  auto next = t0 + std::chrono::seconds(1);
+  ProgressLine line(!quiet, "rows", "runs/s");
+  auto next = std::chrono::steady_clock::now();
   int raw = 0;
   while (waitpid(pid, &raw, WNOHANG) == 0) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    if (!quiet && std::chrono::steady_clock::now() >= next) {
-      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const std::uint64_t held = cmp::rowsHeld(c, out);
-      printProgress(held - before, total - before, elapsed);
-      next += std::chrono::seconds(1);
+    if (line.shown() && std::chrono::steady_clock::now() >= next) {
+      line.update(static_cast<double>(cmp::rowsHeld(c, out) - before), static_cast<double>(total - before));
+      next += std::chrono::milliseconds(500);
     }
   }
+  line.clear();
   if (WIFEXITED(raw)) {
     return WEXITSTATUS(raw);
   }
@@ -266,11 +245,15 @@ int main(int argc, char** argv) {
     installStopHandlers();
     const auto t0 = std::chrono::steady_clock::now();
     if (shard || engine == "local") {
+      ProgressLine line(!quiet, "rows", "runs/s");
       cmp::ProgressFn progress;
-      if (!quiet) {
-        progress = [](const cmp::Progress& p) { printProgress(p.done, p.total, p.elapsed_s); };
+      if (line.shown()) {
+        progress = [&line](const cmp::Progress& p) {
+          line.update(static_cast<double>(p.done), static_cast<double>(p.total));
+        };
       }
       const cmp::Progress p = cmp::runShard(c, out, shard.value_or(cmp::Shard{}), threads, &g_stop, progress);
+      line.clear();
       if (shard) {
         return 0;
       }

@@ -15,6 +15,7 @@
 #include "funnelfc/sim/replay.hpp"
 #include "funnelfc/sim/runner.hpp"
 #include "funnelfc/sim/scenario.hpp"
+#include "progress.hpp"
 
 namespace {
 
@@ -39,7 +40,7 @@ int main(int argc, char** argv) {
   app.add_option("--switching", switching, "the switching override the run used: sign, sat or tanh");
   app.add_option("--rate-hz", rate_hz, "the control-rate override the run used [Hz]");
   app.add_option("--position-divider", position_divider, "the position-loop divider override the run used");
-  app.add_flag("--quiet", quiet, "print nothing when every step matches");
+  app.add_flag("--quiet", quiet, "print nothing when every step matches (and no progress line)");
   if (const std::optional<int> done = funnelfc::apps::parseCommandLine(app, argc, argv, "funnel-replay")) {
     return *done;
   }
@@ -55,7 +56,12 @@ int main(int argc, char** argv) {
       std::cerr << "funnel-replay: " << funnelfc::sim::printable(log_path) << ": " << *why << '\n';
       return kBadInput;
     }
-    const funnelfc::sim::ReplayResult result = funnelfc::sim::replayFlightLog(config, log);
+    funnelfc::apps::ProgressLine line(!quiet, "steps", "steps/s");
+    const funnelfc::sim::ReplayResult result =
+        funnelfc::sim::replayFlightLog(config, log, [&line](std::size_t done, std::size_t total) {
+          line.update(static_cast<double>(done), static_cast<double>(total));
+        });
+    line.clear();
     if (result.mismatches == 0 && quiet) {
       return kMatch;
     }

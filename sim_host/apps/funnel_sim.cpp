@@ -17,6 +17,7 @@
 #include "funnelfc/sim/config_reader.hpp"
 #include "funnelfc/sim/runner.hpp"
 #include "funnelfc/sim/scenario.hpp"
+#include "progress.hpp"
 
 namespace {
 
@@ -124,6 +125,7 @@ int main(int argc, char** argv) {
   bool no_disturbances = false;
   bool no_csv = false;
   bool no_flight_log = false;
+  bool no_ulog = false;
   bool dds = false;
   funnelfc::dds::RunLinkOptions dds_options;
   bool await_arm = false;
@@ -150,6 +152,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-disturbances", no_disturbances, "run without the scenario's disturbances");
   app.add_flag("--no-csv", no_csv, "do not record telemetry.csv");
   app.add_flag("--no-flight-log", no_flight_log, "do not record flight_log.bin (the input of funnel-replay)");
+  app.add_flag("--no-ulog", no_ulog, "do not record flight.ulg (PX4's ULog, docs/ulog.md)");
   app.add_flag("--quiet", quiet, "no progress and no summary");
   app.add_flag("--check", check, "exit 1 when a SPEC §4 criterion is not met");
   app.add_flag("--realtime", realtime, "pace the loop by CLOCK_MONOTONIC (absolute deadlines) instead of lockstep");
@@ -184,7 +187,6 @@ int main(int argc, char** argv) {
     return *done;
   }
 
-  bool progress_shown = false;  // the interruption's line then starts on a line of its own
   try {
     const funnelfc::sim::Scenario scenario = funnelfc::sim::loadScenario(scenario_path);
     funnelfc::sim::RunOptions options;
@@ -250,12 +252,10 @@ int main(int argc, char** argv) {
     }
     options.write_csv = !no_csv;
     options.write_flight_log = !no_flight_log;
-    progress_shown = !quiet && isatty(STDERR_FILENO) != 0;
-    if (progress_shown) {
-      options.progress = [](double t, double total) {
-        std::fprintf(stderr, "\r  %.1f / %.1f s (%.0f%%)", t, total, 100.0 * t / total);
-        std::fflush(stderr);
-      };
+    options.write_ulog = !no_ulog;
+    funnelfc::apps::ProgressLine line(!quiet, "s", "x real time");
+    if (line.shown()) {  // cleared when it goes, also on an error: the error's line starts on a line of its own
+      options.progress = [&line](double t, double total) { line.update(t, total); };
     }
     // The edges plug in here: the image as the task (--pil), DDS as observer and command source (--dds).
     std::optional<funnelfc::pil::ImageTask> image;
@@ -274,9 +274,7 @@ int main(int argc, char** argv) {
     if (link) {
       link->shutdown();
     }
-    if (options.progress) {
-      std::fprintf(stderr, "\r%40s\r", "");
-    }
+    line.clear();
     if (!quiet) {
       printSummary(scenario, result.metrics, out_dir);
       if (link) {
@@ -288,7 +286,7 @@ int main(int argc, char** argv) {
     }
     return check && !result.metrics.spec4Failures().empty() ? 1 : 0;
   } catch (const funnelfc::sim::RunInterrupted& e) {  // a signal: the old run folder is as it was
-    std::cerr << (progress_shown ? "\n" : "") << "funnel-sim: " << funnelfc::text::oneLine(e.what()) << '\n';
+    std::cerr << "funnel-sim: " << funnelfc::text::oneLine(e.what()) << '\n';
     return kExitInterrupted;
   } catch (const std::exception& e) {  // ConfigError, RunError and anything else: one line, exit 2
     std::cerr << "funnel-sim: " << funnelfc::text::oneLine(e.what()) << '\n';

@@ -146,7 +146,7 @@ TEST_F(CampaignFlights, ARunReflownAloneReproducesItsRowAndItsScenarioFliesInFun
   // funnel-sim flies the materialized scenario from its own folder to the same control outputs.
   const CliResult sim = runTool(FUNNEL_SIM_EXE,
                                 {"--scenario", (alone / "scenario.toml").string(), "--out", (dir / "sim").string(),
-                                 "--quiet", "--no-csv", "--no-flight-log"},
+                                 "--quiet", "--no-csv", "--no-flight-log", "--no-ulog"},
                                 dir.path());
   ASSERT_EQ(sim.status, 0) << sim.err;
   const nlohmann::json metrics = nlohmann::json::parse(readText(dir / "sim" / "metrics.json"));

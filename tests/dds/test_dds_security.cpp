@@ -340,7 +340,7 @@ TEST_F(SecureDds, FunnelTelemetryRecordsASecuredFunnelSimRunInAnotherProcess) {
     sim = runTool(FUNNEL_SIM_EXE,
                   {"--scenario", kPaperScenario.string(), "--realtime", "--duration", "3", "--quiet", "--dds",
                    "--dds-domain", domain, "--dds-namespace", ns_, "--dds-security", enclave("vehicle").string(),
-                   "--dds-wait-reader", "20", "--no-csv", "--no-flight-log"},
+                   "--dds-wait-reader", "20", "--no-csv", "--no-flight-log", "--no-ulog"},
                   out / "sim", "60");
   });
   // The observer's enclave: reading is all it needs.

@@ -12,7 +12,7 @@ target_compile_definitions(test_pil PRIVATE FUNNELFC_PIL_IMAGE="${FUNNELFC_FW_PI
 find_package(nlohmann_json 3.10 REQUIRED)
 
 # The whole 80 s paper run in PIL (minutes: alone, with a long timeout), beside SITL, and its capture decoded.
-funnelfc_add_gtest(test_pil_paper SOURCES test_pil_paper.cpp LIBS nlohmann_json::nlohmann_json LABELS pil slow SERIAL
+funnelfc_add_gtest(test_pil_paper SOURCES test_pil_paper.cpp LIBS nlohmann_json::nlohmann_json funnelfc_ulog LABELS pil slow SERIAL
                    PROPERTIES FIXTURES_REQUIRED fw_netduinoplus2 TIMEOUT 1800)
 target_compile_definitions(test_pil_paper PRIVATE FUNNELFC_PIL_IMAGE="${FUNNELFC_FW_PIL_ELF}"
                                                   FUNNEL_PIL_DECODE_EXE="$<TARGET_FILE:funnel-pil-decode>"

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "../common/cli_tool.hpp"
+#include "funnelfc/ulog/reader.hpp"
 
 namespace funnelfc::test {
 namespace {
@@ -110,6 +111,18 @@ TEST(PilRun, RepublishesItsTelemetryOnDdsAsASitlRunDoes) {
   // Lockstep PIL is slower than real time: the stream is paced by the image, and best effort over loopback
   // delivers it whole; every recorded row is the run's row of that step.
   EXPECT_EQ(got, sent);
+  // The PIL run's flight.ulg: the tests' own ULog reader accepts it, and it says where the task ran.
+  const std::string check = "/usr/bin/python3 " +
+                            quoted(std::string(FUNNELFC_SOURCE_DIR) + "/tests/ulog/ulog_check.py") + " " +
+                            quoted((run / "flight.ulg").string()) + " > /dev/null";
+  EXPECT_EQ(std::system(check.c_str()), 0) << check;
+  const ulog::Log log = ulog::read(run / "flight.ulg");
+  EXPECT_EQ(log.info.at("ver_hw"), "PIL netduinoplus2");
+  std::size_t positions = 0;
+  for (const auto& [id, topic] : log.topics) {
+    positions += topic.name == "vehicle_local_position" ? topic.samples.size() : 0U;
+  }
+  EXPECT_EQ(positions, 1000U);
   std::filesystem::remove_all(dir);
 }
 

@@ -1,6 +1,7 @@
 # Bad-input handling of the host: board and scenario files, the runner's start checks, the funnel-sim CLI.
 funnelfc_add_gtest(test_scenario
   SOURCES test_scenario_load.cpp test_runner_start.cpp test_funnel_sim_cli.cpp test_recorder_format.cpp test_resident.cpp
+          test_progress.cpp
   LIBS funnelfc_sim
   LABELS unit
   THREADS "RunRecorderMemory")  # the recorder's ring between the task's thread and its writer

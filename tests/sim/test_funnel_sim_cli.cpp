@@ -345,7 +345,7 @@ class RunFolders : public FunnelSimCli {
 
 TEST_F(RunFolders, ARefusedRunLeavesTheEarlierRunAsItWas) {
   const auto before = earlierRun();
-  ASSERT_EQ(before.size(), 3U);  // metrics.json, telemetry.csv, flight_log.bin
+  ASSERT_EQ(before.size(), 4U);  // metrics.json, telemetry.csv, flight_log.bin, flight.ulg
   // A run refused after its files are read: the duration holds no control period.
   const CliResult r = runScenario({"--force", "--duration", "1e-9"});
   EXPECT_EQ(r.status, kBadInputStatus);
@@ -447,7 +447,8 @@ TEST_F(RunFolders, AFullDiskNamesTheCauseAndLeavesNothingHalfWritten) {
   EXPECT_EQ(WEXITSTATUS(raw), kBadInputStatus);
   const std::string err = readText(dir / "err.txt");
   EXPECT_EQ(lineCount(err), 1U) << err;
-  EXPECT_THAT(err, AllOf(HasSubstr(": File too large"), HasSubstr("writing telemetry.csv or flight_log.bin failed")));
+  EXPECT_THAT(err, AllOf(HasSubstr(": File too large"),
+                         HasSubstr("writing telemetry.csv, flight_log.bin or flight.ulg failed")));
   EXPECT_EQ(folderBytes(runFolder()), before);
   EXPECT_TRUE(nothingBeside());
 }

@@ -110,6 +110,9 @@ sim::RunMetrics ImageTask::fly(const sim::Scenario& sc, const sim::RunOptions& o
     throw RunError("--pil: the image flies another configuration than " + sc.source.string() + " (" + mismatch + ")");
   }
 
+  if (sim::RunRecorder* recorder = sink.recorder(); recorder != nullptr && opt.write_ulog) {
+    recorder->startUlog(sim::flightUlogInfo(cfg, sc.name, "PIL " + options_.machine));
+  }
   std::vector<std::uint64_t> exchange_ns;
   exchange_ns.reserve(core.steps() + 1);
   Answer answer;

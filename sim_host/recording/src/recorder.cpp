@@ -270,8 +270,17 @@ std::size_t formatCsvRow(const RecordRow& row, char* out, std::size_t capacity) 
   return CsvRowFormatter().format(row, out, capacity);
 }
 
+namespace {
+std::filesystem::path partialOf(const std::filesystem::path& p) {
+  std::filesystem::path partial = p;
+  partial += ".partial";
+  return partial;
+}
+}  // namespace
+
 RunRecorder::RunRecorder(const std::filesystem::path& dir, bool write_csv)
-    : path_(dir / "telemetry.csv"), log_path_(dir / "flight_log.bin"), csv_buffer_(write_csv ? kCsvBufferBytes : 0) {
+    : path_(dir / "telemetry.csv"), log_path_(dir / "flight_log.bin"), ulog_path_(dir / "flight.ulg"),
+      csv_buffer_(write_csv ? kCsvBufferBytes : 0) {
   static_assert(alignof(RunRecorder) == kLine);
   if (write_csv) {
     partial_ = path_;
@@ -297,12 +306,19 @@ RunRecorder::~RunRecorder() {
     std::error_code ignored;
     std::filesystem::remove(partial_, ignored);  // an unfinished recording is not presented as complete
   }
+  if (ulog_) {
+    ulog_.reset();
+    std::error_code ignored;
+    std::filesystem::remove(partialOf(ulog_path_), ignored);
+  }
 }
 
 void RunRecorder::startLog(const FlightLogHeader& header) {
   log_header_ = header;
   log_started_ = true;
 }
+
+void RunRecorder::startUlog(FlightUlogInfo info) { ulog_info_ = std::move(info); }
 
 bool RunRecorder::publish(const hal::TelemetrySnapshot& snapshot, const PlantTruth& truth) {
   const bool pushed = queue_->tryEmplace([&](RecordRow& row) {
@@ -351,6 +367,13 @@ void RunRecorder::writerLoop() {
         io_error_.store(true);
       }
     }
+    if (ulog_info_) {
+      if (!ulog_) {
+        ulog_ = std::make_unique<FlightUlog>(partialOf(ulog_path_).string());
+        ulog_->start(*ulog_info_, row.snapshot.timestamp_us);
+      }
+      ulog_->write(row.snapshot, row.truth);
+    }
   };
   for (;;) {
     if (queue_->tryConsume(record)) {
@@ -382,6 +405,16 @@ bool RunRecorder::close() {
   if (log_.isOpen()) {
     ok = log_.close() && ok;
   }
+  if (ulog_) {
+    std::error_code ec;
+    if (ulog_->close()) {
+      std::filesystem::rename(partialOf(ulog_path_), ulog_path_, ec);
+    } else {
+      std::filesystem::remove(partialOf(ulog_path_), ec);
+      ok = false;
+    }
+    ok = ok && !ec;
+  }
   if (file_ != nullptr) {
     if (std::fflush(file_) != 0) {
       ok = false;
@@ -408,6 +441,9 @@ std::string RunRecorder::failure() const {
   }
   if (const int err = log_.errorNumber(); err != 0) {
     return "flight_log.bin: " + std::string(std::strerror(err));
+  }
+  if (ulog_ && !ulog_->failure().empty()) {
+    return "flight.ulg: " + ulog_->failure();
   }
   return "an I/O error";
 }

@@ -150,7 +150,8 @@ std::string showBits(float value) {
   return hex(std::bit_cast<std::uint32_t>(value), 8) + " (" + showNumber(value) + ")";
 }
 
-ReplayResult replayFlightLog(const task::TaskConfig& config, const FlightLog& log) {
+ReplayResult replayFlightLog(const task::TaskConfig& config, const FlightLog& log,
+                             const std::function<void(std::size_t, std::size_t)>& progress) {
   using Board = hal::host::LockstepBoard<hal::host::NullTelemetry>;
   hal::host::NullTelemetry sink;
   Board board(sink);
@@ -176,6 +177,9 @@ ReplayResult replayFlightLog(const task::TaskConfig& config, const FlightLog& lo
   }
 
   for (std::size_t k = 0; k < log.records.size(); ++k) {
+    if (progress && k % 1000 == 0) {
+      progress(k, log.records.size());
+    }
     const FlightLogRecord& rec = log.records[k];
     board.clock().setUs(rec.timestamp_us);
     const bool entering_failsafe = control_task.mode() == hal::TaskMode::Armed && rec.mode == hal::TaskMode::Failsafe;
@@ -250,6 +254,9 @@ ReplayResult replayFlightLog(const task::TaskConfig& config, const FlightLog& lo
         result.first = std::move(diff);
       }
     }
+  }
+  if (progress) {
+    progress(log.records.size(), log.records.size());
   }
   return result;
 }

@@ -131,6 +131,9 @@ class Session {
     if (armed != task::TaskError::None) {
       throw RunError(startErrorLine(sc_, cfg_, armed, task_.startResult()));
     }
+    if (recorder_ != nullptr && opt_.write_ulog) {
+      recorder_->startUlog(flightUlogInfo(cfg_, sc_.name, opt_.realtime ? "SITL real time" : "SITL"));
+    }
     if (recorder_ != nullptr && opt_.write_flight_log) {
       FlightLogHeader header;
       header.scenario = sc_.name;
@@ -446,8 +449,8 @@ RunResult runStaged(const Scenario& sc, const RunOptions& opt) {
   const bool interrupted = result.metrics.ended == RunEnd::Interrupted;
   if (recorder) {
     if (!recorder->close()) {
-      throw RunError(opt.out_dir.string() + ": writing telemetry.csv or flight_log.bin failed (" + recorder->failure() +
-                     ")");
+      throw RunError(opt.out_dir.string() + ": writing telemetry.csv, flight_log.bin or flight.ulg failed (" +
+                     recorder->failure() + ")");
     }
     result.csv_rows = recorder->rows();
   }

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -14,6 +15,7 @@
 #include "funnelfc/hal/host/spsc_queue.hpp"
 #include "funnelfc/hal/types.hpp"
 #include "funnelfc/sim/flight_log_writer.hpp"
+#include "funnelfc/sim/flight_ulog.hpp"
 #include "funnelfc/sim/plant_truth.hpp"
 
 namespace funnelfc::sim {
@@ -57,8 +59,8 @@ class CsvRowFormatter {
 std::size_t formatCsvRow(const RecordRow& row, char* out, std::size_t capacity);
 
 /// Telemetry sink of a run folder: publish() never blocks; a writer thread drains the queue into telemetry.csv
-/// (optional) and flight_log.bin (the binary log that funnel-replay reads). Each file is written as
-/// `<name>.partial` and renamed by close().
+/// (optional), flight_log.bin (the binary log that funnel-replay reads) and flight.ulg (PX4's ULog, for the
+/// field's tools; flight_ulog.hpp). Each file is written as `<name>.partial` and renamed by close().
 class RunRecorder {
  public:
   /// 2048 rows (about 0.8 MB): 2 s at 1 kHz, 0.25 s at 8 kHz of writer stall before a row is dropped, and small
@@ -73,6 +75,8 @@ class RunRecorder {
 
   /// The flight log's header; call once after arming, before the first publish().
   void startLog(const FlightLogHeader& header);
+  /// flight.ulg's definitions; call once before the first publish() (without it, no flight.ulg).
+  void startUlog(FlightUlogInfo info);
 
   /// Enqueues one run row: the task's @p snapshot and the plant's @p truth of that period; false (and counted)
   /// when the queue is full.
@@ -101,6 +105,8 @@ class RunRecorder {
   std::filesystem::path log_path_;
   FlightLogHeader log_header_{};
   bool log_started_ = false;  // set before the first push: the release/acquire of the queue orders it
+  std::filesystem::path ulog_path_;
+  std::optional<FlightUlogInfo> ulog_info_;  // set before the first push, as log_started_
   bool running_ = false;
   // The ring and the CSV buffer are resident from the start (hal/host/resident.hpp): neither thread takes a
   // page fault on them during the run.
@@ -114,6 +120,7 @@ class RunRecorder {
   // The writer thread. The flight log is opened there, on its first row, so that its buffer comes from that
   // thread's heap, away from the task's data.
   alignas(kLine) FlightLogWriter log_;
+  std::unique_ptr<FlightUlog> ulog_;  // opened on the first row
   std::atomic<bool> io_error_{false};
   std::atomic<int> csv_errno_{0};  ///< the first failed CSV write's errno
   std::atomic<std::uint64_t> rows_{0};

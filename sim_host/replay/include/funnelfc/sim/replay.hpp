@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -44,8 +45,10 @@ struct ReplayResult {
 /// turns from Armed to Failsafe the replay recreates the recorded reason (no sample, a NaN, an implausible
 /// value, a stale timestamp) and checks that the task answers with the same mode and motor command. An
 /// OutputNonFinite entry cannot be recreated; its sample is given as recorded. A refused configure() or arm()
-/// counts as one mismatch with field "configure" or "arm" and ends the replay.
-[[nodiscard]] ReplayResult replayFlightLog(const task::TaskConfig& config, const FlightLog& log);
+/// counts as one mismatch with field "configure" or "arm" and ends the replay. @p progress, when set, is told the
+/// records done and their total every 1000 records and at the end.
+[[nodiscard]] ReplayResult replayFlightLog(const task::TaskConfig& config, const FlightLog& log,
+                                           const std::function<void(std::size_t, std::size_t)>& progress = {});
 
 /// "0x3f800000 (1)" for a float; used in mismatch reports.
 [[nodiscard]] std::string showBits(float value);

@@ -40,6 +40,7 @@ struct RunOptions {
   bool replace_output = false;   ///< out_dir may hold a finished run, which the new one replaces (--force)
   bool write_csv = true;         ///< record telemetry.csv (needs out_dir)
   bool write_flight_log = true;  ///< record flight_log.bin for funnel-replay (needs out_dir)
+  bool write_ulog = true;        ///< record flight.ulg, PX4's ULog (needs out_dir)
   /// Also publishes every period's telemetry and the vehicle's status (sim_host/dds plugs in here); not owned.
   RunObserver* observer = nullptr;
   /// Ground commands carried out before each control step (sim_host/dds); not owned.

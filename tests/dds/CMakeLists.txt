@@ -29,6 +29,7 @@ add_dependencies(test_dds_security funnel-telemetry funnel-sim)
 find_package(CLI11 REQUIRED)
 add_executable(dds_fake_vehicle fake_vehicle.cpp)
 target_link_libraries(dds_fake_vehicle PRIVATE funnelfc_dds funnelfc_sim CLI11::CLI11 funnelfc_host_flags)
+target_compile_definitions(dds_fake_vehicle PRIVATE FUNNELFC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")  # dds_test_support.hpp
 
 # Replaces the global operator new: a binary of its own.
 # Not in the sanitizer trees: their runtimes own operator new (TSan defines it), which this binary replaces.

@@ -127,10 +127,9 @@ std::filesystem::path enclaves(const std::string& ns) {
     const std::filesystem::path out =
         std::filesystem::temp_directory_path() / ("funnelfc_bench_sec_" + std::to_string(getpid()));
     std::filesystem::remove_all(out);
-    const std::string cmd = "bash " + std::string(FUNNELFC_SOURCE_DIR) + "/tools/dds_security_setup.sh " +
-                            out.string() + " --namespace " + ns + " --domain " + std::to_string(testDomain()) +
-                            " > /dev/null";
-    return std::system(cmd.c_str()) == 0 ? out / "enclaves" : std::filesystem::path();
+    const int status =
+        funnelfc::test::dds::runSecuritySetup(out, "--namespace " + ns + " --domain " + std::to_string(testDomain()));
+    return status == 0 ? out / "enclaves" : std::filesystem::path();
   }();
   return dir;
 }

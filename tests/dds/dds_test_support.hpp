@@ -9,6 +9,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <thread>
 
@@ -31,6 +33,14 @@ inline std::string testNamespace() {
   ns += '_';
   ns += std::to_string(++counter);
   return ns;
+}
+
+/// Runs tools/dds_security_setup.sh on folder @p out with @p args (its output to /dev/null); the exit status of
+/// std::system, 0 when the set-up succeeded. Needs FUNNELFC_SOURCE_DIR (every test target defines it).
+inline int runSecuritySetup(const std::filesystem::path& out, const std::string& args) {
+  const std::string cmd = "bash " + std::string(FUNNELFC_SOURCE_DIR) + "/tools/dds_security_setup.sh " + out.string() +
+                          " " + args + " > /dev/null";
+  return std::system(cmd.c_str());
 }
 
 /// Polls @p done every millisecond until it holds or kWaitLimit passes; returns its last value.

@@ -38,7 +38,6 @@ using std::chrono::milliseconds;
 using std::chrono::seconds;
 using test::CliResult;
 using test::kPaperScenario;
-using test::kSourceDir;
 using test::lines;
 using test::runTool;
 using test::TempDir;
@@ -63,10 +62,7 @@ class SecureDds : public ::testing::Test {
     eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
     dir_ = new TempDir();  // NOLINT(cppcoreguidelines-owning-memory): the suite's, freed in TearDownTestSuite
     ns_ = "sec" + std::to_string(getpid());
-    const std::string cmd = "bash " + (kSourceDir / "tools/dds_security_setup.sh").string() + " " +
-                            (dir_->path() / "sec").string() + " --namespace " + ns_ + " --domain " +
-                            std::to_string(test::dds::testDomain()) + " > /dev/null";
-    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    ASSERT_EQ(test::dds::runSecuritySetup(dir_->path() / "sec", setupArgs()), 0);
   }
   static void TearDownTestSuite() {
     delete dir_;  // NOLINT(cppcoreguidelines-owning-memory)
@@ -76,6 +72,11 @@ class SecureDds : public ::testing::Test {
     if (runner_.joinable()) {
       runner_.join();
     }
+  }
+
+  /// The set's namespace and domain: this test's.
+  static std::string setupArgs() {
+    return "--namespace " + ns_ + " --domain " + std::to_string(test::dds::testDomain());
   }
 
   static fs::path enclave(const std::string& name) { return dir_->path() / "sec/enclaves" / name; }
@@ -290,13 +291,9 @@ TEST_F(SecureDds, NothingTheStrangersSendChangesAControlOutput) {
 TEST_F(SecureDds, AnEnrolledStationCommandsAndARevokedOneGetsNothing) {
   // GIVEN a set of this namespace with a second ground station enrolled and the first one revoked
   const fs::path set = dir_->path() / "changed";
-  const std::string tool = "bash " + (kSourceDir / "tools/dds_security_setup.sh").string() + " " + set.string();
-  ASSERT_EQ(std::system(
-                (tool + " --namespace " + ns_ + " --domain " + std::to_string(test::dds::testDomain()) + " > /dev/null")
-                    .c_str()),
-            0);
-  ASSERT_EQ(std::system((tool + " --enrol ground2 --role ground > /dev/null").c_str()), 0);
-  ASSERT_EQ(std::system((tool + " --revoke ground > /dev/null").c_str()), 0);
+  ASSERT_EQ(test::dds::runSecuritySetup(set, setupArgs()), 0);
+  ASSERT_EQ(test::dds::runSecuritySetup(set, "--enrol ground2 --role ground"), 0);
+  ASSERT_EQ(test::dds::runSecuritySetup(set, "--revoke ground"), 0);
   dds::PublisherConfig vehicle;
   vehicle.domain_id = test::dds::testDomain();
   vehicle.ns = ns_;

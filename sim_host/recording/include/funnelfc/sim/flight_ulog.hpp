@@ -51,11 +51,12 @@ class FlightUlog {
   /// subscriptions.
   void start(const FlightUlogInfo& info, std::uint64_t start_us);
   /// The data of one control period: the PX4 topics and the channels every period, the rest on change or at
-  /// 10 Hz (status at 1 Hz). A row whose timestamp does not rise is not written (refused()).
+  /// 10 Hz (status at 1 Hz). A row whose timestamp does not rise is not written at all (no topic of it).
   void write(const hal::TelemetrySnapshot& s, const PlantTruth& truth);
   bool close() { return writer_.close(); }
   [[nodiscard]] const std::string& failure() const { return writer_.failure(); }
   [[nodiscard]] bool started() const { return started_; }
+  /// Data messages the writer refused (a payload of the wrong size, a timestamp that did not rise).
   [[nodiscard]] std::uint64_t refused() const { return writer_.refused(); }
 
  private:

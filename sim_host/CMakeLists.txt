@@ -4,7 +4,7 @@
 #               seeded streams that give the same bits on every platform
 #   config/     vehicle and scenario files (TOML) into the task's configuration and the plant's
 #   output/     outputs that never lose data: written beside the target under a lock, renamed into place
-#   recording/  the run folder: telemetry.csv and the flight log (format, writer), written off the control thread
+#   recording/  the run folder: telemetry.csv and flight.ulg with the flight log's records, written off the control thread
 #   replay/     the bit-exact replay of a flight log through the control task (funnel-replay)
 #   mission/    the mission and what ground commands do to it (pure)
 #   ground/     the ground interface as plain records: commands, status, the command rules
@@ -68,7 +68,7 @@ target_include_directories(funnelfc_ulog PUBLIC ulog/include)
 target_link_libraries(funnelfc_ulog PRIVATE funnelfc_host_flags)
 
 add_library(funnelfc_recording STATIC recording/src/recorder.cpp recording/src/flight_log_format.cpp
-                                      recording/src/flight_log_writer.cpp recording/src/flight_ulog.cpp)
+                                      recording/src/flight_ulog.cpp recording/src/replay_topics.cpp)
 target_include_directories(funnelfc_recording PUBLIC recording/include)
 target_link_libraries(funnelfc_recording PUBLIC funnelfc_config funnelfc_task funnelfc_hal_host funnelfc_ulog
                       Threads::Threads PRIVATE funnelfc_protocol funnelfc_host_flags)
@@ -107,7 +107,7 @@ target_link_libraries(funnel-sim PRIVATE funnelfc_sim funnelfc_dds_run funnelfc_
 add_executable(funnel-campaign apps/funnel_campaign.cpp)
 target_link_libraries(funnel-campaign PRIVATE funnelfc_campaign funnelfc_sim CLI11::CLI11 funnelfc_host_flags)
 
-# Bit-exact replay of a run's flight_log.bin through the control task.
+# Bit-exact replay of a run's flight.ulg (its replay records) through the control task.
 add_executable(funnel-replay apps/funnel_replay.cpp)
 target_link_libraries(funnel-replay PRIVATE funnelfc_sim funnelfc_replay CLI11::CLI11 funnelfc_host_flags)
 

@@ -3,7 +3,7 @@
 # body, mismatch, RTK), once with the paper's settings and once with the realistic vehicle's, flown from
 # sim_host/scenarios/realism/ and tabled from each run's metrics.json into <folder>/ladder.md.
 # Usage: tools/realism_ladder.sh [folder]        (default: runs/realism)
-# Each run goes to <folder>/<scenario>/ (metrics.json only: --no-csv --no-flight-log --no-ulog) and replaces the ladder's own
+# Each run goes to <folder>/<scenario>/ (metrics.json only: --no-csv --no-ulog) and replaces the ladder's own
 # earlier run of that scenario; nothing else in the folder is touched. FUNNEL_SIM=<binary> flies with that
 # funnel-sim instead of building build/host's.
 set -euo pipefail
@@ -30,7 +30,7 @@ fi
 mapfile -t scenarios < <(/usr/bin/python3 tools/ladder_table.py --list)
 mkdir -p "$out"
 for stem in "${scenarios[@]}"; do
-  "$sim" --scenario "sim_host/scenarios/realism/$stem.toml" --out "$out/$stem" --force --no-csv --no-flight-log --no-ulog \
+  "$sim" --scenario "sim_host/scenarios/realism/$stem.toml" --out "$out/$stem" --force --no-csv --no-ulog \
     >/dev/null
   echo "realism_ladder: flew $stem"
 done

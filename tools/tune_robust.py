@@ -144,7 +144,7 @@ def gate(build, d, rule):
         out = os.path.join(d, "gate_" + name.removesuffix(".toml"))
         shutil.rmtree(out, ignore_errors=True)
         proc = subprocess.run([os.path.join(build, "sim_host/funnel-sim"), "--scenario", path, "--out", out, "--quiet",
-                               "--no-csv", "--no-flight-log", "--no-ulog"], capture_output=True, text=True)
+                               "--no-csv", "--no-ulog"], capture_output=True, text=True)
         if proc.returncode != 0:
             return f"{name}: {proc.stderr.strip()}"
         with open(os.path.join(out, "metrics.json"), encoding="utf-8") as f:

@@ -134,7 +134,7 @@ int reflyOne(const cmp::Campaign& c, const std::filesystem::path& out, std::uint
               kind.c_str(), static_cast<unsigned long long>(row.seed), row.ok ? "flown" : "failed: ",
               row.ok ? (row.contained ? ", contained" : ", not contained") : row.reason.c_str(),
               row.feasible ? "" : (" (infeasible: " + row.infeasible_reason + ")").c_str());
-  std::printf("  %s (telemetry.csv, flight_log.bin, metrics.json, runs.csv, scenario.toml)\n", out.string().c_str());
+  std::printf("  %s (telemetry.csv, flight.ulg, metrics.json, runs.csv, scenario.toml)\n", out.string().c_str());
   return row.ok ? 0 : kExitIncomplete;
 }
 

@@ -44,9 +44,9 @@ int info(const ulog::Log& log, const std::string& file) {
   }
   std::printf("  topics (instance, samples, rate):\n");
   for (const auto& [id, topic] : log.topics) {
-    const double rate = duration > 0.0 ? static_cast<double>(topic.samples.size()) / duration : 0.0;
-    std::printf("    %-34s %u %9zu %9.1f Hz\n", topic.name.c_str(), static_cast<unsigned>(topic.multi_id),
-                topic.samples.size(), rate);
+    const double rate = duration > 0.0 ? static_cast<double>(topic.count) / duration : 0.0;
+    std::printf("    %-34s %u %9zu %9.1f Hz\n", topic.name.c_str(), static_cast<unsigned>(topic.multi_id), topic.count,
+                rate);
   }
   std::printf("  parameters (%zu):\n", log.parameters.size());
   for (const auto& [name, value] : log.parameters) {
@@ -102,8 +102,13 @@ int exportCsv(const ulog::Log& log, const std::string& out_dir, bool force) {
     if (out == nullptr) {
       throw funnelfc::output::OutputError("--out: " + name + " cannot be written");
     }
+    // PX4's convention: fields named _padding* are alignment, not data (the replay records have them).
+    auto padding = [&f](std::size_t i) { return f.fields[i].name.starts_with("_padding"); };
     std::set<std::string> columns;
     for (std::size_t i = 0; i < f.fields.size(); ++i) {
+      if (padding(i)) {
+        continue;
+      }
       for (std::size_t e = 0; e < f.fields[i].count; ++e) {
         std::string column = f.fields[i].name;
         if (f.fields[i].count != 1) {
@@ -119,6 +124,9 @@ int exportCsv(const ulog::Log& log, const std::string& out_dir, bool force) {
     std::fputc('\n', out);
     for (const auto& payload : topic.samples) {
       for (std::size_t i = 0; i < f.fields.size(); ++i) {
+        if (padding(i)) {
+          continue;
+        }
         for (std::size_t e = 0; e < f.fields[i].count; ++e) {
           if (i != 0 || e != 0) {
             std::fputc(',', out);
@@ -176,7 +184,7 @@ int main(int argc, char** argv) {
     }
     std::size_t samples = 0;
     for (const auto& [id, topic] : log.topics) {
-      samples += topic.samples.size();
+      samples += topic.count;
     }
     std::printf("funnel-log: %s: ok (%zu messages, %zu subscriptions, %zu data messages, %zu parameters)\n",
                 shown(file).c_str(), log.messages, log.topics.size(), samples, log.parameters.size());

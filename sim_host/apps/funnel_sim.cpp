@@ -124,7 +124,6 @@ int main(int argc, char** argv) {
   bool no_faults = false;
   bool no_disturbances = false;
   bool no_csv = false;
-  bool no_flight_log = false;
   bool no_ulog = false;
   bool dds = false;
   funnelfc::dds::RunLinkOptions dds_options;
@@ -143,7 +142,7 @@ int main(int argc, char** argv) {
   std::optional<double> duration_s;
   app.add_option("--scenario", scenario_path, "scenario file (TOML)")->required();
   app.add_option("--out", out_dir,
-                 "run folder for telemetry.csv, flight_log.bin and metrics.json (written beside it as <out>.partial "
+                 "run folder for telemetry.csv, flight.ulg and metrics.json (written beside it as <out>.partial "
                  "and renamed into place when the run is complete)");
   app.add_flag("--force", force,
                "replace the finished run that --out holds (it is kept until the new one is complete)");
@@ -151,8 +150,8 @@ int main(int argc, char** argv) {
   app.add_flag("--no-faults", no_faults, "run without the scenario's rotor faults");
   app.add_flag("--no-disturbances", no_disturbances, "run without the scenario's disturbances");
   app.add_flag("--no-csv", no_csv, "do not record telemetry.csv");
-  app.add_flag("--no-flight-log", no_flight_log, "do not record flight_log.bin (the input of funnel-replay)");
-  app.add_flag("--no-ulog", no_ulog, "do not record flight.ulg (PX4's ULog, docs/ulog.md)");
+  app.add_flag("--no-ulog", no_ulog,
+               "do not record flight.ulg (PX4's ULog with the replay records funnel-replay reads; docs/ulog.md)");
   app.add_flag("--quiet", quiet, "no progress and no summary");
   app.add_flag("--check", check, "exit 1 when a SPEC §4 criterion is not met");
   app.add_flag("--realtime", realtime, "pace the loop by CLOCK_MONOTONIC (absolute deadlines) instead of lockstep");
@@ -251,7 +250,6 @@ int main(int argc, char** argv) {
       options.await_timeout_s = *await_timeout_s;
     }
     options.write_csv = !no_csv;
-    options.write_flight_log = !no_flight_log;
     options.write_ulog = !no_ulog;
     funnelfc::apps::ProgressLine line(!quiet, "s", "x real time");
     if (line.shown()) {  // cleared when it goes, also on an error: the error's line starts on a line of its own

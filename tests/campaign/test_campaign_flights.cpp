@@ -140,13 +140,13 @@ TEST_F(CampaignFlights, ARunReflownAloneReproducesItsRowAndItsScenarioFliesInFun
   ASSERT_EQ(mine.size(), 2U);
   EXPECT_EQ(mine[0], rows[0]);
   EXPECT_EQ(mine[1], rows[4]);  // run 3
-  for (const char* file : {"telemetry.csv", "flight_log.bin", "metrics.json", "scenario.toml"}) {
+  for (const char* file : {"telemetry.csv", "flight.ulg", "metrics.json", "scenario.toml"}) {
     EXPECT_TRUE(std::filesystem::exists(alone / file)) << file;
   }
   // funnel-sim flies the materialized scenario from its own folder to the same control outputs.
   const CliResult sim = runTool(FUNNEL_SIM_EXE,
                                 {"--scenario", (alone / "scenario.toml").string(), "--out", (dir / "sim").string(),
-                                 "--quiet", "--no-csv", "--no-flight-log", "--no-ulog"},
+                                 "--quiet", "--no-csv", "--no-ulog"},
                                 dir.path());
   ASSERT_EQ(sim.status, 0) << sim.err;
   const nlohmann::json metrics = nlohmann::json::parse(readText(dir / "sim" / "metrics.json"));

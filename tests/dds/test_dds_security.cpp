@@ -281,7 +281,7 @@ TEST_F(SecureDds, NothingTheStrangersSendChangesAControlOutput) {
   EXPECT_EQ(last.commands_rejected, 1U);
   expectNothingReached(o);
   // and every motor command of the run is what the scenario alone gives, bit for bit
-  const sim::FlightLog log = sim::readFlightLog(options_.out_dir / "flight_log.bin");
+  const sim::FlightLog log = sim::readFlightLog(options_.out_dir / "flight.ulg");
   const sim::ReplayResult replay =
       sim::replayFlightLog(sim::effectiveConfig(sim::loadScenario(kPaperScenario), sim::RunOptions{}), log);
   EXPECT_GT(replay.steps, 3000U);
@@ -337,7 +337,7 @@ TEST_F(SecureDds, FunnelTelemetryRecordsASecuredFunnelSimRunInAnotherProcess) {
     sim = runTool(FUNNEL_SIM_EXE,
                   {"--scenario", kPaperScenario.string(), "--realtime", "--duration", "3", "--quiet", "--dds",
                    "--dds-domain", domain, "--dds-namespace", ns_, "--dds-security", enclave("vehicle").string(),
-                   "--dds-wait-reader", "20", "--no-csv", "--no-flight-log", "--no-ulog"},
+                   "--dds-wait-reader", "20", "--no-csv", "--no-ulog"},
                   out / "sim", "60");
   });
   // The observer's enclave: reading is all it needs.

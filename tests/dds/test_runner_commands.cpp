@@ -123,7 +123,7 @@ class CommandedRun : public ::testing::Test {
 
   /// Replays the run's flight log against the scenario as given, without any command.
   ReplayResult replayUncommanded() const {
-    const FlightLog log = readFlightLog(options_.out_dir / "flight_log.bin");
+    const FlightLog log = readFlightLog(options_.out_dir / "flight.ulg");
     return replayFlightLog(effectiveConfig(loadScenario(kPaper), RunOptions{}), log);
   }
 

@@ -1,10 +1,11 @@
 // libFuzzer harness: the flight log reader (sim::parseFlightLog) and the replay (sim::replayFlightLog).
 //
 // Every input is used twice:
-//  1. as a file's bytes: parseFlightLog either refuses them with sim::ConfigError (one line) or returns a log; a
-//     log it returns serializes to the same bytes and is replayed through the paper scenario's configuration;
+//  1. as a file's bytes (a ULog file): parseFlightLog either refuses them with sim::ConfigError (one line) or
+//     returns a log; a log it returns serializes to a file that reads back as the same log, and is replayed
+//     through the paper scenario's configuration;
 //  2. as the values of a log (header fields, then records of any sample, mode and motor bits; timestamps kept
-//     from going back, the one rule the format has for values), which the writer serializes: the reader must take
+//     rising, the one rule ULog and the format have for values), which the writer serializes: the reader must take
 //     back exactly what was written, and the replay must get through it. The CRCs that stop the fuzzer in (1) are
 //     the writer's here, so the replay sees arbitrary samples (NaN, infinities, implausible values, failsafe
 //     entries the replay has to recreate).
@@ -101,7 +102,7 @@ sim::FlightLog structuredLog(fuzz::ByteReader& in) {
   std::uint32_t step = 0;
   while (in.left() > 0 && log.records.size() < kMaxStructuredRecords) {
     sim::FlightLogRecord r;
-    now_us += in.u16();  // the format's one value rule: clock times never go back
+    now_us += 1U + in.u16();  // the one value rule: ULog's timestamps rise per topic
     r.timestamp_us = now_us;
     r.step = (in.u8() & 1U) != 0 ? in.u32() : ++step;
     r.time_s = in.f32();
@@ -130,10 +131,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   // 1. The bytes as a file.
   try {
-    const sim::FlightLog log = sim::parseFlightLog(bytes, "fuzz.bin");
-    const std::vector<std::uint8_t> again = sim::serializeFlightLog(log);
-    if (!std::equal(again.begin(), again.end(), bytes.begin(), bytes.end())) {
-      fuzz::finding("a log parseFlightLog accepted does not serialize back to its bytes");
+    const sim::FlightLog log = sim::parseFlightLog(bytes, "fuzz.ulg");
+    const sim::FlightLog again = sim::parseFlightLog(sim::serializeFlightLog(log), "again.ulg");
+    if (!sim::sameBits(again.header, log.header) || sim::hashRecords(again.records) != sim::hashRecords(log.records)) {
+      fuzz::finding("a log parseFlightLog accepted does not serialize back to the same log");
     }
     replay(log);
   } catch (const sim::ConfigError&) {
@@ -146,7 +147,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::vector<std::uint8_t> file = sim::serializeFlightLog(written);
   sim::FlightLog read;
   try {
-    read = sim::parseFlightLog(file, "written.bin");
+    read = sim::parseFlightLog(file, "written.ulg");
   } catch (const sim::ConfigError& e) {
     std::fprintf(stderr, "%s\n", e.what());
     fuzz::finding("parseFlightLog refuses a log that serializeFlightLog wrote");

@@ -1,6 +1,7 @@
 // fuzz_make_seeds <folder>: writes the seed inputs of the harnesses whose inputs our own encoders make, into
-// <folder>/fuzz_pil_frames and <folder>/fuzz_dds_command (tests/fuzz/corpus was made with it). Valid inputs and a
-// few broken ones: a corrupt CRC, a cut frame, garbage before a frame; a bad encapsulation, a cut sample.
+// <folder>/fuzz_pil_frames, <folder>/fuzz_dds_command and <folder>/fuzz_flight_log (tests/fuzz/corpus was made
+// with it). Valid inputs and a few broken ones: a corrupt CRC, a cut frame, garbage before a frame; a bad
+// encapsulation, a cut sample; a flight log with a corrupt record, one without its end message.
 
 #include <array>
 #include <cstdint>
@@ -13,6 +14,7 @@
 
 #include "dds_internal.hpp"
 #include "funnelfc/protocol/wire.hpp"
+#include "funnelfc/sim/flight_log.hpp"
 
 namespace {
 
@@ -165,6 +167,34 @@ void ddsSeeds(const std::filesystem::path& dir) {
   write(dir / "out_of_limits_replayed_cut_big_endian", bad);
 }
 
+void flightLogSeeds(const std::filesystem::path& dir) {
+  // 50 periods of the paper run's start at 1 kHz: at rest at the origin, the rotors at about hover.
+  funnelfc::sim::FlightLog log;
+  log.header.scenario = "paper";
+  log.header.rate_hz = 1000;
+  log.header.position_divider = 1;
+  log.header.switching = "sat";
+  log.header.arming_time_us = 1000;
+  log.header.arming_sample.timestamp_us = 1000;
+  for (std::uint32_t k = 0; k < 50; ++k) {
+    funnelfc::sim::FlightLogRecord r;
+    r.timestamp_us = 2000 + 1000U * k;
+    r.step = k + 1;
+    r.time_s = 1e-3F * static_cast<float>(k + 1);
+    r.mode = funnelfc::hal::TaskMode::Armed;
+    r.sample = sample(r.timestamp_us);
+    r.motors.rotor_speed_rad_s = {620.0F, 621.0F, 619.5F, 620.5F};
+    r.motors.normalized = {0.44F, 0.45F, 0.44F, 0.45F};
+    log.records.push_back(r);
+  }
+  const Bytes bytes = funnelfc::sim::serializeFlightLog(log);
+  write(dir / "paper_50_steps", bytes);
+  Bytes corrupt = bytes;
+  corrupt[corrupt.size() / 2] ^= 0x10U;  // inside a record: its CRC no longer matches
+  write(dir / "record_crc_mismatch", corrupt);
+  write(dir / "no_end_message", Bytes(bytes.begin(), bytes.end() - 33));  // the end message: 3 + 2 + 28 bytes
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -175,5 +205,6 @@ int main(int argc, char** argv) {
   const std::filesystem::path dir = argv[1];
   pilSeeds(dir / "fuzz_pil_frames");
   ddsSeeds(dir / "fuzz_dds_command");
+  flightLogSeeds(dir / "fuzz_flight_log");
   return 0;
 }

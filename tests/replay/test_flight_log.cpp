@@ -1,5 +1,5 @@
-// The flight log file: round trip bit for bit, every kind of corrupt file refused with one line, a fuzz of
-// random mutations, and the configuration fingerprint.
+// The flight log in flight.ulg: round trip bit for bit through the run's writer and the serializer, every kind of
+// corrupt or incomplete file refused with one line, a fuzz of random mutations, and the configuration fingerprint.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "funnelfc/sim/config_reader.hpp"
+#include "funnelfc/ulog/reader.hpp"
 #include "replay_helpers.hpp"
 
 namespace funnelfc::test {
@@ -26,6 +27,9 @@ using ::testing::StartsWith;
 constexpr std::uint32_t kNanPayloadBits = 0x7FC01234U;  // a quiet NaN with a payload
 constexpr std::size_t kSyntheticRecords = 6;
 constexpr int kFuzzMutations = 2000;
+constexpr std::size_t kModeOffset = 16;    // in a record's payload (flight_log.hpp)
+constexpr std::size_t kReasonOffset = 17;  // failsafe_reason
+constexpr std::size_t kPaddingOffset = 18;
 
 std::uint32_t bits(float v) { return std::bit_cast<std::uint32_t>(v); }
 
@@ -69,37 +73,64 @@ sim::FlightLogHeader syntheticHeader() {
   h.arming_sample.timestamp_us = 5;
   h.arming_sample.position_m = {0.5F, -0.5F, 0.0F};
   h.arming_sample.attitude_rad = {0.01F, -0.02F, 0.03F};
+  h.arming_fix.yaw_rad = -0.0F;
+  h.arming_imu.gyro_rad_s[2] = std::bit_cast<float>(kNanPayloadBits);
   h.arming_time_us = 6;
   return h;
 }
 
-/// A small valid log, built by the writer and read back.
+sim::FlightUlogInfo syntheticInfo() {
+  sim::FlightUlogInfo info = sim::flightUlogInfo(task::TaskConfig{}, "paper", "SITL");
+  info.replay = syntheticHeader();
+  return info;
+}
+
+std::vector<std::uint8_t> bytesOf(const std::filesystem::path& file) {
+  const std::string text = readText(file);
+  return {text.begin(), text.end()};
+}
+
+/// The bytes of @p from [at, at + size) moved to just before @p to.
+void moveBytes(std::vector<std::uint8_t>& b, std::size_t at, std::size_t size, std::size_t to) {
+  const std::vector<std::uint8_t> part(b.begin() + static_cast<std::ptrdiff_t>(at),
+                                       b.begin() + static_cast<std::ptrdiff_t>(at + size));
+  b.erase(b.begin() + static_cast<std::ptrdiff_t>(at), b.begin() + static_cast<std::ptrdiff_t>(at + size));
+  b.insert(b.begin() + static_cast<std::ptrdiff_t>(to > at ? to - size : to), part.begin(), part.end());
+}
+
+/// A run's flight.ulg with the synthetic log (written as the run recorder writes it), and the same log serialized.
 class FlightLogFile : public ::testing::Test {
  protected:
   FlightLogFile() {
-    sim::FlightLogWriter writer;
-    EXPECT_TRUE(writer.open(path(), syntheticHeader()));
-    for (const hal::TelemetrySnapshot& s : syntheticSnapshots()) {
-      EXPECT_TRUE(writer.append(s));
-    }
-    EXPECT_TRUE(writer.close());
-    writer_hash = writer.recordsHash();
-    bytes_ = bytesOf(path());
+    writeRun(path(), syntheticSnapshots());
+    bytes_ = sim::serializeFlightLog(sim::FlightLog{syntheticHeader(), records()});
   }
 
-  static std::vector<std::uint8_t> bytesOf(const std::filesystem::path& file) {
-    const std::string text = readText(file);
-    return {text.begin(), text.end()};
+  static std::vector<sim::FlightLogRecord> records() {
+    std::vector<sim::FlightLogRecord> out;
+    for (const hal::TelemetrySnapshot& s : syntheticSnapshots()) {
+      out.push_back(sim::recordFromSnapshot(s));
+    }
+    return out;
+  }
+  static bool writeRun(const std::filesystem::path& file, const std::vector<hal::TelemetrySnapshot>& snaps,
+                       bool close = true) {
+    sim::FlightUlog ulog(file.string());
+    ulog.start(syntheticInfo(), snaps.empty() ? 0 : snaps.front().timestamp_us);
+    for (const hal::TelemetrySnapshot& s : snaps) {
+      ulog.write(s, sim::PlantTruth{});
+    }
+    return close && ulog.close();
   }
   void write(const std::filesystem::path& file, const std::vector<std::uint8_t>& bytes) const {
     writeText(file, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
   }
-  [[nodiscard]] std::filesystem::path path() const { return dir / "flight_log.bin"; }
-  [[nodiscard]] LogLayout layout() const { return layoutOf(bytes_, kSyntheticRecords); }
+  [[nodiscard]] std::filesystem::path path() const { return dir / "flight.ulg"; }
+  [[nodiscard]] LogLayout layout() const { return layoutOf(bytes_); }
 
   /// The message readFlightLog() refuses @p bytes with; fails the test when it accepts them or crashes.
   std::string refusal(const std::vector<std::uint8_t>& bytes) const {
-    const std::filesystem::path file = dir / "corrupt.bin";
+    const std::filesystem::path file = dir / "corrupt.ulg";
     write(file, bytes);
     try {
       (void)sim::readFlightLog(file);
@@ -113,17 +144,18 @@ class FlightLogFile : public ::testing::Test {
   }
 
   TempDir dir;
-  std::vector<std::uint8_t> bytes_;
-  std::uint64_t writer_hash = 0;
+  std::vector<std::uint8_t> bytes_;  // serializeFlightLog() of the synthetic log
 };
 
 // --- Round trip --------------------------------------------------------------------------------------------------
 
-TEST_F(FlightLogFile, WriterAndReaderRoundTripEveryFieldBitForBit) {
+TEST_F(FlightLogFile, TheRunsWriterAndTheReaderRoundTripEveryFieldBitForBit) {
   const sim::FlightLog log = sim::readFlightLog(path());
   EXPECT_TRUE(sim::sameBits(log.header, syntheticHeader()));
   EXPECT_EQ(log.header.scenario, "paper");
   EXPECT_EQ(log.header.switching, "sat");
+  EXPECT_EQ(bits(log.header.arming_imu.gyro_rad_s[2]), kNanPayloadBits);
+  EXPECT_EQ(bits(log.header.arming_fix.yaw_rad), bits(-0.0F));
   const std::vector<hal::TelemetrySnapshot> snaps = syntheticSnapshots();
   ASSERT_EQ(log.records.size(), snaps.size());
   for (std::size_t k = 0; k < snaps.size(); ++k) {
@@ -153,233 +185,240 @@ TEST_F(FlightLogFile, WriterAndReaderRoundTripEveryFieldBitForBit) {
   EXPECT_EQ(log.records.back().failsafe_reason, hal::FailsafeReason::SensorNonFinite);
 }
 
-TEST_F(FlightLogFile, WriterHashEqualsTheHashOfTheRecordsReadBack) {
-  const sim::FlightLog log = sim::readFlightLog(path());
-  EXPECT_EQ(writer_hash, sim::hashRecords(log.records));
-  sim::FlightLog changed = log;
+TEST_F(FlightLogFile, TheRunsFileAndTheSerializedLogHoldTheSameLog) {
+  const sim::FlightLog from_run = sim::readFlightLog(path());
+  const sim::FlightLog serialized = sim::parseFlightLog(bytes_, "memory");
+  EXPECT_TRUE(sim::sameBits(from_run.header, serialized.header));
+  EXPECT_EQ(sim::hashRecords(from_run.records), sim::hashRecords(serialized.records));
+  EXPECT_EQ(sim::serializeFlightLog(from_run), bytes_) << "serializing is a function of the log alone";
+  sim::FlightLog changed = from_run;
   changed.records[2].motors.normalized[0] = std::nextafter(changed.records[2].motors.normalized[0], 2.0F);
-  EXPECT_NE(sim::hashRecords(changed.records), writer_hash);
+  EXPECT_NE(sim::hashRecords(changed.records), sim::hashRecords(from_run.records));
 }
 
-TEST_F(FlightLogFile, SerializingTheReadLogGivesTheWrittenBytes) {
-  EXPECT_EQ(sim::serializeFlightLog(sim::readFlightLog(path())), bytes_);
-  EXPECT_EQ(bytes_.size(), layout().header_bytes + kSyntheticRecords * sim::kRecordBytes + sim::kTrailerBytes);
+TEST_F(FlightLogFile, TheReplayTopicsAreULogTopicsOfTheCodecsLayout) {
+  const ulog::Log log = ulog::read(path());  // every ULog rule, as funnel-log check applies them
+  const ulog::Format& record = log.formats.at("funnelfc_replay");
+  EXPECT_EQ(record.size(), sim::kRecordBytes);
+  EXPECT_EQ(record.fields.front().name, "timestamp");
+  EXPECT_EQ(record.fields.back().name, "crc");
+  EXPECT_EQ(record.fields[5].name, "_padding0") << "mode and failsafe_reason are followed by 2 bytes of padding";
+  EXPECT_EQ(ulog::fieldOffset(record, 6), 20U) << "sample_timestamp_us, as the codec places it";
+  std::size_t replay_samples = 0;
+  for (const auto& [id, topic] : log.topics) {
+    if (topic.name == "funnelfc_replay") {
+      replay_samples = topic.samples.size();
+      EXPECT_EQ(ulog::fieldValue(*topic.format, 1, 0, topic.samples[3]), 3.0) << "step";
+    }
+  }
+  EXPECT_EQ(replay_samples, kSyntheticRecords);
+  EXPECT_EQ(log.info.at("replay_scenario"), "paper");
 }
 
 TEST_F(FlightLogFile, AnEmptyLogRoundTrips) {
   sim::FlightLog empty;
   empty.header = syntheticHeader();
-  const std::filesystem::path file = dir / "empty_log.bin";
+  const std::filesystem::path file = dir / "empty.ulg";
   ASSERT_TRUE(sim::writeFlightLog(file, empty));
   const sim::FlightLog back = sim::readFlightLog(file);
   EXPECT_TRUE(sim::sameBits(back.header, empty.header));
   EXPECT_TRUE(back.records.empty());
+  ASSERT_TRUE(writeRun(dir / "no_rows.ulg", {}));
+  EXPECT_TRUE(sim::readFlightLog(dir / "no_rows.ulg").records.empty());
 }
 
-TEST_F(FlightLogFile, TheFinalNameAppearsOnlyAfterClose) {
-  const std::filesystem::path file = dir / "run_log.bin";
-  sim::FlightLogWriter writer;
-  ASSERT_TRUE(writer.open(file, syntheticHeader()));
-  EXPECT_TRUE(writer.append(syntheticSnapshots().front()));
-  EXPECT_FALSE(std::filesystem::exists(file));
-  EXPECT_TRUE(writer.close());
-  EXPECT_TRUE(std::filesystem::exists(file));
-  EXPECT_FALSE(std::filesystem::exists(dir / "run_log.bin.partial"));
+TEST_F(FlightLogFile, ALogWhoseRunStoppedBeforeClosingIsRefused) {
+  std::vector<hal::TelemetrySnapshot> many;
+  for (std::size_t k = 0; k < 2000; ++k) {  // more than the writer's buffer: part of it reaches the file
+    hal::TelemetrySnapshot s = syntheticSnapshots().front();
+    s.timestamp_us = 1000 * k + 7;
+    many.push_back(s);
+  }
+  const std::filesystem::path file = dir / "stopped.ulg";
+  EXPECT_FALSE(writeRun(file, many, false));
+  ASSERT_GT(std::filesystem::file_size(file), 0U);
+  EXPECT_THAT(refusal(bytesOf(file)), HasSubstr("no funnelfc_replay_end message"));
 }
 
-TEST_F(FlightLogFile, AnAbandonedLogLeavesOnlyAPartialFileThatIsRefused) {
-  const std::filesystem::path file = dir / "stopped.bin";
-  writeText(file, "an earlier run's log");
-  {
-    sim::FlightLogWriter writer;
-    ASSERT_TRUE(writer.open(file, syntheticHeader()));
-    for (const hal::TelemetrySnapshot& s : syntheticSnapshots()) {
-      EXPECT_TRUE(writer.append(s));
+TEST_F(FlightLogFile, APeriodWhoseClockDoesNotRiseFailsTheRunsLog) {
+  std::vector<hal::TelemetrySnapshot> snaps = syntheticSnapshots();
+  snaps[3].timestamp_us = snaps[2].timestamp_us;
+  sim::FlightUlog ulog((dir / "stuck.ulg").string());
+  ulog.start(syntheticInfo(), snaps.front().timestamp_us);
+  for (const hal::TelemetrySnapshot& s : snaps) {
+    ulog.write(s, sim::PlantTruth{});
+  }
+  EXPECT_FALSE(ulog.close());
+  EXPECT_THAT(ulog.failure(), HasSubstr("the replay records would miss it"));
+}
+
+TEST_F(FlightLogFile, WriterFailuresAreReported) {
+  sim::FlightUlog missing((dir / "no_such_folder" / "flight.ulg").string());
+  missing.start(syntheticInfo(), 0);
+  EXPECT_FALSE(missing.close());
+  EXPECT_THAT(missing.failure(), HasSubstr("no_such_folder"));
+  if (std::filesystem::exists("/dev/full")) {
+    std::vector<hal::TelemetrySnapshot> many(200, syntheticSnapshots().front());
+    for (std::size_t k = 0; k < many.size(); ++k) {
+      many[k].timestamp_us = k + 1;
     }
-  }  // the run stopped: no close()
-  EXPECT_FALSE(std::filesystem::exists(file)) << "the earlier run's log must not pass for this one's";
-  std::filesystem::path partial = file;
-  partial += ".partial";
-  ASSERT_TRUE(std::filesystem::exists(partial));
-  EXPECT_THAT(refusal(bytesOf(partial)), HasSubstr("no trailer"));
-}
-
-TEST_F(FlightLogFile, WriterRefusesMisuseWithFalse) {
-  sim::FlightLogWriter writer;
-  EXPECT_FALSE(writer.append(syntheticSnapshots().front()));
-  EXPECT_FALSE(writer.close());
-  EXPECT_FALSE(writer.open(dir / "no_such_folder" / "log.bin", syntheticHeader()));
-  sim::FlightLogHeader long_name = syntheticHeader();
-  long_name.scenario.assign(sim::kMaxTextBytes + 1, 'a');
-  EXPECT_FALSE(writer.open(dir / "long.bin", long_name));
-  ASSERT_TRUE(writer.open(dir / "twice.bin", syntheticHeader()));
-  EXPECT_FALSE(writer.open(dir / "twice.bin", syntheticHeader()));
-  EXPECT_TRUE(writer.close());
-}
-
-TEST_F(FlightLogFile, WriterReportsAFullDiskAsFalse) {
-  if (!std::filesystem::exists("/dev/full")) {
-    GTEST_SKIP() << "no /dev/full";
+    EXPECT_FALSE(writeRun("/dev/full", many));
   }
-  // /dev/full is not renamed by close(); the write error is reported before that.
-  sim::FlightLogWriter writer;
-  const std::filesystem::path full_dir = dir / "full";
-  std::filesystem::create_directory(full_dir);
-  std::filesystem::create_symlink("/dev/full", full_dir / "log.bin.partial");
-  ASSERT_TRUE(writer.open(full_dir / "log.bin", syntheticHeader()));
-  bool ok = true;
-  for (int i = 0; i < 1000 && ok; ++i) {  // more than the write buffer
-    ok = writer.append(syntheticSnapshots().front());
-  }
-  EXPECT_FALSE(ok && writer.close());
 }
 
-// --- Corrupt files -----------------------------------------------------------------------------------------------
+// --- Corrupt and incomplete files --------------------------------------------------------------------------------
 
 TEST_F(FlightLogFile, EmptyFileIsRefused) { EXPECT_THAT(refusal({}), HasSubstr("empty file")); }
 
-TEST_F(FlightLogFile, WrongMagicIsRefused) {
-  std::vector<std::uint8_t> b = bytes_;
-  b[3] = 'X';
-  EXPECT_THAT(refusal(b), AllOf(HasSubstr("bad magic \"FFCXOG01\""), HasSubstr("\"FFCLOG01\"")));
+TEST_F(FlightLogFile, TextFileIsRefused) {
+  const std::string text = "t_s,x_m,y_m,z_m\n0,0,0,0\n0.001,0,0,0\n";
+  EXPECT_THAT(refusal({text.begin(), text.end()}), HasSubstr("not a ULog file"));
 }
 
-TEST_F(FlightLogFile, TextFileIsRefusedAsBadMagic) {
-  const std::string text = "time_s,x,y,z\n0,0,0,0\n";
-  EXPECT_THAT(refusal({text.begin(), text.end()}), HasSubstr("bad magic \"time_s,x\""));
-}
-
-TEST_F(FlightLogFile, WrongVersionIsRefused) {
-  std::vector<std::uint8_t> b = bytes_;
-  putU32(b, 8, 1);  // the layout before the raw sensor records
-  EXPECT_THAT(refusal(b), HasSubstr("field 'version': value 1 is not supported (expected 2)"));
-}
-
-TEST_F(FlightLogFile, WrongRecordSizeIsRefused) {
-  std::vector<std::uint8_t> b = bytes_;
-  putU32(b, 12, 96);
-  EXPECT_THAT(refusal(b), HasSubstr("field 'record_bytes': value 96 is not supported (expected 188"));
-}
-
-TEST_F(FlightLogFile, FileTruncatedInTheHeaderIsRefused) {
-  for (const std::size_t size :
-       {std::size_t{3}, std::size_t{8}, std::size_t{14}, std::size_t{22}, layout().header_bytes - 1}) {
+TEST_F(FlightLogFile, ATruncatedFileIsRefusedAtEveryLength) {
+  for (std::size_t size = 0; size < bytes_.size(); ++size) {
     const std::vector<std::uint8_t> b(bytes_.begin(), bytes_.begin() + static_cast<std::ptrdiff_t>(size));
-    EXPECT_THAT(refusal(b), HasSubstr("truncated header at byte")) << size << " bytes";
+    try {
+      (void)sim::parseFlightLog(b, "cut.ulg");
+      ADD_FAILURE() << "accepted at " << size << " of " << bytes_.size() << " bytes";
+    } catch (const sim::ConfigError& e) {
+      ASSERT_THAT(std::string(e.what()), AllOf(StartsWith("cut.ulg: "), Not(HasSubstr("\n")), HasSubstr("expected")))
+          << size;
+    }
   }
 }
 
-TEST_F(FlightLogFile, AHugeTextLengthInTheHeaderIsRefusedWithoutReadingIt) {
+TEST_F(FlightLogFile, AULogWithoutTheReplayRecordsIsRefusedSayingWhichRunsHaveThem) {
+  sim::FlightUlogInfo info = syntheticInfo();
+  info.replay.reset();  // as PIL writes it
+  {
+    sim::FlightUlog ulog((dir / "pil.ulg").string());
+    ulog.start(info, 7);
+    ulog.write(syntheticSnapshots().front(), sim::PlantTruth{});
+    ASSERT_TRUE(ulog.close());
+  }
+  EXPECT_THAT(refusal(bytesOf(dir / "pil.ulg")), AllOf(HasSubstr("no funnelfc_replay_header topic"), HasSubstr("PIL")));
+}
+
+TEST_F(FlightLogFile, AnotherLayoutOfTheRecordsIsRefusedAsAnotherVersion) {
   std::vector<std::uint8_t> b = bytes_;
-  putU32(b, 16, 0xFFFFFFF0U);  // the scenario name's length
-  EXPECT_THAT(refusal(b),
-              AllOf(HasSubstr("field 'scenario'"), HasSubstr("length 4294967280"), HasSubstr("at most 1024 bytes")));
-}
-
-TEST_F(FlightLogFile, CorruptHeaderIsRefusedByItsCrc) {
-  std::vector<std::uint8_t> b = bytes_;
-  b[20] ^= 0x01U;  // inside the scenario name
-  EXPECT_THAT(refusal(b), HasSubstr("header CRC mismatch"));
-}
-
-TEST_F(FlightLogFile, FileTruncatedMidRecordIsRefusedNamingTheRecordAndByte) {
-  const std::size_t at = layout().record(2);
-  const std::vector<std::uint8_t> b(bytes_.begin(), bytes_.begin() + static_cast<std::ptrdiff_t>(at + 50));
-  EXPECT_THAT(refusal(b), HasSubstr("truncated record 2 at byte " + std::to_string(at) + ": 50 of 188 bytes"));
-}
-
-TEST_F(FlightLogFile, FileWithoutTrailerIsRefused) {
-  const std::vector<std::uint8_t> b(bytes_.begin(), bytes_.begin() + static_cast<std::ptrdiff_t>(layout().trailer()));
-  EXPECT_THAT(refusal(b), HasSubstr("no trailer at byte " + std::to_string(layout().trailer()) + " after 6 records"));
-}
-
-TEST_F(FlightLogFile, FileTruncatedInTheTrailerIsRefused) {
-  const std::vector<std::uint8_t> b(bytes_.begin(), bytes_.end() - 5);
-  EXPECT_THAT(refusal(b), HasSubstr("truncated trailer"));
+  const std::string from = "uint32_t step;";
+  const auto it = std::search(b.begin(), b.end(), from.begin(), from.end());
+  ASSERT_NE(it, b.end());
+  *(it + 9) = 'S';  // "Step": the same size, another field
+  EXPECT_THAT(refusal(b), AllOf(HasSubstr("topic funnelfc_replay has the format"), HasSubstr("another version")));
 }
 
 TEST_F(FlightLogFile, FlippedByteInARecordIsRefusedByItsCrc) {
   std::vector<std::uint8_t> b = bytes_;
-  b[layout().record(4) + 80] ^= 0x10U;  // a rotor speed
+  b[layout().record(4) + LogLayout::kPayload + 40] ^= 0x10U;
   EXPECT_THAT(refusal(b), HasSubstr("CRC mismatch in record 4 at byte " + std::to_string(layout().record(4))));
 }
 
-TEST_F(FlightLogFile, TrailerCountMismatchIsRefused) {
+TEST_F(FlightLogFile, CorruptHeaderIsRefusedByItsCrc) {
   std::vector<std::uint8_t> b = bytes_;
-  const std::size_t t = layout().trailer();
-  putU64(b, t + 8, kSyntheticRecords + 1);
-  putU32(b, t + 24, sim::crc32(std::span(b).subspan(t, 24)));  // a consistent trailer with the wrong count
-  EXPECT_THAT(refusal(b), HasSubstr("record count mismatch: the trailer at byte " + std::to_string(t) +
-                                    " says 7, the file holds 6"));
+  b[layout().header.at(0) + LogLayout::kPayload + 30] ^= 0x01U;
+  EXPECT_THAT(refusal(b), AllOf(HasSubstr("funnelfc_replay_header at byte"), HasSubstr("CRC mismatch")));
+}
+
+TEST_F(FlightLogFile, AnEditedScenarioNameIsRefusedByTheHeadersCrc) {
+  std::vector<std::uint8_t> b = bytes_;
+  const std::string from = "replay_scenariopaper";
+  const auto it = std::search(b.begin(), b.end(), from.begin(), from.end());
+  ASSERT_NE(it, b.end());
+  *(it + 15) = 'P';
+  EXPECT_THAT(refusal(b), AllOf(HasSubstr("funnelfc_replay_header"), HasSubstr("CRC mismatch")));
+}
+
+TEST_F(FlightLogFile, EndCountMismatchIsRefused) {
+  std::vector<std::uint8_t> b = bytes_;
+  const std::size_t end = layout().end.at(0) + LogLayout::kPayload;
+  putU64(b, end + 8, kSyntheticRecords + 1);
+  putU32(b, end + 24, sim::crc32(std::span(b).subspan(end, 24)));
+  EXPECT_THAT(refusal(b), HasSubstr("record count mismatch: the funnelfc_replay_end at byte " +
+                                    std::to_string(layout().end.at(0)) + " says 7, the file holds 6"));
 }
 
 TEST_F(FlightLogFile, AMissingRecordIsRefusedByTheCount) {
   std::vector<std::uint8_t> b = bytes_;
-  const auto first = b.begin() + static_cast<std::ptrdiff_t>(layout().record(1));
-  b.erase(first, first + static_cast<std::ptrdiff_t>(sim::kRecordBytes));
+  const std::size_t at = layout().record(2);
+  b.erase(b.begin() + static_cast<std::ptrdiff_t>(at), b.begin() + static_cast<std::ptrdiff_t>(layout().record(3)));
   EXPECT_THAT(refusal(b), HasSubstr("record count mismatch"));
 }
 
-TEST_F(FlightLogFile, SwappedRecordsAreRefusedByTheTrailer) {
-  // Records 4 and 5 keep their own CRCs but change places; the clock would go back, so put equal times first.
-  sim::FlightLog log = sim::readFlightLog(path());
-  log.records[4].timestamp_us = log.records[5].timestamp_us;
-  std::vector<std::uint8_t> b = sim::serializeFlightLog(log);
-  const std::size_t r4 = layout().record(4);
-  std::swap_ranges(b.begin() + static_cast<std::ptrdiff_t>(r4),
-                   b.begin() + static_cast<std::ptrdiff_t>(r4 + sim::kRecordBytes),
-                   b.begin() + static_cast<std::ptrdiff_t>(r4 + sim::kRecordBytes));
-  EXPECT_THAT(refusal(b), HasSubstr("field 'records_crc'"));
-}
-
-TEST_F(FlightLogFile, TrailerOfAnotherHeaderIsRefused) {
+TEST_F(FlightLogFile, SwappedRecordsAreRefused) {
   std::vector<std::uint8_t> b = bytes_;
-  const std::size_t t = layout().trailer();
-  putU32(b, t + 16, 0x12345678U);
-  putU32(b, t + 24, sim::crc32(std::span(b).subspan(t, 24)));
-  EXPECT_THAT(refusal(b), HasSubstr("field 'header_crc'"));
+  const std::size_t size = layout().record(4) - layout().record(3);
+  moveBytes(b, layout().record(4), size, layout().record(3));
+  EXPECT_THAT(refusal(b), HasSubstr("does not rise"));
 }
 
-TEST_F(FlightLogFile, CorruptTrailerIsRefusedByItsCrc) {
+TEST_F(FlightLogFile, TheEndOfAnotherLogIsRefused) {
+  sim::FlightLogHeader other = syntheticHeader();
+  other.config_fingerprint ^= 1U;
+  const std::vector<std::uint8_t> theirs = sim::serializeFlightLog(sim::FlightLog{other, records()});
+  const LogLayout their_layout = layoutOf(theirs);
   std::vector<std::uint8_t> b = bytes_;
-  b[layout().trailer() + 9] ^= 0x01U;
-  EXPECT_THAT(refusal(b), HasSubstr("trailer at byte " + std::to_string(layout().trailer()) + ": CRC mismatch"));
+  const std::size_t end = layout().end.at(0) + LogLayout::kPayload;
+  std::copy_n(theirs.begin() + static_cast<std::ptrdiff_t>(their_layout.end.at(0) + LogLayout::kPayload), 28,
+              b.begin() + static_cast<std::ptrdiff_t>(end));
+  EXPECT_THAT(refusal(b), HasSubstr("field 'header_crc' value"));
 }
 
-TEST_F(FlightLogFile, ExtraBytesAfterTheTrailerAreRefused) {
-  for (const std::size_t extra : {std::size_t{1}, std::size_t{27}, std::size_t{200}}) {
-    std::vector<std::uint8_t> b = bytes_;
-    b.insert(b.end(), extra, 0xAB);
-    EXPECT_THAT(refusal(b), HasSubstr(std::to_string(extra) + " bytes of trailing garbage at byte " +
-                                      std::to_string(bytes_.size())));
-  }
-}
-
-TEST_F(FlightLogFile, ASecondLogAppendedIsRefusedAsTrailingGarbage) {
+TEST_F(FlightLogFile, CorruptEndMessageIsRefusedByItsCrc) {
   std::vector<std::uint8_t> b = bytes_;
-  b.insert(b.end(), bytes_.begin(), bytes_.end());
-  EXPECT_THAT(refusal(b), HasSubstr("trailing garbage"));
+  b[layout().end.at(0) + LogLayout::kPayload + 12] ^= 0x40U;
+  EXPECT_THAT(refusal(b),
+              HasSubstr("funnelfc_replay_end at byte " + std::to_string(layout().end.at(0)) + ": CRC mismatch"));
+}
+
+TEST_F(FlightLogFile, RecordsAfterTheEndMessageAreRefused) {
+  std::vector<std::uint8_t> b = bytes_;
+  const std::size_t end = layout().end.at(0);
+  moveBytes(b, end, b.size() - end, layout().record(5));
+  EXPECT_THAT(refusal(b), HasSubstr("records follow it"));
+}
+
+TEST_F(FlightLogFile, ASecondEndMessageIsRefused) {
+  std::vector<std::uint8_t> b = bytes_;
+  std::vector<std::uint8_t> second(b.begin() + static_cast<std::ptrdiff_t>(layout().end.at(0)), b.end());
+  putU64(second, LogLayout::kPayload, 1'000'000);  // a later timestamp, so that ULog's rule holds
+  b.insert(b.end(), second.begin(), second.end());
+  EXPECT_THAT(refusal(b), HasSubstr("funnelfc_replay_end has 2 messages"));
 }
 
 TEST_F(FlightLogFile, ARecordWithAValidCrcButAnUnknownModeIsRefused) {
   std::vector<std::uint8_t> b = bytes_;
-  b[layout().record(1) + 16] = 7;
+  b[layout().record(1) + LogLayout::kPayload + kModeOffset] = 7;
   resealRecord(b, layout(), 1);
   EXPECT_THAT(refusal(b), HasSubstr("record 1 at byte " + std::to_string(layout().record(1)) +
-                                    ": field 'mode' value 7 is not allowed (expected 0..2)"));
+                                    ": field 'mode' value 7 is not allowed"));
 }
 
 TEST_F(FlightLogFile, ARecordWithAValidCrcButAnUnknownFailsafeReasonIsRefused) {
   std::vector<std::uint8_t> b = bytes_;
-  b[layout().record(0) + 17] = 9;
-  resealRecord(b, layout(), 0);
+  b[layout().record(2) + LogLayout::kPayload + kReasonOffset] = 9;
+  resealRecord(b, layout(), 2);
   EXPECT_THAT(refusal(b), HasSubstr("field 'failsafe_reason' value 9 is not allowed"));
 }
 
-TEST_F(FlightLogFile, AClockThatGoesBackIsRefused) {
-  sim::FlightLog log = sim::readFlightLog(path());
-  log.records[3].timestamp_us = log.records[2].timestamp_us - 1;
-  EXPECT_THAT(refusal(sim::serializeFlightLog(log)), HasSubstr("record 3 at byte"));
+TEST_F(FlightLogFile, ARecordWithAValidCrcButNonZeroPaddingIsRefused) {
+  std::vector<std::uint8_t> b = bytes_;
+  b[layout().record(0) + LogLayout::kPayload + kPaddingOffset] = 1;
+  resealRecord(b, layout(), 0);
+  EXPECT_THAT(refusal(b), HasSubstr("padding"));
+}
+
+TEST_F(FlightLogFile, ResealingAnUneditedRecordKeepsTheLogValid) {
+  std::vector<std::uint8_t> b = bytes_;
+  resealRecord(b, layout(), 3);
+  EXPECT_EQ(b, bytes_) << "the helper the tests above rely on computes the writer's CRCs";
+}
+
+TEST_F(FlightLogFile, ARecordBeforeTheArmingTimeIsRefused) {
+  sim::FlightLog log{syntheticHeader(), records()};
+  log.records[0].timestamp_us = log.header.arming_time_us - 1;
+  EXPECT_THAT(refusal(sim::serializeFlightLog(log)), HasSubstr("record 0 at byte"));
 }
 
 TEST_F(FlightLogFile, PathsThatAreNotLogFilesAreRefusedWithOneLine) {
@@ -391,11 +430,11 @@ TEST_F(FlightLogFile, PathsThatAreNotLogFilesAreRefusedWithOneLine) {
     }
     return std::string("accepted");
   };
-  EXPECT_THAT(refusedPath(dir / "absent.bin"),
-              AllOf(StartsWith((dir / "absent.bin").string()), HasSubstr("cannot open"), Not(HasSubstr("\n"))));
+  EXPECT_THAT(refusedPath(dir / "absent.ulg"),
+              AllOf(StartsWith((dir / "absent.ulg").string()), HasSubstr("cannot open"), Not(HasSubstr("\n"))));
   EXPECT_THAT(refusedPath(dir.path()), HasSubstr("is a directory"));
-  const std::filesystem::path broken = dir / "line\nbreak.bin";
-  EXPECT_THAT(refusedPath(broken), AllOf(HasSubstr("line\\nbreak.bin"), Not(HasSubstr("\n"))));
+  const std::filesystem::path broken = dir / "line\nbreak.ulg";
+  EXPECT_THAT(refusedPath(broken), AllOf(HasSubstr("line\\nbreak.ulg"), Not(HasSubstr("\n"))));
 }
 
 // --- Fuzz --------------------------------------------------------------------------------------------------------
@@ -453,14 +492,14 @@ TEST_F(FlightLogFile, RandomMutationsAreEitherTheSameLogOrRefusedWithOneLine) {
       }
     }
     try {
-      const sim::FlightLog log = sim::parseFlightLog(b, "fuzz.bin");
-      ASSERT_EQ(b, bytes_) << "mutation " << i << " changed the file and was accepted";
-      ASSERT_TRUE(sim::sameBits(log.header, original.header));
-      ASSERT_EQ(sim::hashRecords(log.records), sim::hashRecords(original.records));
+      const sim::FlightLog log = sim::parseFlightLog(b, "fuzz.ulg");
+      // Accepted: the replay records are untouched (a changed byte elsewhere, e.g. in ver_hw, is not theirs).
+      ASSERT_TRUE(sim::sameBits(log.header, original.header)) << "mutation " << i;
+      ASSERT_EQ(sim::hashRecords(log.records), sim::hashRecords(original.records)) << "mutation " << i;
       ++accepted;
     } catch (const sim::ConfigError& e) {
       const std::string line = e.what();
-      ASSERT_THAT(line, AllOf(StartsWith("fuzz.bin: "), Not(HasSubstr("\n")), HasSubstr("expected")))
+      ASSERT_THAT(line, AllOf(StartsWith("fuzz.ulg: "), Not(HasSubstr("\n")), HasSubstr("expected")))
           << "mutation " << i;
       ++refused;
     } catch (const std::exception& e) {

@@ -1,13 +1,15 @@
 // funnel-replay from the command line: a log recorded in lockstep replays with 0 mismatches (exit 0), an edited
 // motor value is one mismatch (exit 1), bad input is one line and exit 2 (SPEC §6). The end-to-end tests at the
-// bottom run funnel-sim, which writes <run folder>/flight_log.bin.
+// bottom run funnel-sim, which writes <run folder>/flight.ulg.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <bit>
+#include <set>
 
 #include "funnelfc/sim/config_reader.hpp"
+#include "funnelfc/ulog/reader.hpp"
 #include "replay_helpers.hpp"
 
 namespace funnelfc::test {
@@ -38,7 +40,7 @@ class FunnelReplayCli : public ScenarioFiles {
     (void)recordRun(sc, sc.task, kSteps, logPath());
     return logPath();
   }
-  [[nodiscard]] std::filesystem::path logPath() const { return dir / "flight_log.bin"; }
+  [[nodiscard]] std::filesystem::path logPath() const { return dir / "flight.ulg"; }
 
   static void expectRefusedOnOneLine(const CliResult& r) {
     EXPECT_EQ(r.status, kBadInputStatus) << r.err;
@@ -146,17 +148,32 @@ TEST_F(FunnelReplayCli, TruncatedLogIsRefusedWithOneLine) {
   std::filesystem::resize_file(log, std::filesystem::file_size(log) - 100);
   const CliResult r = replayLog(log);
   expectRefusedOnOneLine(r);
-  EXPECT_THAT(r.err, AllOf(HasSubstr(log.string()), HasSubstr("truncated record 1999")));
+  EXPECT_THAT(r.err, AllOf(HasSubstr(log.string()), HasSubstr("truncated: a message of")));
 }
 
 TEST_F(FunnelReplayCli, CorruptLogIsRefusedWithOneLine) {
   const std::filesystem::path log = recordedLog();
-  std::string bytes = readText(log);
-  bytes[bytes.size() / 2] = static_cast<char>(bytes[bytes.size() / 2] ^ 0x40);
-  writeText(log, bytes);
+  const std::string text = readText(log);
+  std::vector<std::uint8_t> bytes(text.begin(), text.end());
+  const std::size_t at = layoutOf(bytes).record(kFlippedStep) + LogLayout::kPayload + 60;  // a position float
+  bytes[at] ^= 0x40U;
+  writeText(log, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
   const CliResult r = replayLog(log);
   expectRefusedOnOneLine(r);
-  EXPECT_THAT(r.err, HasSubstr("CRC mismatch in record"));
+  EXPECT_THAT(r.err, HasSubstr("CRC mismatch in record " + std::to_string(kFlippedStep)));
+}
+
+TEST_F(FunnelReplayCli, ACorruptByteOutsideTheReplayRecordsDoesNotChangeTheReplay) {
+  // ULog has no checksum of its own: the user-facing topics are not covered, the replay records are (their CRCs).
+  const std::filesystem::path log = recordedLog();
+  const std::string text = readText(log);
+  std::vector<std::uint8_t> bytes(text.begin(), text.end());
+  const LogLayout layout = layoutOf(bytes);
+  const std::size_t at = layout.record(kFlippedStep) - 20;  // the funnelfc_truth message just before the record
+  bytes[at] ^= 0x40U;
+  writeText(log, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  const CliResult r = replayLog(log, {"--quiet"});
+  EXPECT_EQ(r.status, kMatchStatus) << r.err;
 }
 
 TEST_F(FunnelReplayCli, EmptyLogIsRefusedWithOneLine) {
@@ -172,10 +189,13 @@ TEST_F(FunnelReplayCli, MissingLogFileIsRefusedWithOneLine) {
   EXPECT_THAT(r.err, AllOf(HasSubstr("absent.bin"), HasSubstr("cannot open")));
 }
 
-TEST_F(FunnelReplayCli, LogPathThatIsAFolderIsRefusedWithOneLine) {
-  const CliResult r = replayLog(dir.path());
-  expectRefusedOnOneLine(r);
-  EXPECT_THAT(r.err, HasSubstr("is a directory"));
+TEST_F(FunnelReplayCli, AFolderIsReadAsARunFolder) {
+  const CliResult empty = replayLog(dir.path());
+  expectRefusedOnOneLine(empty);
+  EXPECT_THAT(empty.err, AllOf(HasSubstr((dir / "flight.ulg").string()), HasSubstr("cannot open")));
+  (void)recordedLog();
+  const CliResult r = replayLog(dir.path(), {"--quiet"});
+  EXPECT_EQ(r.status, kMatchStatus) << r.err;
 }
 
 TEST_F(FunnelReplayCli, MissingLogFlagIsRefusedWithOneLine) {
@@ -203,7 +223,7 @@ TEST_F(FunnelReplayCli, BadScenarioIsRefusedWithOneLine) {
   EXPECT_THAT(r.err, HasSubstr("'gains.roll.k_s'"));
 }
 
-// --- End to end through funnel-sim (the runner writes <run folder>/flight_log.bin) ---------------------------------
+// --- End to end through funnel-sim (the runner writes <run folder>/flight.ulg) -------------------------------------
 
 class FunnelSimReplay : public FunnelReplayCli {
  protected:
@@ -212,7 +232,7 @@ class FunnelSimReplay : public FunnelReplayCli {
     const CliResult r =
         runTool(FUNNEL_SIM_EXE, {"--scenario", writeFiles().string(), "--out", folder.string(), "--quiet"}, dir.path());
     EXPECT_EQ(r.status, 0) << r.err;
-    const std::filesystem::path log = folder / "flight_log.bin";
+    const std::filesystem::path log = folder / "flight.ulg";
     EXPECT_TRUE(std::filesystem::is_regular_file(log)) << "funnel-sim wrote no " << log;
     return log;
   }
@@ -256,7 +276,7 @@ TEST_F(FunnelSimReplay, RealTimeRunReplaysWithZeroMismatches) {
                                  "--realtime", "--duration", "0.5"},
                                 dir.path());
   ASSERT_EQ(sim.status, 0) << sim.err;
-  const CliResult r = replayLog(dir / "rt" / "flight_log.bin");
+  const CliResult r = replayLog(dir / "rt" / "flight.ulg");
   EXPECT_EQ(r.status, kMatchStatus) << r.out << r.err;
   EXPECT_THAT(r.out, HasSubstr(" 0 mismatches"));
 }
@@ -268,9 +288,59 @@ TEST_F(FunnelSimReplay, RunWithOverridesReplaysWithTheSameOverrides) {
                                 dir.path());
   ASSERT_EQ(sim.status, 0) << sim.err;
   const CliResult r =
-      replayLog(dir / "o" / "flight_log.bin", {"--rate-hz", "500", "--position-divider", "2", "--switching", "tanh"});
+      replayLog(dir / "o" / "flight.ulg", {"--rate-hz", "500", "--position-divider", "2", "--switching", "tanh"});
   EXPECT_EQ(r.status, kMatchStatus) << r.out << r.err;
   EXPECT_THAT(r.out, HasSubstr("1000 steps, 0 mismatches"));
+}
+
+TEST_F(FunnelSimReplay, ReplayOutputIsARunFolderWhoseFlightUlogReplaysToTheSameRecords) {
+  const std::filesystem::path log = simulate(dir / "run");
+  const CliResult r = replayLog(dir / "run", {"--out", (dir / "replayed").string(), "--quiet"});
+  ASSERT_EQ(r.status, kMatchStatus) << r.err;
+  const std::filesystem::path out = dir / "replayed" / "flight.ulg";
+  ASSERT_TRUE(std::filesystem::is_regular_file(out));
+  EXPECT_FALSE(std::filesystem::exists(dir / "replayed.partial"));
+  const ulog::Log file = ulog::read(out);  // every ULog rule
+  EXPECT_EQ(file.info.at("ver_hw"), "replay");
+  std::set<std::string> topics;
+  for (const auto& [id, topic] : file.topics) {
+    topics.insert(topic.name);
+    if (topic.name == "vehicle_local_position") {
+      EXPECT_EQ(topic.samples.size(), kSteps);
+    }
+  }
+  EXPECT_TRUE(topics.contains("funnelfc_channel") && topics.contains("actuator_motors"));
+  EXPECT_FALSE(topics.contains("funnelfc_truth")) << "a replay has no plant";
+  const sim::FlightLog original = sim::readFlightLog(log);
+  const sim::FlightLog replayed = sim::readFlightLog(out);
+  EXPECT_TRUE(sim::sameBits(replayed.header, original.header));
+  EXPECT_EQ(sim::hashRecords(replayed.records), sim::hashRecords(original.records));
+  const CliResult again = replayLog(out);
+  EXPECT_EQ(again.status, kMatchStatus) << again.err;
+  EXPECT_THAT(again.out, HasSubstr("2000 steps, 0 mismatches"));
+}
+
+TEST_F(FunnelSimReplay, ReplayOutputKeepsAnExistingFolderUnlessForced) {
+  (void)simulate(dir / "run");
+  std::filesystem::create_directory(dir / "kept");
+  writeText(dir / "kept" / "notes.txt", "mine");
+  const CliResult refused = replayLog(dir / "run", {"--out", (dir / "kept").string(), "--quiet"});
+  expectRefusedOnOneLine(refused);
+  EXPECT_THAT(refused.err, HasSubstr("--force"));
+  EXPECT_EQ(readText(dir / "kept" / "notes.txt"), "mine");
+  EXPECT_FALSE(std::filesystem::exists(dir / "kept" / "flight.ulg"));
+  const CliResult forced = replayLog(dir / "run", {"--out", (dir / "kept").string(), "--quiet", "--force"});
+  EXPECT_EQ(forced.status, kMatchStatus) << forced.err;
+  EXPECT_TRUE(std::filesystem::is_regular_file(dir / "kept" / "flight.ulg"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "kept" / "notes.txt"));
+}
+
+TEST_F(FunnelSimReplay, ABadLogWritesNoReplayOutput) {
+  writeText(logPath(), "not a log");
+  const CliResult r = replayLog(logPath(), {"--out", (dir / "replayed").string()});
+  expectRefusedOnOneLine(r);
+  EXPECT_FALSE(std::filesystem::exists(dir / "replayed"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "replayed.partial"));
 }
 
 TEST_F(FunnelSimReplay, TwoRunsOfTheSameScenarioLogTheSameRecords) {
@@ -284,7 +354,7 @@ TEST_F(FunnelSimReplay, SimulatedRunMatchesTheInProcessRecording) {
   const std::filesystem::path simulated = simulate(dir / "run");
   ASSERT_TRUE(std::filesystem::is_regular_file(simulated));
   const sim::Scenario sc = sim::loadScenario(scenarioPath());
-  const sim::FlightLog in_process = recordRun(sc, sc.task, kSteps, dir / "in_process.bin");
+  const sim::FlightLog in_process = recordRun(sc, sc.task, kSteps, dir / "in_process.ulg");
   const sim::FlightLog from_sim = sim::readFlightLog(simulated);
   EXPECT_TRUE(sim::sameBits(from_sim.header, in_process.header));
   EXPECT_EQ(sim::hashRecords(from_sim.records), sim::hashRecords(in_process.records));

@@ -28,7 +28,7 @@ class Replay : public ::testing::Test {
   Replay() : scenario(sim::loadScenario(kPaperScenario)), config(scenario.task) {}
 
   sim::FlightLog record(const task::TaskConfig& cfg, const SampleHook& hook = {}, std::size_t steps = kSteps) {
-    return recordRun(scenario, cfg, steps, dir / "flight_log.bin", hook);
+    return recordRun(scenario, cfg, steps, dir / "flight.ulg", hook);
   }
 
   TempDir dir;
@@ -58,7 +58,7 @@ TEST_F(Replay, ARunOnTheEstimatorReplaysTheEstimateAndTheMotorsBitForBit) {
   options.out_dir = dir / "realistic";
   options.write_csv = false;
   (void)sim::runScenario(realistic, options);
-  const sim::FlightLog log = sim::readFlightLog(dir / "realistic" / "flight_log.bin");
+  const sim::FlightLog log = sim::readFlightLog(dir / "realistic" / "flight.ulg");
   ASSERT_EQ(log.records.size(), 5000U);
   EXPECT_NE(log.records.back().imu.timestamp_us, 0U) << "the raw IMU sample is in the log";
   EXPECT_GT(log.records.back().fix.sequence, 400U) << "and the pose fix";

@@ -345,7 +345,7 @@ class RunFolders : public FunnelSimCli {
 
 TEST_F(RunFolders, ARefusedRunLeavesTheEarlierRunAsItWas) {
   const auto before = earlierRun();
-  ASSERT_EQ(before.size(), 4U);  // metrics.json, telemetry.csv, flight_log.bin, flight.ulg
+  ASSERT_EQ(before.size(), 3U);  // metrics.json, telemetry.csv, flight.ulg
   // A run refused after its files are read: the duration holds no control period.
   const CliResult r = runScenario({"--force", "--duration", "1e-9"});
   EXPECT_EQ(r.status, kBadInputStatus);
@@ -391,7 +391,7 @@ TEST_F(RunFolders, ASecondWriterIsRefusedAndASignalKeepsTheEarlierRun) {
       {"--scenario", writeFiles().string(), "--out", runFolder().string(), "--force", "--realtime", "--quiet"},
       dir.path(), "first");
   ASSERT_TRUE(first.started());
-  ASSERT_TRUE(waitForPath(dir / "run.partial" / "flight_log.bin.partial"));
+  ASSERT_TRUE(waitForPath(dir / "run.partial" / "flight.ulg.partial"));
   // WHEN a second run wants the same folder THEN it is refused at once, naming the first
   const CliResult second = runScenario({"--force"});
   EXPECT_EQ(second.status, kBadInputStatus);
@@ -415,7 +415,7 @@ TEST_F(RunFolders, SigtermEndsARealtimeRunLikeSigint) {
   BackgroundTool run(FUNNEL_SIM_EXE,
                      {"--scenario", writeFiles().string(), "--out", runFolder().string(), "--realtime", "--quiet"},
                      dir.path(), "run");
-  ASSERT_TRUE(waitForPath(dir / "run.partial" / "flight_log.bin.partial"));
+  ASSERT_TRUE(waitForPath(dir / "run.partial" / "flight.ulg.partial"));
   run.signal(SIGTERM);
   const CliResult r = run.wait();
   EXPECT_EQ(r.status, 130) << r.err;
@@ -447,8 +447,7 @@ TEST_F(RunFolders, AFullDiskNamesTheCauseAndLeavesNothingHalfWritten) {
   EXPECT_EQ(WEXITSTATUS(raw), kBadInputStatus);
   const std::string err = readText(dir / "err.txt");
   EXPECT_EQ(lineCount(err), 1U) << err;
-  EXPECT_THAT(err, AllOf(HasSubstr(": File too large"),
-                         HasSubstr("writing telemetry.csv, flight_log.bin or flight.ulg failed")));
+  EXPECT_THAT(err, AllOf(HasSubstr(": File too large"), HasSubstr("writing telemetry.csv or flight.ulg failed")));
   EXPECT_EQ(folderBytes(runFolder()), before);
   EXPECT_TRUE(nothingBeside());
 }

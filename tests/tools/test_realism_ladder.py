@@ -38,7 +38,7 @@ def run(*args, env=None):
 
 def fly(scenario, out, *options):
     """Fly one scenario file with funnel-sim into out; return its metrics."""
-    result = run(FUNNEL_SIM, "--scenario", os.path.join(SCENARIOS, scenario), "--out", out, "--no-flight-log", "--no-ulog",
+    result = run(FUNNEL_SIM, "--scenario", os.path.join(SCENARIOS, scenario), "--out", out, "--no-ulog",
                  *options)
     if result.returncode != 0:
         raise AssertionError(f"funnel-sim {scenario}: exit {result.returncode}: {result.stderr}")

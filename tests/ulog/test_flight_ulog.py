@@ -17,6 +17,7 @@ import subprocess
 import sys
 import tempfile
 import unittest
+import zlib
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import ulog_check  # noqa: E402
@@ -109,6 +110,27 @@ class FlightUlog:
             self.assertLess(angle_diff(p["heading"], yaw), 2e-6)
             self.assertAlmostEqual(sum(c * c for c in a["q"]), 1.0, places=6)
 
+    def test_the_replay_records_are_one_per_period_with_crcs_as_documented(self):
+        # flight_log.hpp: funnelfc_replay holds the schema's log fields and a CRC-32 (zlib's) of the bytes before it;
+        # funnelfc_replay_end counts the records. Checked here from the format text alone.
+        records = self.log.topic("funnelfc_replay")
+        position = self.log.topic("vehicle_local_position")
+        self.assertEqual(len(records), len(self.csv))
+        fields = self.log.formats["funnelfc_replay"]
+        self.assertEqual(fields[-1], ("uint32_t", 1, "crc"))
+        self.assertEqual(sum(ulog_check.SIZES[k] * c for k, c, _ in fields), 188)
+        for r, p in zip(records, position):
+            raw = b"".join(struct.pack("<" + ulog_check.CODES[k] * c, *(r[f] if c > 1 else [r[f]]))
+                           for k, c, f in fields[:-1])
+            self.assertEqual(zlib.crc32(raw), r["crc"])
+            self.assertEqual(r["timestamp"], p["timestamp"])
+            self.assertEqual(r["position_m"], [p["x"], -p["y"], -p["z"]])  # the same floats, bit for bit
+        (end,) = self.log.topic("funnelfc_replay_end")
+        self.assertEqual(end["record_count"], len(records))
+        (header,) = self.log.topic("funnelfc_replay_header")
+        self.assertLessEqual(header["timestamp"], records[0]["timestamp"])
+        self.assertEqual(self.log.info["replay_scenario"], "paper")
+
     def test_the_channels_carry_the_funnels_of_telemetry_csv(self):
         for multi, axis in enumerate(("x", "y", "z", "roll", "pitch", "yaw")):
             samples = self.log.topic("funnelfc_channel", multi)
@@ -126,11 +148,13 @@ class FlightUlog:
         files = sorted(os.listdir(out))
         self.assertIn("vehicle_local_position_0.csv", files)
         self.assertIn("funnelfc_channel_5.csv", files)
+        self.assertIn("funnelfc_replay_0.csv", files)
         for name in files:
             with open(os.path.join(out, name), newline="", encoding="utf-8") as f:
                 header = next(csv.reader(f))
             self.assertEqual(header[0], "timestamp", name)
             self.assertEqual(len(header), len(set(header)), name)
+            self.assertFalse([c for c in header if c.startswith("_padding")], name)  # PX4: padding is not data
         exported = rows(os.path.join(out, "vehicle_attitude_0.csv"))
         samples = self.log.topic("vehicle_attitude")
         self.assertEqual(len(exported), len(samples))

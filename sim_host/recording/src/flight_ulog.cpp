@@ -1,7 +1,10 @@
 #include "funnelfc/sim/flight_ulog.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+
+#include "replay_topics.hpp"
 
 #ifndef FUNNELFC_VERSION
 #error "FUNNELFC_VERSION: the build defines it (the project's version)"
@@ -249,14 +252,21 @@ FlightUlogInfo flightUlogInfo(const task::TaskConfig& cfg, std::string scenario,
 
 FlightUlog::FlightUlog(const std::string& path) : writer_(path) {}
 
+FlightUlog::~FlightUlog() = default;
+
 void FlightUlog::start(const FlightUlogInfo& info, std::uint64_t start_us) {
-  writer_.begin(start_us);
+  // The replay header's message is at the arming time, which can come before the first row.
+  writer_.begin(info.replay ? std::min(start_us, info.replay->arming_time_us) : start_us);
   const std::array<Format, 13> formats = {
       localPosition(), attitude(),    angularVelocity(), setpoint(), motors(),    status(), channel(),
       control(),       funnelEvent(), efficiency(),      loop(),     estimator(), truth()};
   std::array<std::size_t, formats.size()> index{};
   for (std::size_t i = 0; i < formats.size(); ++i) {
     index[i] = writer_.format(formats[i]);
+  }
+  if (info.replay) {
+    replay_ = std::make_unique<detail::ReplayTopics>();
+    replay_->define(writer_, *info.replay);
   }
   writer_.info("sys_name", "funnelfc");
   writer_.info("ver_sw", FUNNELFC_VERSION);
@@ -285,7 +295,13 @@ void FlightUlog::start(const FlightUlogInfo& info, std::uint64_t start_us) {
   ids_.efficiency = writer_.subscribe(index[9]);
   ids_.loop = writer_.subscribe(index[10]);
   ids_.estimator = writer_.subscribe(index[11]);
-  ids_.truth = writer_.subscribe(index[12]);
+  has_truth_ = info.has_truth;
+  if (has_truth_) {
+    ids_.truth = writer_.subscribe(index[12]);
+  }
+  if (replay_) {
+    replay_->begin(writer_);
+  }
   believed_ = info.believed_efficiency;
   started_ = true;
 }
@@ -298,6 +314,10 @@ void FlightUlog::emit(std::uint16_t id) {
 void FlightUlog::write(const hal::TelemetrySnapshot& s, const PlantTruth& truth_row) {
   const std::uint64_t ts = s.timestamp_us;
   if (!started_ || (any_row_ && ts <= last_timestamp_us_)) {
+    if (started_ && replay_ && failure_.empty()) {
+      failure_ = "the control period at " + std::to_string(ts) +
+                 " us does not come after the one before; the replay records would miss it";
+    }
     return;  // the subscriptions' timestamps must rise
   }
   const bool first = !any_row_;
@@ -346,7 +366,7 @@ void FlightUlog::write(const hal::TelemetrySnapshot& s, const PlantTruth& truth_
     emit(ids_.funnel_event);
   }
   const bool slow = first || ts >= last_slow_us_ + kSlowPeriodUs;
-  if (slow || truth_row.efficiency != last_true_efficiency_) {
+  if (slow || (has_truth_ && truth_row.efficiency != last_true_efficiency_)) {
     payload_.put(ts).put(believed_).put(truth_row.efficiency);
     emit(ids_.efficiency);
     last_true_efficiency_ = truth_row.efficiency;
@@ -364,8 +384,23 @@ void FlightUlog::write(const hal::TelemetrySnapshot& s, const PlantTruth& truth_
     emit(ids_.estimator);
     last_fix_count_ = fixes;
   }
-  payload_.put(ts).put(truth_row.position_m).put(truth_row.attitude_rad);
-  emit(ids_.truth);
+  if (has_truth_) {
+    payload_.put(ts).put(truth_row.position_m).put(truth_row.attitude_rad);
+    emit(ids_.truth);
+  }
+  if (replay_ && !replay_->record(writer_, s) && failure_.empty()) {
+    failure_ = "the replay record at " + std::to_string(ts) + " us was refused";
+  }
 }
+
+bool FlightUlog::close() {
+  if (replay_ && started_) {
+    replay_->end(writer_);
+  }
+  const bool written = writer_.close();
+  return written && failure_.empty();
+}
+
+const std::string& FlightUlog::failure() const { return writer_.failure().empty() ? failure_ : writer_.failure(); }
 
 }  // namespace funnelfc::sim

@@ -279,8 +279,7 @@ std::filesystem::path partialOf(const std::filesystem::path& p) {
 }  // namespace
 
 RunRecorder::RunRecorder(const std::filesystem::path& dir, bool write_csv)
-    : path_(dir / "telemetry.csv"), log_path_(dir / "flight_log.bin"), ulog_path_(dir / "flight.ulg"),
-      csv_buffer_(write_csv ? kCsvBufferBytes : 0) {
+    : path_(dir / "telemetry.csv"), ulog_path_(dir / "flight.ulg"), csv_buffer_(write_csv ? kCsvBufferBytes : 0) {
   static_assert(alignof(RunRecorder) == kLine);
   if (write_csv) {
     partial_ = path_;
@@ -311,11 +310,6 @@ RunRecorder::~RunRecorder() {
     std::error_code ignored;
     std::filesystem::remove(partialOf(ulog_path_), ignored);
   }
-}
-
-void RunRecorder::startLog(const FlightLogHeader& header) {
-  log_header_ = header;
-  log_started_ = true;
 }
 
 void RunRecorder::startUlog(FlightUlogInfo info) { ulog_info_ = std::move(info); }
@@ -359,14 +353,6 @@ void RunRecorder::writerLoop() {
     if (file_ != nullptr) {
       used += csv.format(row, buffer + used, kMaxCsvRowChars);
     }
-    if (log_started_) {
-      if (!log_.isOpen() && !log_.open(log_path_, log_header_)) {
-        io_error_.store(true);
-        log_started_ = false;
-      } else if (!log_.append(row.snapshot)) {
-        io_error_.store(true);
-      }
-    }
     if (ulog_info_) {
       if (!ulog_) {
         ulog_ = std::make_unique<FlightUlog>(partialOf(ulog_path_).string());
@@ -402,9 +388,6 @@ bool RunRecorder::close() {
   writer_.join();
   running_ = false;
   bool ok = !io_error_.load();
-  if (log_.isOpen()) {
-    ok = log_.close() && ok;
-  }
   if (ulog_) {
     std::error_code ec;
     if (ulog_->close()) {
@@ -438,9 +421,6 @@ bool RunRecorder::close() {
 std::string RunRecorder::failure() const {
   if (const int err = csv_errno_.load(); err != 0) {
     return "telemetry.csv: " + std::string(std::strerror(err));
-  }
-  if (const int err = log_.errorNumber(); err != 0) {
-    return "flight_log.bin: " + std::string(std::strerror(err));
   }
   if (ulog_ && !ulog_->failure().empty()) {
     return "flight.ulg: " + ulog_->failure();

@@ -151,7 +151,8 @@ std::string showBits(float value) {
 }
 
 ReplayResult replayFlightLog(const task::TaskConfig& config, const FlightLog& log,
-                             const std::function<void(std::size_t, std::size_t)>& progress) {
+                             const std::function<void(std::size_t, std::size_t)>& progress,
+                             const std::function<void(const hal::TelemetrySnapshot&)>& on_step) {
   using Board = hal::host::LockstepBoard<hal::host::NullTelemetry>;
   hal::host::NullTelemetry sink;
   Board board(sink);
@@ -202,6 +203,9 @@ ReplayResult replayFlightLog(const task::TaskConfig& config, const FlightLog& lo
     ++result.steps;
 
     const hal::TelemetrySnapshot& snap = control_task.snapshot();
+    if (on_step) {
+      on_step(snap);
+    }
     const hal::MotorCommand& out = board.motors().latest();
     std::optional<ReplayMismatch> diff;
     auto note = [&](std::string field, std::string recorded, std::string replayed) {

@@ -132,10 +132,8 @@ class Session {
       throw RunError(startErrorLine(sc_, cfg_, armed, task_.startResult()));
     }
     if (recorder_ != nullptr && opt_.write_ulog) {
-      recorder_->startUlog(flightUlogInfo(cfg_, sc_.name, opt_.realtime ? "SITL real time" : "SITL"));
-    }
-    if (recorder_ != nullptr && opt_.write_flight_log) {
-      FlightLogHeader header;
+      FlightUlogInfo info = flightUlogInfo(cfg_, sc_.name, opt_.realtime ? "SITL real time" : "SITL");
+      FlightLogHeader& header = info.replay.emplace();
       header.scenario = sc_.name;
       header.rate_hz = cfg_.rate_hz;
       header.position_divider = cfg_.position_divider;
@@ -147,7 +145,7 @@ class Session {
         header.arming_fix = task_.armingFix();
       }
       header.arming_time_us = task_.armedAtUs();
-      recorder_->startLog(header);
+      recorder_->startUlog(std::move(info));
     }
   }
 
@@ -449,8 +447,8 @@ RunResult runStaged(const Scenario& sc, const RunOptions& opt) {
   const bool interrupted = result.metrics.ended == RunEnd::Interrupted;
   if (recorder) {
     if (!recorder->close()) {
-      throw RunError(opt.out_dir.string() + ": writing telemetry.csv, flight_log.bin or flight.ulg failed (" +
-                     recorder->failure() + ")");
+      throw RunError(opt.out_dir.string() + ": writing telemetry.csv or flight.ulg failed (" + recorder->failure() +
+                     ")");
     }
     result.csv_rows = recorder->rows();
   }

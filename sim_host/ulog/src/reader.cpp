@@ -109,7 +109,7 @@ std::optional<std::pair<std::uint64_t, std::uint64_t>> Log::span() const {
   return s;
 }
 
-Log parse(const std::vector<std::uint8_t>& bytes) {
+Log parse(std::span<const std::uint8_t> bytes, const KeepTopic& keep) {
   Log log;
   if (bytes.size() < kHeaderBytes) {
     refuse(bytes.size(), "truncated: " + std::to_string(bytes.size()) + " bytes, less than the 16-byte header");
@@ -123,6 +123,7 @@ Log parse(const std::vector<std::uint8_t>& bytes) {
   log.start_us = load<std::uint64_t>(bytes.data() + 8);
   std::size_t pos = kHeaderBytes;
   std::map<std::uint16_t, std::uint64_t> last_timestamp;
+  std::map<std::uint16_t, bool> kept;
   bool data_seen = false;
   while (pos < bytes.size()) {
     if (pos + 3 > bytes.size()) {
@@ -203,6 +204,7 @@ Log parse(const std::vector<std::uint8_t>& bytes) {
           refuse(pos, "msg_id " + std::to_string(msg_id) + " subscribed twice");
         }
         t.format = &f->second;
+        kept[msg_id] = !keep || keep(t.name);
         log.topics.emplace(msg_id, std::move(t));
         break;
       }
@@ -228,7 +230,11 @@ Log parse(const std::vector<std::uint8_t>& bytes) {
                           std::to_string(last->second) + ")");
         }
         last_timestamp[msg_id] = ts;
-        it->second.samples.emplace_back(body + 2, body + size);
+        ++it->second.count;
+        if (kept[msg_id]) {
+          it->second.samples.emplace_back(body + 2, body + size);
+          it->second.offsets.push_back(pos);
+        }
         break;
       }
       case kLoggingMsg:

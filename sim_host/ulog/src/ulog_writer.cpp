@@ -104,6 +104,8 @@ Writer::Writer(const std::string& path)
   }
 }
 
+Writer::Writer() : in_memory_(true), buffer_(std::make_unique_for_overwrite<std::uint8_t[]>(kBufferBytes)) {}
+
 Writer::~Writer() {
   if (file_ != nullptr) {
     (void)std::fclose(file_);
@@ -221,6 +223,9 @@ void Writer::message(std::uint8_t type, std::span<const std::uint8_t> body) {
 }
 
 void Writer::flush() {
+  if (in_memory_ && error_.empty()) {
+    memory_.insert(memory_.end(), buffer_.get(), buffer_.get() + used_);
+  }
   if (file_ != nullptr && error_.empty() && used_ > 0 && std::fwrite(buffer_.get(), 1, used_, file_) != used_) {
     error_ = std::strerror(errno);
   }

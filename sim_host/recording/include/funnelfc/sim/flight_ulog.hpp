@@ -11,16 +11,22 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "funnelfc/hal/types.hpp"
+#include "funnelfc/sim/flight_log.hpp"
 #include "funnelfc/sim/plant_truth.hpp"
 #include "funnelfc/task/task_config.hpp"
 #include "funnelfc/ulog/ulog.hpp"
 
 namespace funnelfc::sim {
+namespace detail {
+class ReplayTopics;
+}
 
 /// (x, y, z) of funnelfc's world or body frame in PX4's NED or FRD.
 [[nodiscard]] std::array<float, 3> toNed(const std::array<float, 3>& v);
@@ -38,6 +44,10 @@ struct FlightUlogInfo {
   std::vector<std::pair<std::string, float>> float_parameters;
   std::vector<std::pair<std::string, std::int32_t>> int_parameters;
   std::array<float, hal::kRotorCount> believed_efficiency{1.0F, 1.0F, 1.0F, 1.0F};  ///< the mixer's ρ̂
+  /// The flight log's header: with it, the file also carries the replay records funnel-replay reads
+  /// (flight_log.hpp); without it, none (PIL).
+  std::optional<FlightLogHeader> replay;
+  bool has_truth = true;  ///< the plant's truth is known (not in a replay's output): funnelfc_truth is written
 };
 
 /// The configuration's gains, rates and limits as PX4-style parameters (FFC_*, at most 16 characters).
@@ -47,14 +57,19 @@ struct FlightUlogInfo {
 class FlightUlog {
  public:
   explicit FlightUlog(const std::string& path);
+  ~FlightUlog();
+  FlightUlog(const FlightUlog&) = delete;
+  FlightUlog& operator=(const FlightUlog&) = delete;
   /// The header (timestamp @p start_us), the flag bits, every format, the info and parameter messages and the
   /// subscriptions.
   void start(const FlightUlogInfo& info, std::uint64_t start_us);
-  /// The data of one control period: the PX4 topics and the channels every period, the rest on change or at
-  /// 10 Hz (status at 1 Hz). A row whose timestamp does not rise is not written at all (no topic of it).
+  /// The data of one control period: the PX4 topics, the channels and the replay record every period, the rest on
+  /// change or at 10 Hz (status at 1 Hz). A row whose timestamp does not rise is not written at all (no topic of
+  /// it); with the replay records, that makes close() fail, as the records would miss a period.
   void write(const hal::TelemetrySnapshot& s, const PlantTruth& truth);
-  bool close() { return writer_.close(); }
-  [[nodiscard]] const std::string& failure() const { return writer_.failure(); }
+  /// The replay records' end message, then the buffered bytes; false on an I/O error or a missed period.
+  bool close();
+  [[nodiscard]] const std::string& failure() const;
   [[nodiscard]] bool started() const { return started_; }
   /// Data messages the writer refused (a payload of the wrong size, a timestamp that did not rise).
   [[nodiscard]] std::uint64_t refused() const { return writer_.refused(); }
@@ -79,6 +94,9 @@ class FlightUlog {
   void emit(std::uint16_t id);
 
   ulog::Writer writer_;
+  std::unique_ptr<detail::ReplayTopics> replay_;  // with the replay records
+  std::string failure_;
+  bool has_truth_ = true;
   ulog::Payload payload_;
   Ids ids_{};
   bool started_ = false;

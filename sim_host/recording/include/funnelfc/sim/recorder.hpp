@@ -14,7 +14,6 @@
 #include "funnelfc/hal/host/resident.hpp"
 #include "funnelfc/hal/host/spsc_queue.hpp"
 #include "funnelfc/hal/types.hpp"
-#include "funnelfc/sim/flight_log_writer.hpp"
 #include "funnelfc/sim/flight_ulog.hpp"
 #include "funnelfc/sim/plant_truth.hpp"
 
@@ -59,8 +58,8 @@ class CsvRowFormatter {
 std::size_t formatCsvRow(const RecordRow& row, char* out, std::size_t capacity);
 
 /// Telemetry sink of a run folder: publish() never blocks; a writer thread drains the queue into telemetry.csv
-/// (optional), flight_log.bin (the binary log that funnel-replay reads) and flight.ulg (PX4's ULog, for the
-/// field's tools; flight_ulog.hpp). Each file is written as `<name>.partial` and renamed by close().
+/// (optional) and flight.ulg (PX4's ULog for the field's tools, with the records funnel-replay reads;
+/// flight_ulog.hpp). Each file is written as `<name>.partial` and renamed by close().
 class RunRecorder {
  public:
   /// 2048 rows (about 0.8 MB): 2 s at 1 kHz, 0.25 s at 8 kHz of writer stall before a row is dropped, and small
@@ -73,9 +72,8 @@ class RunRecorder {
   RunRecorder(const RunRecorder&) = delete;
   RunRecorder& operator=(const RunRecorder&) = delete;
 
-  /// The flight log's header; call once after arming, before the first publish().
-  void startLog(const FlightLogHeader& header);
-  /// flight.ulg's definitions; call once before the first publish() (without it, no flight.ulg).
+  /// flight.ulg's definitions (with FlightUlogInfo::replay, the replay records too); call once after arming,
+  /// before the first publish() (without it, no flight.ulg).
   void startUlog(FlightUlogInfo info);
 
   /// Enqueues one run row: the task's @p snapshot and the plant's @p truth of that period; false (and counted)
@@ -102,11 +100,9 @@ class RunRecorder {
   std::filesystem::path path_;
   std::filesystem::path partial_;
   std::FILE* file_ = nullptr;  // telemetry.csv.partial, or null without CSV
-  std::filesystem::path log_path_;
-  FlightLogHeader log_header_{};
-  bool log_started_ = false;  // set before the first push: the release/acquire of the queue orders it
   std::filesystem::path ulog_path_;
-  std::optional<FlightUlogInfo> ulog_info_;  // set before the first push, as log_started_
+  // Set before the first push: the release/acquire of the queue orders it.
+  std::optional<FlightUlogInfo> ulog_info_;
   bool running_ = false;
   // The ring and the CSV buffer are resident from the start (hal/host/resident.hpp): neither thread takes a
   // page fault on them during the run.
@@ -117,10 +113,9 @@ class RunRecorder {
   // The task's thread.
   alignas(kLine) std::uint64_t drops_ = 0;
 
-  // The writer thread. The flight log is opened there, on its first row, so that its buffer comes from that
-  // thread's heap, away from the task's data.
-  alignas(kLine) FlightLogWriter log_;
-  std::unique_ptr<FlightUlog> ulog_;  // opened on the first row
+  // The writer thread. flight.ulg is opened there, on its first row, so that its buffer comes from that thread's
+  // heap, away from the task's data.
+  alignas(kLine) std::unique_ptr<FlightUlog> ulog_;
   std::atomic<bool> io_error_{false};
   std::atomic<int> csv_errno_{0};  ///< the first failed CSV write's errno
   std::atomic<std::uint64_t> rows_{0};

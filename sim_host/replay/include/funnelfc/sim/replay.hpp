@@ -1,7 +1,8 @@
 #pragma once
 /// @file
-/// Bit-exact replay of a flight log (flight_log.hpp) through the control task: `funnel-replay` feeds the
-/// recorded samples back to a fresh ControlTask and checks that every motor command is the same bit for bit.
+/// Bit-exact replay of a flight log (flight_log.hpp: the replay records of a run's flight.ulg) through the control
+/// task: `funnel-replay` feeds the recorded samples back to a fresh ControlTask and checks that every motor command
+/// is the same bit for bit.
 
 #include <cstddef>
 #include <cstdint>
@@ -46,9 +47,11 @@ struct ReplayResult {
 /// value, a stale timestamp) and checks that the task answers with the same mode and motor command. An
 /// OutputNonFinite entry cannot be recreated; its sample is given as recorded. A refused configure() or arm()
 /// counts as one mismatch with field "configure" or "arm" and ends the replay. @p progress, when set, is told the
-/// records done and their total every 1000 records and at the end.
+/// records done and their total every 1000 records and at the end; @p on_step, when set, gets the task's snapshot
+/// after each replayed step (funnel-replay --out records them).
 [[nodiscard]] ReplayResult replayFlightLog(const task::TaskConfig& config, const FlightLog& log,
-                                           const std::function<void(std::size_t, std::size_t)>& progress = {});
+                                           const std::function<void(std::size_t, std::size_t)>& progress = {},
+                                           const std::function<void(const hal::TelemetrySnapshot&)>& on_step = {});
 
 /// "0x3f800000 (1)" for a float; used in mismatch reports.
 [[nodiscard]] std::string showBits(float value);

@@ -34,13 +34,13 @@ struct RunOptions {
   std::optional<control::Switching> switching;            ///< override the configured switching function
   /// RunMetrics::position_rms_post_fault_window starts this long after the onset [s].
   double post_fault_window_s = RunMetrics::kDefaultPostFaultWindowS;
-  /// Run folder: metrics.json, flight_log.bin, telemetry.csv. Written as `<out_dir>.partial` under the lock
+  /// Run folder: metrics.json, flight.ulg, telemetry.csv. Written as `<out_dir>.partial` under the lock
   /// `<out_dir>.lock` and renamed into place when the run is complete (funnelfc/output/staged_output.hpp).
   std::filesystem::path out_dir;
-  bool replace_output = false;   ///< out_dir may hold a finished run, which the new one replaces (--force)
-  bool write_csv = true;         ///< record telemetry.csv (needs out_dir)
-  bool write_flight_log = true;  ///< record flight_log.bin for funnel-replay (needs out_dir)
-  bool write_ulog = true;        ///< record flight.ulg, PX4's ULog (needs out_dir)
+  bool replace_output = false;  ///< out_dir may hold a finished run, which the new one replaces (--force)
+  bool write_csv = true;        ///< record telemetry.csv (needs out_dir)
+  /// record flight.ulg, PX4's ULog with the replay records funnel-replay reads (needs out_dir)
+  bool write_ulog = true;
   /// Also publishes every period's telemetry and the vehicle's status (sim_host/dds plugs in here); not owned.
   RunObserver* observer = nullptr;
   /// Ground commands carried out before each control step (sim_host/dds); not owned.

@@ -6,8 +6,10 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <variant>
@@ -28,7 +30,9 @@ struct Topic {
   std::string name;           ///< the format's name
   std::uint8_t multi_id = 0;  ///< the instance
   const Format* format = nullptr;
-  std::vector<std::vector<std::uint8_t>> samples;  ///< payloads in file order
+  std::size_t count = 0;                           ///< data messages in the file
+  std::vector<std::vector<std::uint8_t>> samples;  ///< payloads in file order (empty for a topic not kept)
+  std::vector<std::size_t> offsets;                ///< the byte offset of each kept sample's message
 };
 
 /// A parsed file. Its topics point into its formats: it moves, it does not copy.
@@ -52,8 +56,12 @@ struct Log {
   [[nodiscard]] std::optional<std::pair<std::uint64_t, std::uint64_t>> span() const;
 };
 
-/// Parses @p bytes, checking every rule as it goes; throws FormatError with one line at the first break.
-[[nodiscard]] Log parse(const std::vector<std::uint8_t>& bytes);
+/// Which topics parse() keeps the samples of (by format name); the others' data is checked and counted only.
+using KeepTopic = std::function<bool(const std::string& name)>;
+
+/// Parses @p bytes, checking every rule as it goes; throws FormatError with one line at the first break. Every
+/// topic's samples are kept, or those @p keep says yes to.
+[[nodiscard]] Log parse(std::span<const std::uint8_t> bytes, const KeepTopic& keep = {});
 /// Reads and parses @p file; throws FormatError (also when it cannot be read).
 [[nodiscard]] Log read(const std::filesystem::path& file);
 

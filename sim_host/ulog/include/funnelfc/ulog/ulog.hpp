@@ -92,6 +92,8 @@ class Writer {
  public:
   /// Opens @p path for writing (created or truncated); failure() says when it could not be opened.
   explicit Writer(const std::string& path);
+  /// Writes into memory: memory() holds the file's bytes once close() has flushed them.
+  Writer();
   ~Writer();
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
@@ -118,6 +120,8 @@ class Writer {
   [[nodiscard]] bool ok() const { return error_.empty(); }
   [[nodiscard]] const std::string& failure() const { return error_; }
   [[nodiscard]] std::uint64_t refused() const { return refused_; }
+  /// The bytes written so far of a Writer() in memory (all of them after close()).
+  [[nodiscard]] const std::vector<std::uint8_t>& memory() const { return memory_; }
 
  private:
   void message(std::uint8_t type, std::span<const std::uint8_t> body);
@@ -130,6 +134,8 @@ class Writer {
     bool any = false;
   };
   std::FILE* file_ = nullptr;
+  bool in_memory_ = false;
+  std::vector<std::uint8_t> memory_;
   std::unique_ptr<std::uint8_t[]> buffer_;  // kBufferBytes: a flush's worth and one whole message more
   std::size_t used_ = 0;
   std::vector<Format> formats_;

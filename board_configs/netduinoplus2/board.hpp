@@ -79,7 +79,8 @@ inline constexpr std::size_t kUartTxBytes = 2048;           ///< UART transmit r
 inline constexpr std::size_t kTelemetryDepth = 4;           ///< queued snapshots for the main loop
 inline constexpr std::uint32_t kTelemetryDecimation = 250;  ///< one snapshot in this many periods is kept
 
-/// QEMU only: end the run through semihosting (exit status = result), so a test needs no kill.
+/// QEMU only: semihosting is there. The run ends through it (exit status = result), so a test needs no kill, and
+/// the PIL image can move its frames through it (protocol::kSemihostingTransportArg).
 inline constexpr bool kSemihostingExit = true;
 
 }  // namespace funnelfc::board::netduinoplus2

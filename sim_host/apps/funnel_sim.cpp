@@ -88,10 +88,10 @@ void printSummary(const funnelfc::sim::Scenario& sc, const RunMetrics& m, const 
   if (m.pil) {
     const auto& p = *m.pil;
     std::printf(
-        "  pil: %s on %s, %llu exchanges, round trip p50 %.1f / p99 %.1f / max %.1f us; host decoder %llu ok, "
+        "  pil: %s on %s over %s, %llu exchanges, round trip p50 %.1f / p99 %.1f / max %.1f us; host decoder %llu ok, "
         "%llu rejected; image receiver %u ok, %u rejected\n",
-        p.image.c_str(), p.machine.c_str(), static_cast<unsigned long long>(p.exchanges), p.exchange_us.p50,
-        p.exchange_us.p99, p.exchange_us.max, static_cast<unsigned long long>(p.host_frames_ok),
+        p.image.c_str(), p.machine.c_str(), p.transport.c_str(), static_cast<unsigned long long>(p.exchanges),
+        p.exchange_us.p50, p.exchange_us.p99, p.exchange_us.max, static_cast<unsigned long long>(p.host_frames_ok),
         static_cast<unsigned long long>(p.host_frames_rejected), p.firmware_frames_ok, p.firmware_frames_rejected);
   }
   const std::vector<std::string> failed = m.spec4Failures();
@@ -132,6 +132,7 @@ int main(int argc, char** argv) {
   std::string pil_image;
   funnelfc::pil::PilOptions pil_options;
   double pil_timeout_s = 5.0;
+  std::string pil_transport = "semihosting";
   bool quiet = false;
   bool force = false;
   bool check = false;
@@ -172,9 +173,12 @@ int main(int argc, char** argv) {
                  "before arming, wait up to this many seconds for a telemetry subscriber (default 0: do not wait)");
   app.add_option("--pil", pil_image,
                  "processor in the loop: fly this firmware image (funnelfc-<board>-pil.elf) under QEMU against the "
-                 "host plant, in lockstep over its UART");
+                 "host plant, in lockstep over --pil-transport");
   app.add_option("--pil-qemu", pil_options.qemu, "QEMU binary for --pil (default qemu-system-arm)");
   app.add_option("--pil-machine", pil_options.machine, "QEMU machine for --pil (default netduinoplus2)");
+  app.add_option("--pil-transport", pil_transport,
+                 "--pil: the frames' way, semihosting (QEMU's semihosting console, a frame per call: the default) "
+                 "or uart (the image's UART, as on a vehicle; many times slower under QEMU)");
   app.add_option("--pil-timeout", pil_timeout_s,
                  "--pil: seconds to wait for QEMU's start and for each answer (default 5)");
   app.add_flag("--await-arm", await_arm,
@@ -235,6 +239,13 @@ int main(int argc, char** argv) {
       if (!(pil_timeout_s > 0.0 && pil_timeout_s <= 600.0)) {
         throw funnelfc::sim::ConfigError("--pil-timeout: value " + funnelfc::sim::showNumber(pil_timeout_s) +
                                          " is not allowed (expected a time in (0, 600] s)");
+      }
+      if (pil_transport == "semihosting" || pil_transport == "uart") {
+        pil_options.transport =
+            pil_transport == "uart" ? funnelfc::pil::PilTransport::Uart : funnelfc::pil::PilTransport::Semihosting;
+      } else {
+        throw funnelfc::sim::ConfigError("--pil-transport: value \"" + funnelfc::sim::printable(pil_transport) +
+                                         "\" is not allowed (expected \"semihosting\" or \"uart\")");
       }
       pil_options.image = pil_image;
       pil_options.timeout = std::chrono::milliseconds(static_cast<std::int64_t>(pil_timeout_s * 1000.0));

@@ -48,12 +48,16 @@ constexpr double kPeriodS = 1e-3;
 /// below anything the plant could feel (1e-4 of the rotor range is 0.14 rad/s).
 constexpr float kMotorTolerance = 1e-4F;
 
-PilOptions options(std::chrono::milliseconds timeout = 5000ms) {
+/// The paper image over @p transport (the semihosting console by default, as PilOptions has it).
+PilOptions options(std::chrono::milliseconds timeout = 5000ms, PilTransport transport = PilTransport::Semihosting) {
   PilOptions o;
   o.image = kPilImage;
   o.timeout = timeout;
+  o.transport = transport;
   return o;
 }
+
+PilOptions uartOptions(std::chrono::milliseconds timeout = 5000ms) { return options(timeout, PilTransport::Uart); }
 
 /// The image of the realistic scenario: it flies on its on-board estimator and takes RAW_SENSOR frames.
 PilOptions realisticOptions() {
@@ -266,20 +270,33 @@ TEST(PilImage, ArmsFromArmFrameAndAnswersEveryStepWithOneMotorAndOneTelemetryFra
   EXPECT_EQ(link.hostCounters().rejected(), 0U);
 }
 
-TEST(PilImage, AnswersTheSameSensorFramesWithBitIdenticalMotorFramesAcrossTwoQemuRuns) {
+TEST(PilImage, AnswersTheSameSensorFramesWithBitIdenticalFramesAcrossQemuRunsAndTransports) {
+  // GIVEN the same 300 frames, sent in two QEMU runs over the semihosting console and one over the UART
   const std::vector<protocol::SensorFrame> frames = hoverRun(300);
-  std::array<std::vector<std::vector<std::uint8_t>>, 2> runs;
-  for (auto& run : runs) {
-    PilLink link(options());
+  const std::array<PilTransport, 3> transports = {PilTransport::Semihosting, PilTransport::Semihosting,
+                                                  PilTransport::Uart};
+  std::array<std::vector<std::vector<std::uint8_t>>, 3> runs;
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    PilLink link(options(5000ms, transports[r]));
     for (const protocol::SensorFrame& f : frames) {
       Answer a;
       ASSERT_TRUE(link.exchange(f, a)) << link.error();
-      run.push_back(encoded(a.motor, a.sequence));
+      // The MOTOR frame and the TELEMETRY frame but its execution time (the cycle timer follows the host's clock)
+      a.telemetry.exec_last_ns = 0;
+      std::vector<std::uint8_t> bytes = encoded(a.motor, a.sequence);
+      std::vector<std::uint8_t> telemetry(protocol::kTelemetryFrameBytes);
+      ASSERT_EQ(protocol::encode(a.telemetry, a.sequence, telemetry), protocol::kTelemetryFrameBytes);
+      bytes.insert(bytes.end(), telemetry.begin(), telemetry.end());
+      runs[r].push_back(std::move(bytes));
     }
   }
-  ASSERT_EQ(runs[0].size(), runs[1].size());
-  for (std::size_t i = 0; i < runs[0].size(); ++i) {
-    ASSERT_EQ(runs[0][i], runs[1][i]) << "MOTOR frame " << i + 1 << " differs between the runs";
+  // THEN every answer is the same, byte for byte: the transport moves the bytes, nothing else
+  for (std::size_t r = 1; r < runs.size(); ++r) {
+    ASSERT_EQ(runs[0].size(), runs[r].size());
+    for (std::size_t i = 0; i < runs[0].size(); ++i) {
+      ASSERT_EQ(runs[0][i], runs[r][i]) << "answer " << i + 1 << " differs in run " << r << " (over "
+                                        << transportName(transports[r]) << ")";
+    }
   }
 }
 
@@ -376,28 +393,32 @@ TEST(PilImage, CorruptTruncatedWrongVersionAndOutOfOrderFramesAreCountedAndNever
     PilLink link(options());
     clean = runWithCorruption(frames, kCorruptAfter, false, link);
   }
-  PilLink link(options());
-  const std::vector<Answer> dirty = runWithCorruption(frames, kCorruptAfter, true, link);
-  ASSERT_EQ(clean.size(), dirty.size());
-  // THEN every valid frame got the answer it gets without the corrupt ones: same motors, mode, step, telemetry
-  for (std::size_t i = 0; i < clean.size(); ++i) {
-    ASSERT_EQ(dirty[i].sequence, clean[i].sequence);
-    EXPECT_EQ(dirty[i].motor.mode, clean[i].motor.mode) << "frame " << i + 1;
-    EXPECT_EQ(dirty[i].motor.step, clean[i].motor.step) << "frame " << i + 1;
-    EXPECT_EQ(dirty[i].motor.motors.normalized, clean[i].motor.motors.normalized) << "frame " << i + 1;
-    EXPECT_EQ(dirty[i].motor.motors.rotor_speed_rad_s, clean[i].motor.motors.rotor_speed_rad_s);
-    EXPECT_EQ(dirty[i].telemetry.snapshot.error, clean[i].telemetry.snapshot.error) << "frame " << i + 1;
+  // Over both transports: the UART takes the bytes one by one, the console as many as have arrived.
+  for (const PilTransport transport : {PilTransport::Semihosting, PilTransport::Uart}) {
+    SCOPED_TRACE(transportName(transport));
+    PilLink link(options(5000ms, transport));
+    const std::vector<Answer> dirty = runWithCorruption(frames, kCorruptAfter, true, link);
+    ASSERT_EQ(clean.size(), dirty.size());
+    // THEN every valid frame got the answer it gets without the corrupt ones: same motors, mode, step, telemetry
+    for (std::size_t i = 0; i < clean.size(); ++i) {
+      ASSERT_EQ(dirty[i].sequence, clean[i].sequence);
+      EXPECT_EQ(dirty[i].motor.mode, clean[i].motor.mode) << "frame " << i + 1;
+      EXPECT_EQ(dirty[i].motor.step, clean[i].motor.step) << "frame " << i + 1;
+      EXPECT_EQ(dirty[i].motor.motors.normalized, clean[i].motor.motors.normalized) << "frame " << i + 1;
+      EXPECT_EQ(dirty[i].motor.motors.rotor_speed_rad_s, clean[i].motor.motors.rotor_speed_rad_s);
+      EXPECT_EQ(dirty[i].telemetry.snapshot.error, clean[i].telemetry.snapshot.error) << "frame " << i + 1;
+    }
+    // AND the receiver counted each corrupt frame once as rejected and all their bytes as discarded
+    const protocol::ReceiverCounters& before = dirty[kCorruptAfter].motor.receiver;
+    const protocol::ReceiverCounters& after = dirty.back().motor.receiver;
+    EXPECT_EQ(before.frames_rejected, 0U);
+    EXPECT_EQ(after.frames_rejected, kCorruptFrames);
+    EXPECT_EQ(after.frames_ok, static_cast<std::uint32_t>(frames.size()));
+    EXPECT_EQ(after.bytes_discarded, 5U * protocol::kSensorFrameBytes + 40U);
+    // AND the firmware answered none of them: every frame the host got answered a valid one
+    EXPECT_EQ(link.hostCounters().out_of_order, 0U);
+    EXPECT_EQ(link.hostCounters().frames_ok, 2U * frames.size());
   }
-  // AND the receiver counted each corrupt frame once as rejected and all their bytes as discarded
-  const protocol::ReceiverCounters& before = dirty[kCorruptAfter].motor.receiver;
-  const protocol::ReceiverCounters& after = dirty.back().motor.receiver;
-  EXPECT_EQ(before.frames_rejected, 0U);
-  EXPECT_EQ(after.frames_rejected, kCorruptFrames);
-  EXPECT_EQ(after.frames_ok, static_cast<std::uint32_t>(frames.size()));
-  EXPECT_EQ(after.bytes_discarded, 5U * protocol::kSensorFrameBytes + 40U);
-  // AND the firmware answered none of them: every frame the host got answered a valid one
-  EXPECT_EQ(link.hostCounters().out_of_order, 0U);
-  EXPECT_EQ(link.hostCounters().frames_ok, 2U * frames.size());
 }
 
 TEST(PilImage, AFrameWithAnUnknownCommandIsRejectedAndAnsweredWithTheCurrentState) {
@@ -437,7 +458,8 @@ TEST(PilImage, DisarmStopsTheMotorsAndArmStartsAgain) {
 }
 
 TEST(PilImage, WithoutSensorFramesForLongerThanTheWatchdogTheFirmwareSendsOneUnsolicitedFailsafeFrame) {
-  PilLink link(options());
+  // The UART's: on the semihosting console the image waits inside its read (PilLink's file comment).
+  PilLink link(uartOptions());
   Answer a;
   for (const protocol::SensorFrame& f : hoverRun(10)) {
     ASSERT_TRUE(link.exchange(f, a)) << link.error();
@@ -516,13 +538,19 @@ TEST(PilLink, ReportsQemusOwnLineWhenQemuExitsAtStartUp) {
 }
 
 TEST(PilLink, RefusesAFirmwareImageThatIsNotAPilImageWithinTheTimeout) {
-  PilOptions o = options(1000ms);
-  o.image = kFlightImage;
-  const auto begin = std::chrono::steady_clock::now();
-  const std::string e = startError(o);
-  EXPECT_LT(std::chrono::steady_clock::now() - begin, 4s);
-  EXPECT_TRUE(oneLine(e)) << e;
-  EXPECT_NE(e.find("FUNNELFC BOOT image=flight"), std::string::npos) << e;
+  for (const PilTransport transport : {PilTransport::Uart, PilTransport::Semihosting}) {
+    SCOPED_TRACE(transportName(transport));
+    PilOptions o = options(1000ms, transport);
+    o.image = kFlightImage;
+    const auto begin = std::chrono::steady_clock::now();
+    const std::string e = startError(o);
+    EXPECT_LT(std::chrono::steady_clock::now() - begin, 4s);
+    EXPECT_TRUE(oneLine(e)) << e;
+    EXPECT_NE(e.find("no hello from the firmware within 1000 ms"), std::string::npos) << e;
+    if (transport == PilTransport::Uart) {
+      EXPECT_NE(e.find("FUNNELFC BOOT image=flight"), std::string::npos) << e;  // what it printed on its UART
+    }
+  }
 }
 
 TEST(PilLink, CapturesEveryByteInBothDirections) {
@@ -545,31 +573,34 @@ TEST(PilLink, CapturesEveryByteInBothDirections) {
   std::filesystem::remove(o.capture_from_firmware);
 }
 
-/// The round trip per exchange, from the first byte sent to the last byte of the answer: what decides whether an
-/// 80 s paper run at 1 kHz (80 000 exchanges) fits the 10 min budget. FUNNELFC_PIL_EXCHANGES sets the count,
-/// FUNNELFC_PIL_ANY_CPU lets QEMU's threads run on any CPU (for comparison).
+/// The round trip per exchange on each transport, from the first byte sent to the last byte of the answer: what
+/// decides how long an 80 s paper run at 1 kHz (80 000 exchanges) takes. FUNNELFC_PIL_EXCHANGES sets the count,
+/// FUNNELFC_PIL_ANY_CPU lets QEMU's threads run on any CPU (for comparison). A figure, not a bound.
 TEST(PilLink, RoundTripPerExchange) {
   const char* env = std::getenv("FUNNELFC_PIL_EXCHANGES");
   const std::size_t count = env != nullptr ? std::strtoul(env, nullptr, 10) : 1000;
-  PilOptions o = options();
-  o.qemu_on_one_cpu = std::getenv("FUNNELFC_PIL_ANY_CPU") == nullptr;
-  PilLink link(o);
-  std::vector<double> us;
-  Answer a;
-  const std::vector<protocol::SensorFrame> frames = hoverRun(count);
-  for (const protocol::SensorFrame& f : frames) {
-    ASSERT_TRUE(link.exchange(f, a)) << link.error();
-    us.push_back(static_cast<double>(link.lastRoundTrip().count()) * 1e-3);
+  for (const PilTransport transport : {PilTransport::Semihosting, PilTransport::Uart}) {
+    PilOptions o = options(5000ms, transport);
+    o.qemu_on_one_cpu = std::getenv("FUNNELFC_PIL_ANY_CPU") == nullptr;
+    PilLink link(o);
+    std::vector<double> us;
+    Answer a;
+    const std::vector<protocol::SensorFrame> frames = hoverRun(count);
+    for (const protocol::SensorFrame& f : frames) {
+      ASSERT_TRUE(link.exchange(f, a)) << link.error();
+      us.push_back(static_cast<double>(link.lastRoundTrip().count()) * 1e-3);
+    }
+    std::sort(us.begin(), us.end());
+    const double p50 = us[us.size() / 2];
+    const double p99 = us[static_cast<std::size_t>(0.99 * static_cast<double>(us.size() - 1))];
+    const std::string name = transportName(transport);
+    std::printf(
+        "[ PIL      ] %s: round trip over %zu exchanges: p50 %.0f us, p99 %.0f us, max %.0f us; "
+        "80 000 exchanges at p50: %.0f s\n",
+        name.c_str(), us.size(), p50, p99, us.back(), p50 * 80'000 * 1e-6);
+    RecordProperty(name + "_round_trip_p50_us", std::to_string(p50));
+    RecordProperty(name + "_round_trip_p99_us", std::to_string(p99));
   }
-  std::sort(us.begin(), us.end());
-  const double p50 = us[us.size() / 2];
-  const double p99 = us[static_cast<std::size_t>(0.99 * static_cast<double>(us.size() - 1))];
-  std::printf(
-      "[ PIL      ] round trip over %zu exchanges: p50 %.0f us, p99 %.0f us, max %.0f us; "
-      "80 000 exchanges at p50: %.0f s\n",
-      us.size(), p50, p99, us.back(), p50 * 80'000 * 1e-6);
-  RecordProperty("round_trip_p50_us", std::to_string(p50));
-  RecordProperty("round_trip_p99_us", std::to_string(p99));
 }
 
 }  // namespace

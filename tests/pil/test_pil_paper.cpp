@@ -1,6 +1,7 @@
 // The paper scenario flown by the firmware image under QEMU (funnel-sim --pil): SPEC §4 holds, the metrics agree
-// with SITL's within what the float libraries explain, and the recorded UART stream decodes into the same
-// telemetry.csv. One 80 s run, 80 001 exchanges: minutes of wall time, so ctest runs it alone.
+// with SITL's within what the float libraries explain, and the recorded frame stream decodes into the same
+// telemetry.csv. One 80 s run, 80 001 exchanges over the semihosting console (~15 s of wall time; over the UART it
+// would be ~7 minutes), beside the same stretch over both transports.
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -29,7 +30,7 @@ nlohmann::json metricsOf(const std::filesystem::path& run) {
   return nlohmann::json::parse(in);
 }
 
-TEST(PilPaper, TheImageFliesThePaperScenarioWithinSpecAsSitlDoesAndItsUartStreamDecodesToTheSameCsv) {
+TEST(PilPaper, TheImageFliesThePaperScenarioWithinSpecAsSitlDoesAndItsFrameStreamDecodesToTheSameCsv) {
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("funnelfc_pil_paper_" + std::to_string(getpid()));
   std::filesystem::remove_all(dir);
@@ -40,7 +41,7 @@ TEST(PilPaper, TheImageFliesThePaperScenarioWithinSpecAsSitlDoesAndItsUartStream
   // WHEN the image flies the 80 s paper run, and SITL the same scenario
   const CliResult flown = runTool(
       FUNNEL_SIM_EXE, {"--scenario", kPaper, "--pil", kPilImage.string(), "--out", pil.string(), "--check", "--quiet"},
-      dir, "1500");
+      dir, "300");
   ASSERT_EQ(flown.status, 0) << flown.err;  // --check: exit 1 when a SPEC §4 criterion is not met
   const CliResult reference =
       runTool(FUNNEL_SIM_EXE, {"--scenario", kPaper, "--out", sitl.string(), "--check", "--quiet"}, dir);
@@ -73,7 +74,7 @@ TEST(PilPaper, TheImageFliesThePaperScenarioWithinSpecAsSitlDoesAndItsUartStream
   near(m["position_rms_m"]["post_fault_45_80"], s["position_rms_m"]["post_fault_45_80"], "RMS [45, 80) s");
   near(m["position_max_error_after_fault_m"], s["position_max_error_after_fault_m"], "max error after the fault");
 
-  // and the firmware→host UART capture decodes into the run's telemetry.csv, byte for byte (the plant's truth,
+  // and the firmware→host capture decodes into the run's telemetry.csv, byte for byte (the plant's truth,
   // which the wire does not carry, taken from the host's rows of the same steps)
   const std::filesystem::path decoded = dir / "decoded.csv";
   const CliResult d = runTool(FUNNEL_PIL_DECODE_EXE,
@@ -126,6 +127,33 @@ TEST(PilRun, RepublishesItsTelemetryOnDdsAsASitlRunDoes) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(PilRun, TheUartAndTheSemihostingConsoleFlyTheSameRunByteForByte) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("funnelfc_pil_transports_" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  // WHEN the first 2 s of the paper run are flown over each transport (2 001 exchanges: ~10 s on the UART)
+  for (const char* transport : {"uart", "semihosting"}) {
+    const CliResult r = runTool(FUNNEL_SIM_EXE,
+                                {"--scenario", kPaper, "--pil", kPilImage.string(), "--pil-transport", transport,
+                                 "--duration", "2", "--out", (dir / transport).string(), "--quiet"},
+                                dir, "300");
+    ASSERT_EQ(r.status, 0) << transport << ": " << r.err;
+    EXPECT_EQ(metricsOf(dir / transport)["pil"]["transport"], transport);
+  }
+  // THEN the telemetry and the frames sent to the image are the same, byte for byte: only the bytes' way differed
+  for (const char* file : {"telemetry.csv", "uart_to_firmware.bin"}) {
+    const std::string uart = fileText(dir / "uart" / file);
+    EXPECT_FALSE(uart.empty()) << file;
+    EXPECT_TRUE(uart == fileText(dir / "semihosting" / file)) << file << " differs between the transports";
+  }
+  // AND the image's answers are as many bytes (they differ only in exec_last_ns, its cycle timer, which follows the
+  // host's clock under QEMU: test_pil compares them with it left out)
+  EXPECT_EQ(fileText(dir / "uart" / "uart_from_firmware.bin").size(),
+            fileText(dir / "semihosting" / "uart_from_firmware.bin").size());
+  std::filesystem::remove_all(dir);
+}
+
 TEST(PilRun, SettingsTheImageCannotFollowAreRefusedWithOneLine) {
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("funnelfc_pil_flags_" + std::to_string(getpid()));
@@ -145,6 +173,13 @@ TEST(PilRun, SettingsTheImageCannotFollowAreRefusedWithOneLine) {
     EXPECT_EQ(lines(r.err).size(), 1U) << r.err;
     EXPECT_NE(r.err.find("--pil: " + c.named + " is not possible"), std::string::npos) << r.err;
   }
+  const CliResult transport = runTool(
+      FUNNEL_SIM_EXE, {"--scenario", kPaper, "--pil", kPilImage.string(), "--pil-transport", "usb", "--quiet"}, dir);
+  EXPECT_EQ(transport.status, 2);
+  EXPECT_EQ(lines(transport.err).size(), 1U) << transport.err;
+  EXPECT_NE(transport.err.find("--pil-transport: value \"usb\" is not allowed (expected \"semihosting\" or \"uart\")"),
+            std::string::npos)
+      << transport.err;
   const CliResult missing =
       runTool(FUNNEL_SIM_EXE, {"--scenario", kPaper, "--pil", (dir / "none.elf").string(), "--quiet"}, dir);
   EXPECT_EQ(missing.status, 2);

@@ -1,10 +1,10 @@
 // The realistic scenario (sim_host/scenarios/paper_realistic.toml: the on-board ESKF on a simulated ICM-42688-P and
 // a motion-capture fix, rigid body, 20 ms motor lag, 5 % mismatch) flown by its firmware image under QEMU
-// (funnel-sim --pil, RAW_SENSOR frames): the estimator runs on the MCU. CI flies its first 12 s, the initial
-// transient from 1 m off the reference and two seconds of the nominal window; the whole 80 s run is documented in
-// docs/testing.md ("Realistic scenario in PIL"). The bar is the SITL one where it applies to what was flown: no
-// funnel event, max |e/δ| < 0.9 on every channel, no failsafe, position RMS ≤ 5 mm over [10, 12) s, estimated
-// attitude error RMS ≤ 0.5°; and the run is SITL's to within what the image's float library explains.
+// (funnel-sim --pil, RAW_SENSOR frames): the estimator runs on the MCU. The whole 80 s run, fault included (about
+// 15 s over the semihosting console; docs/testing.md, "Realistic scenario in PIL"). The bar is SITL's: no funnel
+// event, max |e/δ| < 0.9 on every channel, no failsafe, position RMS ≤ 5 mm over [10, 40) s and ≤ 30 mm over
+// [45, 80) s, estimated attitude error RMS ≤ 0.5°; and the run is SITL's to within what the image's float library
+// explains.
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -27,10 +27,10 @@ const std::filesystem::path kPaperImage = FUNNELFC_PIL_IMAGE;
 const std::string kRealistic = std::string(FUNNELFC_SOURCE_DIR) + "/sim_host/scenarios/paper_realistic.toml";
 const std::string kPaper = std::string(FUNNELFC_SOURCE_DIR) + "/sim_host/scenarios/paper.toml";
 
-constexpr const char* kStretchS = "12";  ///< the initial transient and [10, 12) s of the nominal window
-constexpr int kSteps = 12'000;
+constexpr int kSteps = 80'000;
 constexpr double kMaxFunnelRatio = 0.9;
 constexpr double kNominalRmsM = 0.005;
+constexpr double kPostFaultRmsM = 0.030;
 constexpr double kAttitudeErrorRmsRad = 0.5 * std::numbers::pi / 180.0;
 
 nlohmann::json metricsOf(const std::filesystem::path& run) {
@@ -38,7 +38,7 @@ nlohmann::json metricsOf(const std::filesystem::path& run) {
   return nlohmann::json::parse(in);
 }
 
-TEST(PilRealistic, TheImageFliesTheFirstTwelveSecondsOnItsOnboardEstimatorWithinTheBarAsSitlDoes) {
+TEST(PilRealistic, TheImageFliesTheWholeRunOnItsOnboardEstimatorWithinTheBarAsSitlDoes) {
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("funnelfc_pil_realistic_" + std::to_string(getpid()));
   std::filesystem::remove_all(dir);
@@ -46,14 +46,13 @@ TEST(PilRealistic, TheImageFliesTheFirstTwelveSecondsOnItsOnboardEstimatorWithin
   const std::filesystem::path pil = dir / "pil";
   const std::filesystem::path sitl = dir / "sitl";
 
-  // WHEN the image flies the first 12 s of the realistic run, and SITL the same stretch
-  const CliResult flown = runTool(
-      FUNNEL_SIM_EXE,
-      {"--scenario", kRealistic, "--pil", kImage.string(), "--duration", kStretchS, "--out", pil.string(), "--quiet"},
-      dir, "600");
+  // WHEN the image flies the realistic run, and SITL the same
+  const CliResult flown =
+      runTool(FUNNEL_SIM_EXE, {"--scenario", kRealistic, "--pil", kImage.string(), "--out", pil.string(), "--quiet"},
+              dir, "600");
   ASSERT_EQ(flown.status, 0) << flown.err;
-  const CliResult reference = runTool(
-      FUNNEL_SIM_EXE, {"--scenario", kRealistic, "--duration", kStretchS, "--out", sitl.string(), "--quiet"}, dir);
+  const CliResult reference =
+      runTool(FUNNEL_SIM_EXE, {"--scenario", kRealistic, "--out", sitl.string(), "--quiet"}, dir);
   ASSERT_EQ(reference.status, 0) << reference.err;
   const nlohmann::json m = metricsOf(pil);
   const nlohmann::json s = metricsOf(sitl);
@@ -72,11 +71,13 @@ TEST(PilRealistic, TheImageFliesTheFirstTwelveSecondsOnItsOnboardEstimatorWithin
     EXPECT_LT(m["channels"][channel]["max_funnel_ratio"].get<double>(), kMaxFunnelRatio) << channel;
   }
   EXPECT_LE(m["position_rms_m"]["nominal_10_40"].get<double>(), kNominalRmsM);
+  EXPECT_LE(m["position_rms_m"]["post_fault_45_80"].get<double>(), kPostFaultRmsM);
+  EXPECT_TRUE(m["spec4_failures"].empty()) << m["spec4_failures"].dump();
   ASSERT_TRUE(m.contains("estimation")) << m.dump();
   EXPECT_LE(m["estimation"]["attitude_error_rms_rad"].get<double>(), kAttitudeErrorRmsRad);
   EXPECT_EQ(m["estimation"]["steps"], kSteps);
   // AND the estimator's counters crossed the wire: every delivered fix fused on the MCU, as in SITL
-  EXPECT_GT(m["estimation"]["fused_fixes"].get<int>(), 1000);
+  EXPECT_GT(m["estimation"]["fused_fixes"].get<int>(), 7900);
   EXPECT_EQ(m["estimation"]["fused_fixes"], s["estimation"]["fused_fixes"]);
   EXPECT_EQ(m["estimation"]["rejected_fixes"], s["estimation"]["rejected_fixes"]);
 
@@ -88,7 +89,9 @@ TEST(PilRealistic, TheImageFliesTheFirstTwelveSecondsOnItsOnboardEstimatorWithin
         << channel;
   }
   const auto near = [](double a, double b, const char* what) { EXPECT_NEAR(a, b, 0.05 * b + 1e-5) << what; };
-  near(m["position_rms_m"]["nominal_10_40"], s["position_rms_m"]["nominal_10_40"], "RMS [10, 12) s");
+  near(m["position_rms_m"]["nominal_10_40"], s["position_rms_m"]["nominal_10_40"], "RMS [10, 40) s");
+  near(m["position_rms_m"]["post_fault_45_80"], s["position_rms_m"]["post_fault_45_80"], "RMS [45, 80) s");
+  near(m["position_max_error_after_fault_m"], s["position_max_error_after_fault_m"], "max error after the fault");
   near(m["estimation"]["attitude_error_rms_rad"], s["estimation"]["attitude_error_rms_rad"], "attitude error RMS");
   std::filesystem::remove_all(dir);
 }

@@ -22,19 +22,26 @@
 /// (task::fingerprintOf, computed at compile time), then one MOTOR and one TELEMETRY frame with sequence 0
 /// (disarmed, counters zero): the hello that tells the host it may start sending.
 ///
-/// The UART's receive interrupt moves each byte into a ring; the main loop decodes, answers (a blocking write of
-/// each frame: in lockstep nothing else waits), and sleeps in WFI when there is nothing left. Spinning on the
-/// status register instead works as well but makes every byte slower under QEMU, which hands each byte over
-/// between its threads.
+/// Transports (protocol/wire.hpp). The UART, as on a vehicle: its receive interrupt moves each byte into a ring; the
+/// main loop decodes, answers (a blocking write of each frame: in lockstep nothing else waits), and sleeps in WFI
+/// when there is nothing left. Spinning on the status register instead works as well but makes every byte slower
+/// under QEMU, which hands each byte over between its threads (one byte per register access: about 6 ms an
+/// exchange). Under QEMU, when the semihosting command line holds protocol::kSemihostingTransportArg, the
+/// semihosting console instead (QEMU's stdin and stdout, which the host connects to its socket): one call reads
+/// what the host has sent (QEMU blocks in the read until a byte is there), one call writes a whole frame. The
+/// decoder and the frames are the same; only the bytes' way differs.
 ///
 /// Sensor-frame watchdog: while armed, when no SENSOR frame has been delivered for kSensorTimeoutMs of the
 /// board's own time (SysTick, which runs whatever the host does), the task is stepped once with no sample: its
 /// SensorMissing path puts it in failsafe and stops the motors. That step's MOTOR and TELEMETRY frames are sent
-/// unsolicited, with the last sequence received. The watchdog fires once; leaving failsafe takes DISARM, ARM.
+/// unsolicited, with the last sequence received. The watchdog fires once; leaving failsafe takes DISARM, ARM. On
+/// the semihosting transport the core waits inside the read, so the watchdog only looks once bytes arrive: a
+/// host that goes quiet leaves the task waiting, not in failsafe (the UART is the transport that shows it).
 
 #include <array>
 #include <cstdint>
 #include <span>
+#include <string_view>
 
 #include "funnelfc/app/image.hpp"
 #include "funnelfc/app/pil_board.hpp"
@@ -102,7 +109,66 @@ protocol::ReceiverCounters receiverCounters() {
   return c;
 }
 
-void send(std::size_t bytes) { (void)uart().writeBlocking(std::span{g_tx}.first(bytes), kTxPollsPerByte); }
+/// The bytes' way to and from the host (see the file comment).
+class Transport {
+ public:
+  /// The semihosting console when the host asks for it (QEMU boards only), else the UART's receiver.
+  void start() {
+    if constexpr (bsp::kSemihostingExit) {
+      std::array<char, 512> line{};
+      if (hal::stm32::cortex_m::semihostingCommandLine(line.data(), line.size()) &&
+          contains(std::string_view(line.data()), protocol::kSemihostingTransportArg)) {
+        in_ = hal::stm32::cortex_m::semihostingOpenConsole(false);
+        out_ = hal::stm32::cortex_m::semihostingOpenConsole(true);
+        semihosting_ = in_ >= 0 && out_ >= 0;
+      }
+    }
+    if (!semihosting_) {
+      g_rx.start(kRxPriority);
+    }
+  }
+  [[nodiscard]] bool semihosting() const { return semihosting_; }
+
+  void send(std::span<const std::uint8_t> bytes) const {
+    if (semihosting_) {
+      (void)hal::stm32::cortex_m::semihostingWrite(out_, bytes.data(), static_cast<std::uint32_t>(bytes.size()));
+    } else {
+      (void)uart().writeBlocking(bytes, kTxPollsPerByte);
+    }
+  }
+
+  /// Hands every byte received so far to @p take; on the semihosting console, waits for at least one. The
+  /// console's end (the host closed it) ends the emulation: nothing can arrive any more.
+  template <class Take>
+  void receive(const Take& take) {
+    if (semihosting_) {
+      const std::uint32_t n =
+          hal::stm32::cortex_m::semihostingRead(in_, in_buffer_.data(), static_cast<std::uint32_t>(in_buffer_.size()));
+      if (n == 0) {
+        hal::stm32::cortex_m::semihostingExit(true);
+      }
+      for (std::uint32_t i = 0; i < n; ++i) {
+        take(in_buffer_[i]);
+      }
+      return;
+    }
+    std::uint8_t byte = 0;
+    while (g_rx.read(byte)) {
+      take(byte);
+    }
+  }
+
+ private:
+  static bool contains(std::string_view text, std::string_view word) { return text.find(word) != text.npos; }
+
+  bool semihosting_ = false;
+  std::int32_t in_ = -1;
+  std::int32_t out_ = -1;
+  std::array<std::uint8_t, kRxBytes> in_buffer_{};
+};
+Transport g_transport;
+
+void send(std::size_t bytes) { g_transport.send(std::span{g_tx}.first(bytes)); }
 
 /// The answer to a period: one MOTOR, then one TELEMETRY frame of the task's current snapshot, saying whether a
 /// step ran for it (@p kind).
@@ -211,7 +277,7 @@ extern "C" [[noreturn]] void funnelfcAppMain() {
   if (const task::TaskError e = g_task.configure(config); e != task::TaskError::None) {
     failEarly("pil", "configure", static_cast<unsigned>(e));
   }
-  g_rx.start(kRxPriority);
+  g_transport.start();
   constexpr task::ConfigFingerprint kFingerprint = task::fingerprintOf(vehicle::kTaskConfig);
   constexpr protocol::HelloFrame kHello{.rate_hz = kFingerprint.rate_hz,
                                         .vehicle = kFingerprint.vehicle,
@@ -227,8 +293,7 @@ extern "C" [[noreturn]] void funnelfcAppMain() {
   answer(0, 0, protocol::AnswerKind::Hello);
 
   for (;;) {
-    std::uint8_t byte = 0;
-    while (g_rx.read(byte)) {
+    g_transport.receive([](std::uint8_t byte) {
       if (g_decoder.push(byte)) {
         if constexpr (kRawSensors) {
           if (const std::optional<protocol::RawSensorFrame> frame = g_decoder.rawSensorFrame()) {
@@ -238,8 +303,10 @@ extern "C" [[noreturn]] void funnelfcAppMain() {
           onFrame(*frame, g_decoder.frame().sequence);
         }
       }
-    }
+    });
     checkWatchdog();
-    sleepUntilInterrupt();
+    if (!g_transport.semihosting()) {
+      sleepUntilInterrupt();
+    }
   }
 }

@@ -128,6 +128,8 @@ void closeFd(int& fd) {
 
 }  // namespace
 
+const char* transportName(PilTransport transport) { return transport == PilTransport::Uart ? "uart" : "semihosting"; }
+
 PilLink::PilLink(PilOptions options) : options_(std::move(options)) {
   try {
     start();
@@ -144,34 +146,14 @@ void PilLink::start() {
   const std::string qemu = findQemu(options_.qemu);
   capture_to_ = openCapture(options_.capture_to_firmware);
   capture_from_ = openCapture(options_.capture_from_firmware);
-  dir_ = makeTempDir();
-  const std::string socket_path = (dir_ / "serial.sock").string();
-
-  int listener = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  sockaddr_un address{};
-  address.sun_family = AF_UNIX;
-  if (listener < 0 || socket_path.size() >= sizeof(address.sun_path)) {
-    closeFd(listener);
-    throw std::runtime_error("PIL: cannot make a UNIX socket at " + socket_path);
-  }
-  std::memcpy(address.sun_path, socket_path.c_str(), socket_path.size() + 1);
-  if (::bind(listener, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0 ||
-      ::listen(listener, 1) != 0) {
-    const int error = errno;
-    closeFd(listener);
-    throw std::runtime_error("PIL: cannot listen on " + socket_path + " (" + errnoText(error) + ")");
-  }
   const TimePoint deadline = SteadyClock::now() + options_.timeout;
-  try {
-    startQemu(qemu, socket_path);
-    acceptConnection(listener, deadline);
-  } catch (...) {
-    closeFd(listener);
-    throw;
+  if (options_.transport == PilTransport::Uart) {
+    connectUart(qemu, deadline);
+  } else {
+    connectConsole(qemu);
   }
-  closeFd(listener);
 
-  // The hello: the image's UART is up. What else it printed (a non-PIL image's text) goes into the message.
+  // The hello: the image's link is up. What else it printed (a non-PIL image's text) goes into the message.
   auto printed = [this] {
     const std::string first_line = startup_text_.substr(0, startup_text_.find_first_of("\r\n"));
     return first_line.empty() ? std::string() : "; it printed: " + text::printable(first_line);
@@ -204,19 +186,55 @@ void PilLink::start() {
   decoder_ = protocol::FrameDecoder(protocol::kHostReceiver);  // counters from the first exchange on
 }
 
-void PilLink::startQemu(const std::string& qemu_path, const std::string& socket_path) {
-  const std::vector<std::string> args = {qemu_path,
-                                         "-M",
-                                         options_.machine,
-                                         "-nographic",
-                                         "-monitor",
-                                         "none",
-                                         "-serial",
-                                         "unix:" + socket_path,
-                                         "-semihosting-config",
-                                         "enable=on,target=native",
-                                         "-kernel",
-                                         options_.image.string()};
+void PilLink::connectUart(const std::string& qemu, TimePoint deadline) {
+  dir_ = makeTempDir();
+  const std::string socket_path = (dir_ / "serial.sock").string();
+  int listener = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  if (listener < 0 || socket_path.size() >= sizeof(address.sun_path)) {
+    closeFd(listener);
+    throw std::runtime_error("PIL: cannot make a UNIX socket at " + socket_path);
+  }
+  std::memcpy(address.sun_path, socket_path.c_str(), socket_path.size() + 1);
+  if (::bind(listener, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0 ||
+      ::listen(listener, 1) != 0) {
+    const int error = errno;
+    closeFd(listener);
+    throw std::runtime_error("PIL: cannot listen on " + socket_path + " (" + errnoText(error) + ")");
+  }
+  try {
+    startQemu(qemu, {"-serial", "unix:" + socket_path, "-semihosting-config", "enable=on,target=native"}, -1);
+    acceptConnection(listener, deadline);
+  } catch (...) {
+    closeFd(listener);
+    throw;
+  }
+  closeFd(listener);
+}
+
+void PilLink::connectConsole(const std::string& qemu) {
+  std::array<int, 2> pair{-1, -1};
+  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, pair.data()) != 0) {
+    throw std::runtime_error("PIL: cannot make a socket pair (" + errnoText(errno) + ")");
+  }
+  socket_ = pair[0];
+  ::fcntl(socket_, F_SETFL, O_NONBLOCK);
+  std::string config = "enable=on,target=native,arg=";
+  config.append(protocol::kSemihostingTransportArg);  // the image reads it to choose the console
+  try {
+    startQemu(qemu, {"-serial", "null", "-semihosting-config", config}, pair[1]);
+  } catch (...) {
+    closeFd(pair[1]);
+    throw;
+  }
+  closeFd(pair[1]);
+}
+
+void PilLink::startQemu(const std::string& qemu_path, const std::vector<std::string>& link_args, int console) {
+  std::vector<std::string> args = {qemu_path, "-M", options_.machine, "-nographic", "-monitor", "none"};
+  args.insert(args.end(), link_args.begin(), link_args.end());
+  args.insert(args.end(), {"-kernel", options_.image.string()});
   std::vector<char*> argv;
   argv.reserve(args.size() + 1);
   for (const std::string& a : args) {
@@ -249,10 +267,16 @@ void PilLink::startQemu(const std::string& qemu_path, const std::string& socket_
       CPU_SET(pin_cpu, &cpus);
       (void)::sched_setaffinity(0, sizeof cpus, &cpus);
     }
-    if (devnull >= 0) {
-      ::dup2(devnull, 0);
+    // The semihosting console is QEMU's stdin and stdout: the socket pair's far end. Else no stdin.
+    if (console >= 0) {
+      ::dup2(console, 0);
+      ::dup2(console, 1);
+    } else {
+      if (devnull >= 0) {
+        ::dup2(devnull, 0);
+      }
+      ::dup2(output[1], 1);
     }
-    ::dup2(output[1], 1);
     ::dup2(output[1], 2);
     ::execv(argv[0], argv.data());
     const int error = errno;
@@ -377,7 +401,7 @@ bool PilLink::sendAll(std::span<const std::uint8_t> bytes, TimePoint deadline) {
     }
     pollfd fd{socket_, POLLOUT, 0};
     if (::poll(&fd, 1, pollMs(deadline)) == 0 && SteadyClock::now() >= deadline) {
-      fail("PIL: the firmware's serial port took no bytes for " + std::to_string(options_.timeout.count()) + " ms");
+      fail("PIL: the firmware's link took no bytes for " + std::to_string(options_.timeout.count()) + " ms");
       return false;
     }
   }
@@ -417,7 +441,7 @@ PilLink::Wait PilLink::nextFrame(TimePoint deadline) {
       }
       if (n > 0) {
         rx_end_ = static_cast<std::size_t>(n);
-        if (awaited_bytes_ > 0) {
+        if (awaited_bytes_ > 0 && options_.transport == PilTransport::Uart) {
           // The rest of the answer arrives byte by byte: let it gather instead of waking for each one.
           awaited_bytes_ -= std::min(awaited_bytes_, rx_end_);
           std::this_thread::sleep_for(std::min(kGatherPerByte * static_cast<long>(awaited_bytes_), kGatherMax));
@@ -549,7 +573,7 @@ std::string PilLink::qemuGoneLine() {
   said = text::printable(said);
   std::string line;
   if (exit_status_ == -1) {
-    line = "QEMU closed the firmware's serial port";
+    line = "QEMU closed the link to the firmware";
   } else if (WIFEXITED(exit_status_)) {
     line = "QEMU exited with status " + std::to_string(WEXITSTATUS(exit_status_));
   } else if (WIFSIGNALED(exit_status_)) {

@@ -93,6 +93,7 @@ sim::RunMetrics ImageTask::fly(const sim::Scenario& sc, const sim::RunOptions& o
   sim::PilReport report;
   report.image = options_.image.string();
   report.machine = options_.machine;
+  report.transport = transportName(options_.transport);
   if (!opt.out_dir.empty()) {
     link_options.capture_to_firmware = opt.out_dir / "uart_to_firmware.bin";
     link_options.capture_from_firmware = opt.out_dir / "uart_from_firmware.bin";

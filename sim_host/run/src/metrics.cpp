@@ -259,6 +259,7 @@ nlohmann::json RunMetrics::toJson() const {
   if (pil) {
     j["pil"] = {{"image", pil->image},
                 {"machine", pil->machine},
+                {"transport", pil->transport},
                 {"exchanges", pil->exchanges},
                 {"exchange_us", pct(pil->exchange_us)},
                 {"host_decoder",

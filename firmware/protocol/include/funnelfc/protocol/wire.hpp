@@ -65,6 +65,11 @@
 ///     33 reserved 3 × u8, 36 estimator u32 (the estimator's settings and raw-sensor limits; 0 with truth),
 ///     40 reserved 16 × u8
 ///
+/// Transports: the same byte stream over the image's UART (as on a vehicle), or, under QEMU, over the semihosting
+/// console, QEMU's stdin and stdout (a whole frame per call): the host asks for the latter with
+/// kSemihostingTransportArg on the semihosting command line (-semihosting-config arg=...), which the image reads
+/// at boot.
+///
 /// Reserved and padding bytes are sent as zero, ignored on receipt. Field values (command, fix_present,
 /// has_velocity, mode, failsafe_reason, state_source) are delivered as received: the decoder checks the framing,
 /// the receiver checks the meaning (unknownEnumerator() below; a non-finite sample is the control task's to refuse).
@@ -84,6 +89,8 @@ namespace funnelfc::protocol {
 inline constexpr std::uint8_t kSyncByte0 = 0xA5;
 inline constexpr std::uint8_t kSyncByte1 = 0x5A;
 inline constexpr std::uint8_t kProtocolVersion = 4;
+/// The semihosting command-line word that selects the semihosting console as the PIL transport.
+inline constexpr char kSemihostingTransportArg[] = "funnelfc-pil-transport=semihosting";
 
 /// What a frame carries; the value is the `type` byte.
 enum class FrameType : std::uint8_t { Sensor = 1, Motor = 2, Telemetry = 3, Hello = 4, RawSensor = 5 };

@@ -1,9 +1,15 @@
 #pragma once
 /// @file
-/// The host's end of processor-in-the-loop: QEMU running a -pil firmware image, its first serial port (the
-/// image's UART) on a UNIX socket, and the lockstep exchange of the PIL wire protocol over it
-/// (firmware/protocol/wire.hpp): one SENSOR frame (or RAW_SENSOR frame, for an image that flies on its estimator)
-/// out, its MOTOR and TELEMETRY frames back.
+/// The host's end of processor-in-the-loop: QEMU running a -pil firmware image, a UNIX socket to it, and the
+/// lockstep exchange of the PIL wire protocol over it (firmware/protocol/wire.hpp): one SENSOR frame (or RAW_SENSOR
+/// frame, for an image that flies on its estimator) out, its MOTOR and TELEMETRY frames back.
+///
+/// Two transports carry the same bytes (PilTransport): the image's UART, QEMU's first serial port on a UNIX socket
+/// QEMU connects to, as the frames travel on a vehicle; or the semihosting console, which is QEMU's stdin and
+/// stdout, one end of a socket pair: a whole frame per call of the image instead of a byte per register access
+/// (an exchange takes about 0.1 ms instead of 6). The decoder, the frames and what the image does with them are
+/// the same; only the UART path has the image's sensor watchdog (below), since on the console the image waits
+/// inside its read.
 ///
 /// Start-up: the image sends a hello (one MOTOR and one TELEMETRY frame with sequence 0, disarmed) once its UART
 /// is up; the constructor waits for it, so the first exchange is never sent to a UART that is not listening yet.
@@ -28,19 +34,27 @@
 #include <filesystem>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "funnelfc/protocol/wire.hpp"
 
 namespace funnelfc::pil {
 
+/// The bytes' way between the host and the image (see the file comment).
+enum class PilTransport : std::uint8_t { Uart, Semihosting };
+
+/// "uart" or "semihosting".
+[[nodiscard]] const char* transportName(PilTransport transport);
+
 struct PilOptions {
   std::filesystem::path image;           ///< the -pil .elf
   std::string qemu = "qemu-system-arm";  ///< found on PATH
   std::string machine = "netduinoplus2";
+  PilTransport transport = PilTransport::Semihosting;
   std::filesystem::path capture_to_firmware;    ///< if set: every byte sent is also written here (raw)
   std::filesystem::path capture_from_firmware;  ///< if set: every byte received is also written here (raw)
   std::chrono::milliseconds timeout{5000};      ///< per exchange and for start-up
-  /// Keep QEMU's threads (vCPU, main loop) on one CPU, the one it starts on. Every UART byte passes between them;
+  /// Keep QEMU's threads (vCPU, main loop) on one CPU, the one it starts on. Every transfer passes between them;
   /// on one CPU a hand-over needs no cross-CPU wake-up, which makes an exchange faster (see RoundTripPerExchange).
   bool qemu_on_one_cpu = true;
 };
@@ -54,8 +68,8 @@ struct Answer {
 
 class PilLink {
  public:
-  /// Starts QEMU with the image, its first serial port on a socket chardev (a UNIX socket in a fresh temp dir),
-  /// and connects. Throws std::runtime_error with one line (image missing or not an ARM ELF file, QEMU not found
+  /// Starts QEMU with the image, its transport on a socket chardev (a UNIX socket in a fresh temp dir), and
+  /// connects. Throws std::runtime_error with one line (image missing or not an ARM ELF file, QEMU not found
   /// or exited — with QEMU's own stderr line —, no connection or no hello within the timeout).
   explicit PilLink(PilOptions options);
   ~PilLink();  ///< closes the socket, terminates QEMU (SIGTERM, then SIGKILL), removes the temp dir
@@ -95,7 +109,10 @@ class PilLink {
   using TimePoint = std::chrono::steady_clock::time_point;
 
   void start();
-  void startQemu(const std::string& qemu_path, const std::string& socket_path);
+  void connectUart(const std::string& qemu, TimePoint deadline);  ///< QEMU's serial port on a socket it connects to
+  void connectConsole(const std::string& qemu);  ///< QEMU's stdin and stdout, where semihosting's ":tt" is
+  /// Forks QEMU with @p link_args; @p console (if ≥ 0) becomes its stdin and stdout.
+  void startQemu(const std::string& qemu_path, const std::vector<std::string>& link_args, int console);
   void acceptConnection(int listener, TimePoint deadline);
   [[nodiscard]] bool sendAll(std::span<const std::uint8_t> bytes, TimePoint deadline);
   /// Sends the @p n bytes encoded in tx_ (a frame of @p sequence) and waits for their answer.
@@ -112,7 +129,7 @@ class PilLink {
   PilOptions options_;
   pid_t pid_ = -1;
   int exit_status_ = -1;          // waitpid status once QEMU has exited
-  int socket_ = -1;               // the connected serial port
+  int socket_ = -1;               // the connected socket (UART or semihosting console)
   int stderr_pipe_ = -1;          // QEMU's stderr and stdout (read end)
   std::filesystem::path dir_;     // temp dir of the socket
   std::string qemu_output_;       // what QEMU printed (bounded)

@@ -47,6 +47,7 @@ struct RealtimeReport {
 struct PilReport {
   std::string image;                 ///< the -pil .elf
   std::string machine;               ///< QEMU machine
+  std::string transport;             ///< how the frames travelled: "uart" or "semihosting" (pil::PilTransport)
   std::uint64_t exchanges = 0;       ///< SENSOR frames answered (ARM included)
   Percentiles exchange_us;           ///< SENSOR sent → MOTOR and TELEMETRY received, wall time
   std::uint64_t host_frames_ok = 0;  ///< frames from the image the host decoder delivered
@@ -58,8 +59,9 @@ struct PilReport {
   /// Longest task step as the image timed it (TELEMETRY exec_last_ns, its cycle timer). Under QEMU without
   /// -icount that timer follows the host's clock: emulation time, not the M4's.
   std::uint32_t target_exec_max_ns = 0;
-  std::string capture_to_firmware;    ///< raw UART bytes, host → image (empty: not recorded)
-  std::string capture_from_firmware;  ///< raw UART bytes, image → host (funnel-pil-decode reads it)
+  /// The raw byte stream, the same on either transport (its files keep the UART's name: the vehicle's link).
+  std::string capture_to_firmware;    ///< host → image (empty: not recorded)
+  std::string capture_from_firmware;  ///< image → host (funnel-pil-decode reads it)
 };
 
 /// How a run ended.

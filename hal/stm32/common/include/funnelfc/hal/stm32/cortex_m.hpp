@@ -3,6 +3,7 @@
 /// The Cortex-M core peripherals the backend uses (ARMv7-M, same on the M4 and the M7): SCB, NVIC, SysTick,
 /// the FPU's access control, interrupt masking and semihosting.
 
+#include <array>
 #include <cstdint>
 
 #include "funnelfc/hal/stm32/mmio.hpp"
@@ -76,6 +77,44 @@ inline std::uint32_t semihostingCall(std::uint32_t op, std::uint32_t arg) {
   register std::uint32_t r1 asm("r1") = arg;
   asm volatile("bkpt 0xAB" : "+r"(r0) : "r"(r1) : "memory");
   return r0;
+}
+
+/// The semihosting console (":tt"): opened for reading or for writing. Under QEMU with target=native these are
+/// QEMU's own stdin and stdout (a debugger: its console). Returns the handle, or −1.
+inline std::int32_t semihostingOpenConsole(bool write) {
+  constexpr std::uint32_t kSysOpen = 0x01;
+  constexpr std::uint32_t kModeRead = 0;   // "r"
+  constexpr std::uint32_t kModeWrite = 4;  // "w"
+  static constexpr char kConsole[] = ":tt";
+  const std::array<std::uint32_t, 3> args = {reinterpret_cast<std::uintptr_t>(kConsole), write ? kModeWrite : kModeRead,
+                                             sizeof kConsole - 1};
+  return static_cast<std::int32_t>(semihostingCall(kSysOpen, reinterpret_cast<std::uintptr_t>(args.data())));
+}
+
+/// Reads up to @p size bytes of @p handle into @p out; returns the bytes read (0 at end of file). On the
+/// console the call waits for at least one byte (QEMU blocks in its read(2) of its stdin, the core with it).
+inline std::uint32_t semihostingRead(std::int32_t handle, std::uint8_t* out, std::uint32_t size) {
+  constexpr std::uint32_t kSysRead = 0x06;
+  const std::array<std::uint32_t, 3> args = {static_cast<std::uint32_t>(handle), reinterpret_cast<std::uintptr_t>(out),
+                                             size};
+  const std::uint32_t not_read = semihostingCall(kSysRead, reinterpret_cast<std::uintptr_t>(args.data()));
+  return not_read <= size ? size - not_read : 0;
+}
+
+/// Writes @p size bytes to @p handle in one call; true when all were written.
+inline bool semihostingWrite(std::int32_t handle, const std::uint8_t* bytes, std::uint32_t size) {
+  constexpr std::uint32_t kSysWrite = 0x05;
+  const std::array<std::uint32_t, 3> args = {static_cast<std::uint32_t>(handle),
+                                             reinterpret_cast<std::uintptr_t>(bytes), size};
+  return semihostingCall(kSysWrite, reinterpret_cast<std::uintptr_t>(args.data())) == 0;
+}
+
+/// The command line the host passes (QEMU: -semihosting-config arg=..., else the kernel's path), NUL-terminated
+/// in @p out; false when the call fails or it does not fit.
+inline bool semihostingCommandLine(char* out, std::uint32_t size) {
+  constexpr std::uint32_t kSysGetCmdline = 0x15;
+  std::array<std::uint32_t, 2> args = {reinterpret_cast<std::uintptr_t>(out), size};
+  return semihostingCall(kSysGetCmdline, reinterpret_cast<std::uintptr_t>(args.data())) == 0;
 }
 
 /// Ends the emulation: exit status 0 when @p success, 1 otherwise (SYS_EXIT with ADP_Stopped_ApplicationExit

@@ -109,9 +109,19 @@ TEST(PilRun, RepublishesItsTelemetryOnDdsAsASitlRunDoes) {
   ASSERT_EQ(sent.size(), 1001U);  // header + 1000 steps
   ASSERT_FALSE(got.empty());
   EXPECT_EQ(got.front(), sent.front());
-  // Lockstep PIL is slower than real time: the stream is paced by the image, and best effort over loopback
-  // delivers it whole; every recorded row is the run's row of that step.
-  EXPECT_EQ(got, sent);
+  // Lockstep PIL over the semihosting console runs at about 5x real time, and the telemetry topic is best effort
+  // (as in a SITL run): a row may be dropped on the way, none may change. Every recorded row is the run's row of
+  // the same step, in the run's order, once.
+  std::size_t next = 1;
+  for (std::size_t i = 1; i < got.size(); ++i) {
+    while (next < sent.size() && sent[next] != got[i]) {
+      ++next;
+    }
+    ASSERT_LT(next, sent.size()) << "recorded row " << i << " is not a row of the run after the one before: " << got[i];
+    ++next;
+  }
+  RecordProperty("rows_recorded", std::to_string(got.size() - 1));
+  EXPECT_GE(got.size() - 1, 500U) << "best effort over loopback lost more than half of 1000 rows";
   // The PIL run's flight.ulg: the tests' own ULog reader accepts it, and it says where the task ran.
   const std::string check = "/usr/bin/python3 " +
                             quoted(std::string(FUNNELFC_SOURCE_DIR) + "/tests/ulog/ulog_check.py") + " " +

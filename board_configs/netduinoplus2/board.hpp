@@ -75,7 +75,9 @@ inline constexpr s::UartSpec kTelemetryUart{.uart = f4::kUsart1,
 inline constexpr std::array<s::Pin, 3> kExtraPins = {{{Port::A, 10}, {Port::A, 13}, {Port::A, 14}}};
 inline constexpr auto kPins = s::claimedPins(kMotors, kTelemetryUart, kExtraPins);
 
-inline constexpr std::size_t kUartTxBytes = 2048;           ///< UART transmit ring [bytes]
+/// UART transmit ring [bytes]: one text line and its newline (app::TextLine, 640), since each line is drained
+/// before the next (app::print); the PIL frames are written blocking. 1 KiB of the image's 32 KiB budget.
+inline constexpr std::size_t kUartTxBytes = 1024;
 inline constexpr std::size_t kTelemetryDepth = 4;           ///< queued snapshots for the main loop
 inline constexpr std::uint32_t kTelemetryDecimation = 250;  ///< one snapshot in this many periods is kept
 

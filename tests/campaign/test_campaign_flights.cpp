@@ -170,7 +170,7 @@ TEST(CampaignMetricsWindowPaper, ThePaperRunsPostFaultWindowIsItsFixedWindowAndI
   EXPECT_EQ(r.metrics.position_rms_post_fault_window, r.metrics.position_rms_post_fault_45_80);
   char hash[17];
   std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(r.metrics.control_output_hash));
-  EXPECT_STREQ(hash, "b6d82ca4b643d2ee");
+  EXPECT_STREQ(hash, "19a4e2ecaed276b4");  // as test_realistic_scenario.cpp pins it
 }
 
 }  // namespace

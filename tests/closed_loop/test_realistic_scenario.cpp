@@ -74,9 +74,12 @@ TEST(RealisticScenario, TheSameSeedFliesTheSameRunBitForBitAndAnotherSeedOtherNo
 }
 
 TEST(RealisticScenario, TheIdealPathIsUnchangedByTheNewInputs) {
-  // The paper run on the true state: its control outputs' hash is the one the reproduction has always had.
+  // The paper run on the true state: its control outputs' hash pins the chain's arithmetic. 0xb6d82ca4b643d2ee from
+  // the onset fix (docs/estimation.md) until the chain stepped its funnels and references from anchors and took
+  // its own atanh and a six-check mixer (firmware/app/README.md, "Cost of the chain"): the last bits moved, the
+  // SPEC §4 metrics did not beyond their fourth digit.
   const RunMetrics m = run(loadScenario(std::filesystem::path(FUNNELFC_SOURCE_DIR) / "sim_host/scenarios/paper.toml"));
-  EXPECT_EQ(m.control_output_hash, 0xb6d82ca4b643d2eeULL);  // since the onset fix (docs/estimation.md)
+  EXPECT_EQ(m.control_output_hash, 0x19a4e2ecaed276b4ULL);
   EXPECT_FALSE(m.estimation.has_value());
 }
 

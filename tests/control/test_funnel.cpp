@@ -21,11 +21,11 @@ struct ReferenceSample {
   double delta_ddot;
 };
 
-ReferenceSample closedForm(double t_s) {
-  const double span = static_cast<double>(kDelta0) - static_cast<double>(kDeltaInf);
-  const double l = kRate;
+ReferenceSample closedForm(double t_s, const FunnelParams& params = kParams) {
+  const double span = static_cast<double>(params.delta0) - static_cast<double>(params.delta_inf);
+  const double l = params.rate;
   const double decayed = span * std::exp(-l * t_s);
-  return {decayed + static_cast<double>(kDeltaInf), -l * decayed, l * l * decayed};
+  return {decayed + static_cast<double>(params.delta_inf), -l * decayed, l * l * decayed};
 }
 
 Funnel startedFunnel(float start_s = 0.0F) {
@@ -35,13 +35,55 @@ Funnel startedFunnel(float start_s = 0.0F) {
 }
 
 TEST(Funnel, WidthAndDerivativesEqualTheClosedFormAtSeveralTimes) {
-  const Funnel funnel = startedFunnel();
+  Funnel funnel = startedFunnel();
   for (const float t : {0.0F, 0.1F, 0.5F, 1.0F, 2.5F, 4.0F, 10.0F}) {
     const FunnelSample actual = funnel.evaluate(t);
     const ReferenceSample expected = closedForm(t);
     EXPECT_NEAR(actual.delta, expected.delta, kRelTol * std::fabs(expected.delta)) << "t = " << t;
     EXPECT_NEAR(actual.delta_dot, expected.delta_dot, kRelTol * std::fabs(expected.delta_dot)) << "t = " << t;
     EXPECT_NEAR(actual.delta_ddot, expected.delta_ddot, kRelTol * std::fabs(expected.delta_ddot)) << "t = " << t;
+  }
+}
+
+void expectClosedForm(const FunnelSample& actual, double t_s, const FunnelParams& params, double tol,
+                      const char* what) {
+  const ReferenceSample expected = closedForm(t_s, params);
+  ASSERT_NEAR(actual.delta, expected.delta, tol * std::fabs(expected.delta)) << what << ", t = " << t_s;
+  ASSERT_NEAR(actual.delta_dot, expected.delta_dot, tol * std::fabs(expected.delta_dot)) << what << ", t = " << t_s;
+  ASSERT_NEAR(actual.delta_ddot, expected.delta_ddot, tol * std::fabs(expected.delta_ddot)) << what << ", t = " << t_s;
+}
+
+// The funnel steps its decay from an anchor with a series instead of an exponential per call. At a loop's fixed
+// rate (1 kHz, the paper's) over 100 s, for the slowest and the fastest of the paper's rates, every value is the
+// closed form's at that float time: within a few ulp (1e-6) plus what rounding the exponent l·t to float costs
+// any float evaluation (half an ulp of l·t, relative: 1.2e-7·l·t, 1e-5 at l·t = 87). Nothing accumulates from step
+// to step, so the bound does not grow with the number of steps.
+TEST(Funnel, AFixedRateLoopGetsTheClosedFormAtEveryStep) {
+  for (const FunnelParams params : {kParams, FunnelParams{0.5F, 0.02F, 3.0F}}) {
+    Funnel funnel;
+    funnel.reset(params, 0.0F);
+    for (int k = 0; k <= 100'000; ++k) {
+      const float t = static_cast<float>(k) * 1e-3F;
+      const FunnelSample sample = funnel.evaluate(t);
+      if (!(-params.rate * t > -87.0F)) {  // settled: exactly δ∞, no derivatives (the test below)
+        ASSERT_EQ(sample.delta, params.delta_inf) << "t = " << t;
+        ASSERT_EQ(sample.delta_dot, 0.0F) << "t = " << t;
+        continue;
+      }
+      const double tol = 1e-6 + 1.2e-7 * static_cast<double>(params.rate) * static_cast<double>(t);
+      expectClosedForm(sample, t, params, tol, "stepped");
+    }
+  }
+}
+
+// Whatever was evaluated before (forwards, backwards, far, near, repeated), a value is the closed form's (l·t ≤ 30
+// here: 1e-6 plus the exponent's rounding, as above).
+TEST(Funnel, AValueDoesNotDependOnTheTimesEvaluatedBefore) {
+  constexpr double kTol = 5e-6;
+  Funnel stepped = startedFunnel();
+  for (const float t : {0.0F, 0.001F, 0.002F, 0.2F, 0.2F, 0.15F, 7.0F, 7.25F, 7.2501F, 3.0F, 0.0F, 60.0F, 59.999F}) {
+    expectClosedForm(stepped.evaluate(t), t, kParams, kTol, "after others");
+    expectClosedForm(startedFunnel().evaluate(t), t, kParams, kTol, "fresh");
   }
 }
 
@@ -63,7 +105,7 @@ TEST(Funnel, ShrinksToTheSteadyStateWidth) {
 // Where e^(−l·t) leaves float's normal range (l·t > 87) the decay is zero: δ = δ∞ exactly, no subnormal
 // derivatives; just before, the closed form still holds, derivatives included.
 TEST(Funnel, SettledFunnelIsExactlyTheSteadyStateWidthWithZeroDerivatives) {
-  const Funnel funnel = startedFunnel();
+  Funnel funnel = startedFunnel();
   const float before_s = 86.0F / kRate;  // l·t = 86: e^−86 ≈ 4.4e-38, a normal float
   const FunnelSample near = funnel.evaluate(before_s);
   const ReferenceSample expected = closedForm(before_s);
@@ -80,7 +122,7 @@ TEST(Funnel, SettledFunnelIsExactlyTheSteadyStateWidthWithZeroDerivatives) {
 }
 
 TEST(Funnel, WidthDecreasesMonotonically) {
-  const Funnel funnel = startedFunnel();
+  Funnel funnel = startedFunnel();
   constexpr float kStep_s = 0.05F;
   float previous = funnel.evaluate(0.0F).delta;
   for (int k = 1; k <= 200; ++k) {
@@ -92,7 +134,7 @@ TEST(Funnel, WidthDecreasesMonotonically) {
 }
 
 TEST(Funnel, DerivativesMatchFiniteDifferences) {
-  const Funnel funnel = startedFunnel();
+  Funnel funnel = startedFunnel();
   constexpr float kH = 1e-2F;
   // Central difference: truncation ≈ h²/6·|δ'''| ≈ 1e-5, float rounding of δ ≈ 1e-7/h ≈ 1e-5.
   constexpr float kTol = 1e-4F;
@@ -107,7 +149,7 @@ TEST(Funnel, DerivativesMatchFiniteDifferences) {
 
 TEST(Funnel, TimesBeforeTheOriginGiveTheOriginsValues) {
   constexpr float kStart_s = 5.0F;
-  const Funnel funnel = startedFunnel(kStart_s);
+  Funnel funnel = startedFunnel(kStart_s);
   const FunnelSample origin = funnel.evaluate(kStart_s);
   for (const float t : {4.999F, 2.0F, 0.0F, -10.0F}) {
     const FunnelSample early = funnel.evaluate(t);

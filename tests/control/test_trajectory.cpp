@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <limits>
 
 #include "funnelfc/control/trajectory.hpp"
 
@@ -88,6 +90,62 @@ TEST(Trajectory, SmoothMoveOfZeroLengthHoldsStill) {
     EXPECT_EQ(move.evaluate(axis, 2.5F).value, p[static_cast<std::size_t>(axis)]);
     EXPECT_EQ(move.evaluate(axis, 2.5F).rate, 0.0F);
   }
+}
+
+/// |sampled − evaluate| allowed on a value of scale @p scale at angle @p angle: a few ulp of the value plus the
+/// angle's own rounding in float (half an ulp of ω·t + φ, which evaluate carries as well) times the scale.
+float samplerTol(float scale, float angle) { return scale * (4.0F * 6e-8F + 1.2e-7F * std::fabs(angle)) + 1e-7F; }
+
+void expectNearReference(const AxisReference& got, const AxisReference& want, const AxisTrajectory& a, float t,
+                         const char* what) {
+  const float angle = a.omega * t + a.phase;
+  const float scale = std::fabs(a.amplitude) + std::fabs(a.offset) + std::fabs(a.slope * t);
+  ASSERT_NEAR(got.value, want.value, samplerTol(scale, angle)) << what << ", t = " << t;
+  ASSERT_NEAR(got.rate, want.rate, samplerTol(std::fabs(a.slope) + std::fabs(a.amplitude * a.omega), angle))
+      << what << ", t = " << t;
+  ASSERT_NEAR(got.accel, want.accel, samplerTol(std::fabs(a.amplitude * a.omega * a.omega), angle))
+      << what << ", t = " << t;
+}
+
+// The sampler steps sin and cos from an anchor instead of calling them every period: at the paper's 1 kHz over
+// 80 s its values are evaluate's on every axis at every step, to the rounding evaluate itself carries.
+TEST(TrajectorySampler, AFixedRateLoopGetsTheClosedFormOnEveryAxisAtEveryStep) {
+  const Trajectory ref = paper();
+  TrajectorySampler sampler;
+  for (int k = 0; k <= 80'000; ++k) {
+    const float t = static_cast<float>(k) * 1e-3F;
+    for (int axis = 0; axis < kAxisCount; ++axis) {
+      expectNearReference(sampler.evaluate(ref, axis, t), ref.evaluate(axis, t), ref.axes[static_cast<unsigned>(axis)],
+                          t, "stepped");
+    }
+  }
+}
+
+// Jumps back and forth, repeated times, a trajectory changed under it (another phase, another ω, a hold, a smooth
+// move), NaN time: each value is evaluate's, and a NaN stays NaN instead of poisoning the next call.
+TEST(TrajectorySampler, HistoryAndChangedTrajectoriesDoNotChangeAValue) {
+  TrajectorySampler sampler;
+  Trajectory shifted = paper();
+  shifted.axes[1].phase = 0.3F;
+  Trajectory faster = paper();
+  faster.axes[0].omega = 2.0F;
+  const std::array<Trajectory, 5> trajectories = {
+      paper(), shifted, faster, holdAt(1.0F, 2.0F, 3.0F, 0.5F),
+      smoothMove({0.0F, 0.0F, 1.0F, 0.0F}, {1.0F, -1.0F, 2.0F, 1.0F}, 10.0F, 4.0F)};
+  std::size_t n = 0;
+  for (const float t : {0.0F, 0.001F, 0.002F, 0.3F, 0.3F, 0.25F, 12.0F, 11.9F, 40.0F, 0.0F, 79.999F, 80.0F}) {
+    for (const Trajectory& traj : trajectories) {
+      const int axis = static_cast<int>(n++ % kAxisCount);
+      expectNearReference(sampler.evaluate(traj, axis, t), traj.evaluate(axis, t),
+                          traj.axes[static_cast<unsigned>(axis)], t, "after others");
+    }
+  }
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_TRUE(std::isnan(sampler.evaluate(paper(), kAxisX, nan).value));
+  expectNearReference(sampler.evaluate(paper(), kAxisX, 5.0F), paper().evaluate(kAxisX, 5.0F), paper().axes[0], 5.0F,
+                      "after NaN");
+  expectNearReference(sampler.evaluate(paper(), kAxisX, 5.001F), paper().evaluate(kAxisX, 5.001F), paper().axes[0],
+                      5.001F, "stepped after NaN");
 }
 
 }  // namespace

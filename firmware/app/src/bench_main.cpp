@@ -127,6 +127,7 @@ class ChainParts {
   }
 
   bool start(float t, const control::VehicleState& s, const control::Trajectory& traj) {
+    reference_ = control::TrajectorySampler{};  // as ControlChain::start
     for (int axis = 0; axis < 3; ++axis) {
       const float e0 = s.position(axis) - traj.evaluate(axis, t).value;
       if (laws_[static_cast<unsigned>(axis)].start(t, e0) != control::StartResult::Ok) {
@@ -166,7 +167,7 @@ class ChainParts {
   void positionLoop(float t, const control::VehicleState& s, const control::Trajectory& traj) {
     for (int axis = 0; axis < 3; ++axis) {
       const auto u = static_cast<unsigned>(axis);
-      const control::AxisReference ref = traj.evaluate(axis, t);
+      const control::AxisReference ref = reference_.evaluate(traj, axis, t);
       const control::ChannelPlant plant{-drag_per_mass_(axis) * s.velocity(axis), 1.0F};
       const float raw =
           laws_[u].update(t, s.position(axis) - ref.value, s.velocity(axis) - ref.rate, ref.accel, plant, status_[u]);
@@ -176,7 +177,7 @@ class ChainParts {
 
   /// Part 2: thrust and roll/pitch reference (eqs. (8)–(9)), command filters, yaw reference.
   void attitudeReference(float t, float dt, const control::Trajectory& traj) {
-    yaw_ = traj.evaluate(control::kAxisYaw, t);
+    yaw_ = reference_.evaluate(traj, control::kAxisYaw, t);
     ta_ = thrustAttitude(yaw_.value);
     roll_ = filters_[0].update(ta_.roll_rad, dt);
     pitch_ = filters_[1].update(ta_.pitch_rad, dt);
@@ -258,6 +259,7 @@ class ChainParts {
   std::array<control::ChannelLaw, 6> laws_{};
   std::array<control::ChannelStatus, 6> status_{};
   std::array<control::CommandFilter, 2> filters_{};
+  control::TrajectorySampler reference_{};
   control::Mixer mixer_{};
   control::PidCascade pid_{};
   control::PidOutput pid_out_{};

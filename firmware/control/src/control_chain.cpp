@@ -92,6 +92,7 @@ void ControlChain::configure(const ControllerConfig& config) {
 ChainStartResult ControlChain::start(float t_s, const VehicleState& state, const Trajectory& trajectory,
                                      FunnelStart how) {
   ChainStartResult result{};
+  reference_ = TrajectorySampler{};  // anchors from this start on: a replay from the start samples the same
   auto startChannel = [&](Channel channel, float e0) -> bool {
     result = {laws_[channel].start(t_s, e0, how), channel, e0};
     return result.result == StartResult::Ok;
@@ -152,7 +153,7 @@ ControlChain::PositionResult ControlChain::positionLoop(float t_s, const Vehicle
   PositionResult result{Eigen::Vector3f::Zero(), false};
   for (int axis = 0; axis < 3; ++axis) {
     const auto u = static_cast<unsigned>(axis);
-    const AxisReference ref = trajectory.evaluate(axis, t_s);
+    const AxisReference ref = reference_.evaluate(trajectory, axis, t_s);
     // Position channel: f = −(c/m)·v̇, g = 1; the output is a virtual acceleration.
     const ChannelPlant plant{-drag_per_mass_(axis) * state.velocity(axis), 1.0F};
     const float u_raw = laws_[u].update(t_s, state.position(axis) - ref.value, state.velocity(axis) - ref.rate,
@@ -237,7 +238,7 @@ void ControlChain::update(float t_s, float dt_s, const VehicleState& state, cons
     }
     const PositionResult& position = held_position_;
     yieldYaw(limited_[kZ] && position.accel_cmd.z() > 0.0F, dt_s);
-    const AxisReference yaw = shiftedYaw(trajectory.evaluate(kAxisYaw, t_s), state, dt_s);
+    const AxisReference yaw = shiftedYaw(reference_.evaluate(trajectory, kAxisYaw, t_s), state, dt_s);
     const ThrustAttitude ta = thrustAttitude(position.accel_cmd, heading(state, yaw.value), config_.vehicle.mass_kg,
                                              config_.vehicle.gravity, tan_tilt_max_, limits_.min_vertical_accel);
     if (ta.tilt_limited) {

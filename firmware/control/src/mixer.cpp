@@ -30,32 +30,36 @@ void Mixer::configure(const MixerConfig& config) {
 }
 
 MixerOutput Mixer::mix(const Eigen::Vector4f& wrench) const {
-  MixerOutput out{};
+  MixerOutput out;
   Eigen::Vector4f thrust = thrust_min_;
-  if (!wrench.allFinite()) {
-    out.invalid_input = true;
-    out.saturated = true;
-  } else {
+  out.roll_pitch_scale = 0.0F;
+  out.yaw_scale = 0.0F;
+  out.thrust_clipped = false;
+  out.invalid_input = !wrench.allFinite();
+  out.saturated = true;
+  if (!out.invalid_input) {
     // A request beyond what the rotors could ever give is clipped to that first, so that the allocation
     // below cannot overflow (a float near its maximum times the allocation matrix is inf, and inf·0 is NaN).
     const Eigen::Vector4f request = wrench.cwiseMax(-request_bound_).cwiseMin(request_bound_);
-    const Eigen::Vector4f collective = allocation_.col(0) * request(0);
+    const float c = allocation_(0, 0) * request(0);  // the collective column is uniform: ΣT/4 per rotor
     Eigen::Vector4f roll_pitch = allocation_.col(1) * request(1) + allocation_.col(2) * request(2);
     const Eigen::Vector4f yaw = allocation_.col(3) * request(3);
-    const float c = collective(0);  // the collective column is uniform: ΣT/4 per rotor
 
     // 1. Largest share s of roll/pitch for which some collective level fits every rotor:
     //    max_i(lo_i − s·rp_i) ≤ min_j(hi_j − s·rp_j)  ⇔  s·(rp_j − rp_i) ≤ hi_j − lo_i for all i, j.
+    //    Of each pair of rotors only the ordering with the positive spread can bind: six checks, not twelve.
     //    The smallest ratio is kept as numerator/denominator (denominators > 0): one division at the end.
     float rp_num = 1.0F;
     float rp_den = 1.0F;
     for (int i = 0; i < kRotorCount; ++i) {
-      for (int j = 0; j < kRotorCount; ++j) {
+      for (int j = i + 1; j < kRotorCount; ++j) {
         const float spread = roll_pitch(j) - roll_pitch(i);
-        const float room = thrust_max_(j) - thrust_min_(i);
-        if (spread > 0.0F && room * rp_den < rp_num * spread) {
+        const bool up = spread > 0.0F;
+        const float magnitude = up ? spread : -spread;
+        const float room = up ? thrust_max_(j) - thrust_min_(i) : thrust_max_(i) - thrust_min_(j);
+        if (magnitude > 0.0F && room * rp_den < rp_num * magnitude) {
           rp_num = room;
-          rp_den = spread;
+          rp_den = magnitude;
         }
       }
     }
@@ -73,8 +77,9 @@ MixerOutput Mixer::mix(const Eigen::Vector4f& wrench) const {
     float yaw_num = 1.0F;
     float yaw_den = 1.0F;
     for (int i = 0; i < kRotorCount; ++i) {
-      const float magnitude = std::fabs(yaw(i));
-      const float room = yaw(i) > 0.0F ? thrust_max_(i) - thrust(i) : thrust(i) - thrust_min_(i);
+      const bool up = yaw(i) > 0.0F;
+      const float magnitude = up ? yaw(i) : -yaw(i);
+      const float room = up ? thrust_max_(i) - thrust(i) : thrust(i) - thrust_min_(i);
       if (magnitude > 0.0F && room * yaw_den < yaw_num * magnitude) {
         yaw_num = room;
         yaw_den = magnitude;

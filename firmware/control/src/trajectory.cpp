@@ -1,9 +1,26 @@
 #include "funnelfc/control/trajectory.hpp"
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 
+#include "funnelfc/control/series.hpp"
+
 namespace funnelfc::control {
+namespace {
+
+/// The axis's value and derivatives at @p t_s from sin and cos of its angle there.
+AxisReference fromAngle(const AxisTrajectory& a, float t_s, float sin_angle, float cos_angle) {
+  const float s = a.amplitude * sin_angle;
+  const float c = a.amplitude * cos_angle;
+  return {a.offset + a.slope * t_s + s, a.slope + a.omega * c, -a.omega * a.omega * s};
+}
+
+/// The anchor's key: the same float, bit for bit (the default anchor's NaN is no trajectory's).
+bool sameBits(float a, float b) { return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b); }
+
+}  // namespace
 
 AxisReference Trajectory::evaluate(int axis, float t_s) const {
   const AxisTrajectory& a = axes[static_cast<unsigned>(axis)];
@@ -11,9 +28,24 @@ AxisReference Trajectory::evaluate(int axis, float t_s) const {
     return {a.offset + a.slope * t_s, a.slope, 0.0F};
   }
   const float angle = a.omega * t_s + a.phase;
-  const float s = a.amplitude * std::sin(angle);
-  const float c = a.amplitude * std::cos(angle);
-  return {a.offset + a.slope * t_s + s, a.slope + a.omega * c, -a.omega * a.omega * s};
+  return fromAngle(a, t_s, std::sin(angle), std::cos(angle));
+}
+
+AxisReference TrajectorySampler::evaluate(const Trajectory& trajectory, int axis, float t_s) {
+  const auto u = static_cast<unsigned>(axis);
+  const AxisTrajectory& a = trajectory.axes[u];
+  if (std::fpclassify(a.amplitude) == FP_ZERO) {
+    return trajectory.evaluate(axis, t_s);  // no angle to step
+  }
+  Anchor& anchor = anchors_[u];
+  const float delta = a.omega * (t_s - anchor.t_s);
+  if (sameBits(anchor.omega, a.omega) && sameBits(anchor.phase, a.phase) && std::fabs(delta) <= kSeriesReach) {
+    const SinCos d = sinCosSmall(delta);
+    return fromAngle(a, t_s, anchor.sin * d.cos + anchor.cos * d.sin, anchor.cos * d.cos - anchor.sin * d.sin);
+  }
+  const float angle = a.omega * t_s + a.phase;
+  anchor = {a.omega, a.phase, t_s, std::sin(angle), std::cos(angle)};
+  return fromAngle(a, t_s, anchor.sin, anchor.cos);
 }
 
 Trajectory holdAt(float x_m, float y_m, float z_m, float yaw_rad) {

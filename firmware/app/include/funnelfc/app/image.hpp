@@ -77,7 +77,10 @@ static_assert(task::ConfigAccepted<task::fieldText(kFlightConfigCheck), task::ex
 /// The rotor fault of the image's scenario (FUNNELFC_SCENARIO, generated): true efficiencies after the step.
 inline constexpr std::array<float, 4> kFaultEfficiency = vehicle::kFaultEfficiency;
 
-using TextLine = Line<640>;
+inline constexpr std::size_t kTextLineCapacity = 640;
+using TextLine = Line<kTextLineCapacity>;
+static_assert(bsp::kUartTxBytes > kTextLineCapacity,
+              "the board's UART ring must hold one text line and its newline: print() drains each line");
 
 /// The image's clock and UART (shared with the fault handler).
 Clock& clock();

@@ -149,6 +149,7 @@ class ControlChain {
   std::array<ChannelLaw, kChannelCount> laws_{};
   std::array<CommandFilter, 2> filters_{};  // roll, pitch
   Mixer mixer_{};
+  TrajectorySampler reference_{};  // the trajectory at every period, sin/cos stepped (kinds PpcNftsmc, Nftsmc)
   PidCascade pid_{};
   bool mixer_saturated_ = false;  // the last period's mix was limited: the cascade's rate integrators freeze
   std::array<bool, kChannelCount> limited_{};  // the channel's last command was clamped: it learns nothing

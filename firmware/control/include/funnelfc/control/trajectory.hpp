@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 
 namespace funnelfc::control {
 
@@ -33,6 +34,27 @@ struct Trajectory {
   std::array<AxisTrajectory, kAxisCount> axes{};  ///< x, y, z, yaw (control::Axis)
 
   [[nodiscard]] AxisReference evaluate(int axis, float t_s) const;
+};
+
+/// Trajectory::evaluate for a loop that samples trajectories at a fixed rate. Per axis, sin and cos of the angle
+/// ω·t + phase are stepped from an anchor (the time where sinf and cosf were last called) through the rotation by
+/// Δ = ω·(t − t_anchor) from its series (sinCosSmall), while |Δ| ≤ kSeriesReach and the axis's ω and phase are the
+/// anchor's; otherwise (another trajectory, a jump in time) the library functions anew and a new anchor. At 1 kHz
+/// and ω = 0.5 rad/s that is one sinf/cosf pair in 250 periods. Values equal evaluate's to within a few float ulp
+/// of the angle (the anchor's angle is rounded as evaluate's is), whatever was sampled before.
+class TrajectorySampler {
+ public:
+  [[nodiscard]] AxisReference evaluate(const Trajectory& trajectory, int axis, float t_s);
+
+ private:
+  struct Anchor {
+    float omega = std::numeric_limits<float>::quiet_NaN();  // NaN: no anchor yet (equals nothing)
+    float phase = 0.0F;
+    float t_s = 0.0F;
+    float sin = 0.0F;
+    float cos = 1.0F;
+  };
+  std::array<Anchor, kAxisCount> anchors_{};
 };
 
 /// A constant reference: hold x, y, z [m] and yaw [rad] (rates and accelerations zero).
